@@ -1,0 +1,76 @@
+"""The plant interface: what the simulator drives, whatever the physics engine.
+
+The simulator (:mod:`fri_mpc.simulation`) never branches on the engine. Every
+control period it asks the plant for the true CoM state, hands the held ankle
+torque to :meth:`Plant.advance`, and records the :class:`PlantStep` that comes
+back. The disturbance is part of the world, so a plant is built with it and
+applies ``d(t)`` itself over the period (the LIPM through its exact discrete
+map, a multibody engine as the force ``m d`` on the CoM body).
+
+Signals every plant reports (units in the names) are the fields of
+:class:`PlantStep`; an engine adds its own under ``extra`` (for example
+``foot_tilt_rad``, ``cop_measured_m``, ``leg_force_N``), and those become
+columns of the log as well.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PlantState:
+    """The true horizontal CoM state at a sample: ``[x, y]`` each, in [m] and [m/s]."""
+
+    com_m: np.ndarray
+    com_velocity_mps: np.ndarray
+
+
+@dataclass(frozen=True)
+class PlantStep:
+    """What the plant did over one control period, read at its start.
+
+    Attributes
+    ----------
+    torque_applied_Nm:
+        Ankle torques that reached the body ``[drives x, drives y]``, in [N m].
+    cop_applied_m:
+        Ground centre of pressure of the applied reaction, in [m].
+    com_acceleration_mps2:
+        Horizontal CoM acceleration at the start of the period, in [m/s^2].
+    extra:
+        Engine-specific signals of this sample: name (with unit) -> value, a
+        float or a 2-vector.
+    """
+
+    torque_applied_Nm: np.ndarray
+    cop_applied_m: np.ndarray
+    com_acceleration_mps2: np.ndarray
+    extra: dict = field(default_factory=dict)
+
+
+@runtime_checkable
+class Plant(Protocol):
+    """One robot in one world: reset once, then advance one control period at a time."""
+
+    #: engine name written to ``metrics.json`` ("lipm", "mujoco")
+    engine: str
+
+    def reset(self, com_m: np.ndarray, com_velocity_mps: np.ndarray) -> None:
+        """Start at rest in the given CoM state, at time 0."""
+        ...
+
+    def state(self) -> PlantState:
+        """The true CoM state now."""
+        ...
+
+    def advance(self, time_s: float, torque_Nm: np.ndarray) -> PlantStep:
+        """Apply ``torque_Nm`` held over ``[time_s, time_s + T)`` with the disturbance; report what acted."""
+        ...
+
+    def fall_reason(self) -> str | None:
+        """An engine-specific fall seen after the last advance (a tipped foot, a collapsed leg), else None."""
+        ...
