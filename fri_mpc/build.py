@@ -187,7 +187,6 @@ def _build(cfg: Config) -> Run:
         control_period_s=settings.control_period_s,
         settings=cfg.controller,
         estimator=cfg.estimator,
-        disturbance=disturbance,
     )
-    controller = make_controller(cfg.controller.name, ctx)
+    controller = make_controller(cfg.controller.name, ctx, disturbance=disturbance)
     return Run(cfg, plant, reference, disturbance, support, settings, controller)

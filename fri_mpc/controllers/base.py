@@ -5,6 +5,17 @@ call :meth:`Controller.reset` once and :meth:`Controller.step` every control
 period. A controller is built from a :class:`ControllerContext` (what it may
 know: its model of the robot, the reference, the support schedule, the control
 period and its validated settings) by the factory registered under its name.
+
+The disturbance estimator is wired here, once, for every controller
+registered with ``uses_estimator=True``: each step the base class updates the
+UDE from the measured velocity, hands the estimate ``dhat`` to the control law
+(:meth:`Controller._control`), and records the torque that will be held over
+the period. A control law never builds, resets or feeds an estimator itself.
+
+No controller is given the true disturbance. A reference ("oracle")
+controller that exists to realise a physical bound is registered with
+``privileged=True``; :func:`make_controller` then hands it the true
+disturbance through a separate keyword, and reports mark it as privileged.
 """
 
 from __future__ import annotations
@@ -16,10 +27,11 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from ..errors import UnknownNameError
+from ..errors import ParameterError, UnknownNameError
 from ..model import LIPMParameters, torque_from_cop
 from ..reference import Reference
 from ..support import SupportSchedule
+from .estimation import LIPMDisturbanceEstimator
 
 
 @dataclass(frozen=True)
@@ -67,42 +79,52 @@ class ControllerContext:
     """Everything a controller may know when it is built.
 
     ``model`` is the controller's belief about the robot; the simulated plant
-    may differ from it (model mismatch). ``disturbance`` is the true
-    disturbance: only reference ("oracle") controllers, which exist to realise
-    a closed-form bound, may read it.
+    may differ from it (model mismatch). ``settings`` is the validated
+    ``[controller]`` section and ``estimator`` the ``[estimator]`` section
+    (typed settings objects, read by attribute). The true disturbance is not
+    here: see :func:`make_controller`.
     """
 
     model: LIPMParameters
     reference: Reference
     support: SupportSchedule
     control_period_s: float
-    settings: Mapping[str, Any] = field(default_factory=dict)
-    estimator: Mapping[str, Any] = field(default_factory=dict)
-    disturbance: Any = None
+    settings: Any = None
+    estimator: Any = None
 
 
 class Controller(ABC):
     """Base of every controller: ``reset`` once, then ``step`` each period.
 
+    A subclass implements the control law :meth:`_control` (measurement and
+    disturbance estimate in, torque out) and, if it keeps state, :meth:`_reset`.
     :meth:`step` guards the loop: a measurement with NaN or inf (a sensor
     drop-out) is never passed to the control law; the previous command is held
     and the event counted in ``faults.bad_measurement_steps``.
     """
 
-    #: registry name and whether it feeds the UDE estimate forward, set by :func:`register`
+    #: registry name, whether it feeds the UDE estimate forward, and whether it
+    #: reads the true disturbance; set by :func:`register`
     name: str = ""
     uses_estimator: bool = False
+    privileged: bool = False
 
     def __init__(self, context: ControllerContext) -> None:
         self.context = context
         self.model = context.model
         self._last = ControlCommand(np.zeros(2), None)
         self.bad_measurement_steps = 0
+        self.estimator = None
+        if self.uses_estimator:
+            self.estimator = LIPMDisturbanceEstimator(context.model, context.control_period_s, context.estimator)
+        self._zero_estimate = np.zeros(2)
 
     def reset(self, measurement: Measurement) -> None:
         """Start a run from ``measurement`` (clears all internal state)."""
         self.bad_measurement_steps = 0
         self._last = ControlCommand(np.zeros(2), None)
+        if self.estimator is not None:
+            self.estimator.reset(measurement.com_velocity_mps)
         self._reset(measurement)
 
     def step(self, measurement: Measurement) -> ControlCommand:
@@ -110,7 +132,15 @@ class Controller(ABC):
         if not measurement.is_finite:
             self.bad_measurement_steps += 1
             return self._last
-        self._last = self._step(measurement)
+        est = self.estimator
+        if est is None:
+            torque = np.asarray(self._control(measurement, self._zero_estimate), dtype=float)
+            self._last = ControlCommand(torque, None)
+            return self._last
+        dhat = est.update(measurement.com_velocity_mps)  # paper eq. (21)
+        torque = np.asarray(self._control(measurement, dhat), dtype=float)
+        est.hold(measurement.com_m, measurement.com_velocity_mps, torque)
+        self._last = ControlCommand(torque, dhat)
         return self._last
 
     @property
@@ -120,17 +150,27 @@ class Controller(ABC):
 
     def report(self) -> dict[str, Any]:
         """Controller-specific metrics merged into ``metrics.json``."""
-        return {"faults": {"bad_measurement_steps": self.bad_measurement_steps}}
+        out: dict[str, Any] = {"faults": {"bad_measurement_steps": self.bad_measurement_steps}}
+        if self.estimator is not None:
+            out["faults"]["estimate_clipped_steps"] = self.estimator.clip_count
+        if self.privileged:
+            out["privileged"] = "reads the true disturbance (reference controller, not realisable)"
+        return out
+
+    def _reset(self, measurement: Measurement) -> None:
+        """Clear the control law's own state (the estimator is reset by :meth:`reset`)."""
 
     @abstractmethod
-    def _reset(self, measurement: Measurement) -> None: ...
+    def _control(self, measurement: Measurement, dhat_mps2: np.ndarray) -> np.ndarray:
+        """Ankle torques ``[drives x, drives y]`` in [N m] for this period.
 
-    @abstractmethod
-    def _step(self, measurement: Measurement) -> ControlCommand: ...
+        ``dhat_mps2`` is the UDE estimate of ``d`` (zeros for a controller
+        without an estimator).
+        """
 
     # convenience for controllers whose decision is a CoP
-    def _command_from_cop(self, cop_m, dhat=None) -> ControlCommand:
-        return ControlCommand(torque_from_cop(self.model, cop_m), dhat)
+    def _torque_from_cop(self, cop_m) -> np.ndarray:
+        return torque_from_cop(self.model, cop_m)
 
 
 @dataclass(frozen=True)
@@ -140,22 +180,25 @@ class RegistryEntry:
     uses_estimator: bool
     summary: str
     in_benchmark: bool = True
+    privileged: bool = False
 
 
 CONTROLLERS: dict[str, RegistryEntry] = {}
 
 
-def register(name: str, *, uses_estimator: bool, summary: str, in_benchmark: bool = True):
+def register(name: str, *, uses_estimator: bool, summary: str, in_benchmark: bool = True, privileged: bool = False):
     """Class decorator: make a controller constructible by ``name``.
 
-    ``in_benchmark = False`` keeps a reference controller (one that reads the
-    true disturbance) out of the benchmark's default matrix.
+    ``privileged = True``: a reference controller that is handed the true
+    disturbance (``cls(context, disturbance=...)``); it is kept out of the
+    benchmark's default matrix.
     """
 
     def deco(cls):
         cls.name = name
         cls.uses_estimator = uses_estimator
-        CONTROLLERS[name] = RegistryEntry(name, cls, uses_estimator, summary, in_benchmark)
+        cls.privileged = privileged
+        CONTROLLERS[name] = RegistryEntry(name, cls, uses_estimator, summary, in_benchmark and not privileged, privileged)
         return cls
 
     return deco
@@ -170,10 +213,18 @@ def benchmark_controller_names() -> list[str]:
     return sorted(n for n, e in CONTROLLERS.items() if e.in_benchmark)
 
 
-def make_controller(name: str, context: ControllerContext) -> Controller:
-    """Build the controller registered as ``name``."""
+def make_controller(name: str, context: ControllerContext, *, disturbance: Any = None) -> Controller:
+    """Build the controller registered as ``name``.
+
+    ``disturbance`` (the true one) reaches only a controller registered as
+    ``privileged``; it is required for those and never passed to the others.
+    """
     try:
         entry = CONTROLLERS[name]
     except KeyError:
         raise UnknownNameError("controller.name", name, controller_names()) from None
+    if entry.privileged:
+        if disturbance is None:
+            raise ParameterError("controller.name", name, "a run that hands this reference controller the true disturbance")
+        return entry.factory(context, disturbance=disturbance)
     return entry.factory(context)

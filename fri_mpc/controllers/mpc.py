@@ -47,8 +47,7 @@ from ..mpc.solver import MPCSolver
 from ..mpc.timing import LatencyHistogram
 from ..mpc.window import HorizonWindow, padded_halfplanes
 from ..model import torque_from_cop
-from .base import ControlCommand, Controller, ControllerContext, Measurement, register
-from .estimation import LIPMDisturbanceEstimator
+from .base import Controller, ControllerContext, Measurement, register
 
 #: slack above this counts as a slack step, in [m]
 SLACK_TOL_M = 1e-6
@@ -92,9 +91,6 @@ class _MPCController(Controller):
         # a polygon with more edges than the QP has rows for is refused now, not in the loop
         for polygon in context.support.known_polygons():
             padded_halfplanes(polygon, self.problem.max_polygon_edges)
-        self._estimator = (
-            LIPMDisturbanceEstimator(context.model, context.control_period_s, context.estimator) if self.uses_estimator else None
-        )
         self.timer = LatencyHistogram()
         self._x0 = np.zeros(4)
         self._reset_counters()
@@ -113,8 +109,6 @@ class _MPCController(Controller):
 
     def _reset(self, measurement: Measurement) -> None:
         self._reset_counters()
-        if self._estimator is not None:
-            self._estimator.reset(measurement.com_velocity_mps)
         # at rest the CoP under the CoM is the equilibrium: start the rate term there
         self._cop_prev = np.array(measurement.com_m, dtype=float)
 
@@ -123,9 +117,8 @@ class _MPCController(Controller):
         """The last successful plan."""
         return self._plan
 
-    def _step(self, measurement: Measurement) -> ControlCommand:
+    def _control(self, measurement: Measurement, dhat: np.ndarray) -> np.ndarray:
         x, xd = measurement.com_m, measurement.com_velocity_mps
-        dhat = self._estimator.update(xd) if self._estimator is not None else np.zeros(2)
         t0 = time.perf_counter_ns()
         x0 = self._x0
         x0[:2] = x
@@ -154,16 +147,11 @@ class _MPCController(Controller):
         self.statuses[plan.status] = self.statuses.get(plan.status, 0) + 1
         self.last_status = plan.status
         self.timer.add((time.perf_counter_ns() - t0) / 1e3)
-        torque = torque_from_cop(self.model, cop)
-        if self._estimator is not None:
-            self._estimator.hold(x, xd, torque)
         self._cop_prev = np.array(cop, dtype=float)
-        return ControlCommand(torque, dhat if self._estimator is not None else None)
+        return torque_from_cop(self.model, cop)
 
     def report(self) -> dict[str, Any]:
         out = super().report()
-        if self._estimator is not None:
-            out["faults"]["estimate_clipped_steps"] = self._estimator.clip_count
         out["mpc"] = {
             "fallback_steps": int(self.fallback_steps),
             "slack_steps": int(self.slack_steps),

@@ -23,21 +23,19 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ParameterError
-from .base import ControlCommand, Controller, ControllerContext, Measurement, register
+from .base import Controller, ControllerContext, Measurement, register
 
 DCM_GAIN = 2.0
 
 
 @register("oracle_dcm", uses_estimator=False, summary="knows d exactly: the closed-form capability bound (reference only)",
-          in_benchmark=False)
+          privileged=True)
 class OracleDCM(Controller):
-    """DCM controller with perfect knowledge of a sinusoidal disturbance."""
+    """DCM controller with perfect knowledge of a sinusoidal disturbance (handed in as ``disturbance``)."""
 
-    def __init__(self, context: ControllerContext) -> None:
+    def __init__(self, context: ControllerContext, *, disturbance) -> None:
         super().__init__(context)
-        d = context.disturbance
-        if d is None:
-            raise ParameterError("controller.name", "oracle_dcm", "a run that gives the controller the true disturbance")
+        d = disturbance
         self._amp = np.asarray(d.sine_amplitude_mps2, float)
         self._om = np.asarray(d.sine_frequency_radps, float)
         self._phi = np.asarray(d.sine_phase_rad, float)
@@ -54,9 +52,9 @@ class OracleDCM(Controller):
         xi0 = m.com_m + m.com_velocity_mps / self.model.omega
         self._c = xi0 - self._xi_star_minus_c(m.time_s)
 
-    def _step(self, m: Measurement) -> ControlCommand:
+    def _control(self, m: Measurement, dhat: np.ndarray) -> np.ndarray:
         xi = m.com_m + m.com_velocity_mps / self.model.omega
         xi_star = self._c + self._xi_star_minus_c(m.time_s)
         p = self._c + DCM_GAIN * (xi - xi_star)
         p = self.context.support.polygon_at(m.time_s).project(p)
-        return self._command_from_cop(p)
+        return self._torque_from_cop(p)

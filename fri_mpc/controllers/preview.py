@@ -55,8 +55,7 @@ from scipy.linalg import solve_discrete_are
 from ..errors import ParameterError, check_positive
 from ..model import LIPMParameters, torque_from_cop
 from ..mpc.window import HorizonWindow
-from .base import ControlCommand, Controller, ControllerContext, Measurement, register
-from .estimation import LIPMDisturbanceEstimator
+from .base import Controller, ControllerContext, Measurement, register
 
 
 def cart_table(params: LIPMParameters, period_s: float):
@@ -178,20 +177,14 @@ class _Preview(Controller):
             context.reference, context.support, context.model.omega, n_preview + 1, dt, dt, rows=0, polygons=False
         )
         self._gp = self.gains.preview
-        self._estimator = (
-            LIPMDisturbanceEstimator(context.model, dt, context.estimator) if self.uses_estimator else None
-        )
 
     def _reset(self, measurement: Measurement) -> None:
-        if self._estimator is not None:
-            self._estimator.reset(measurement.com_velocity_mps)
         self._error_sum = np.zeros(2)
         self._cop_prev = np.array(measurement.com_m, dtype=float)  # at rest: CoP under the CoM
 
-    def _step(self, measurement: Measurement) -> ControlCommand:
+    def _control(self, measurement: Measurement, dhat: np.ndarray) -> np.ndarray:
         m, g = self.model, self.gains
         x, xd = np.asarray(measurement.com_m, float), np.asarray(measurement.com_velocity_mps, float)
-        dhat = self._estimator.update(xd) if self._estimator is not None else np.zeros(2)
         acc = m.omega2 * (x - self._cop_prev) + dhat  # model acceleration under the held CoP
         X = np.vstack([x, xd, acc])  # (3, axes)
         ref = self.window.at(measurement.time_s).fri_ref_m  # (NL + 1, 2): z_ref[k..k+NL]
@@ -200,16 +193,11 @@ class _Preview(Controller):
         X_next = g.A @ X + np.outer(g.B, jerk)
         zmp_planned = g.C @ X_next  # planned ZMP (= eq.-(9) FRI) at the next sample
         cop = zmp_planned + dhat / m.omega2
-        torque = torque_from_cop(m, cop)
-        if self._estimator is not None:
-            self._estimator.hold(x, xd, torque)
         self._cop_prev = cop
-        return ControlCommand(torque, dhat if self._estimator is not None else None)
+        return torque_from_cop(m, cop)
 
     def report(self) -> dict[str, Any]:
         out = super().report()
-        if self._estimator is not None:
-            out["faults"]["estimate_clipped_steps"] = self._estimator.clip_count
         g = self.gains
         out["preview"] = {
             "preview_time_s": self.preview_time_s,

@@ -37,8 +37,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import ParameterError
-from .base import ControlCommand, Controller, ControllerContext, Measurement, register
-from .estimation import LIPMDisturbanceEstimator
+from .base import Controller, ControllerContext, Measurement, register
 
 
 @dataclass(frozen=True)
@@ -119,39 +118,22 @@ class _StateFeedback(Controller):
     def __init__(self, context: ControllerContext) -> None:
         super().__init__(context)
         s = context.settings
-        ts = s.get("settling_time_s", (0.1, 0.1))
-        zeta = s.get("damping_ratio", (1.0, 1.0))
+        ts, zeta = s.settling_time_s, s.damping_ratio
         self.gains = [PDGains.from_settling_time(float(ts[i]), float(zeta[i])) for i in range(2)]
         self._kp = np.array([g.kp for g in self.gains])
         self._kd = np.array([g.kd for g in self.gains])
-        self._estimator = (
-            LIPMDisturbanceEstimator(context.model, context.control_period_s, context.estimator) if self.uses_estimator else None
-        )
 
-    def _reset(self, measurement: Measurement) -> None:
-        if self._estimator is not None:
-            self._estimator.reset(measurement.com_velocity_mps)
-
-    def _step(self, measurement: Measurement) -> ControlCommand:
+    def _control(self, measurement: Measurement, dhat_mps2: np.ndarray) -> np.ndarray:
         m = self.model
         x, xd = measurement.com_m, measurement.com_velocity_mps
         ref = self.context.reference.sample(measurement.time_s)
         v = ref.com_acceleration_mps2 + self._kd * (ref.com_velocity_mps - xd) + self._kp * (ref.com_m - x)  # eq. (13)
         u_a = -m.omega2 * x
-        dhat = None
-        u_d = 0.0
-        if self._estimator is not None:
-            dhat = self._estimator.update(xd)  # eq. (21)
-            u_d = -dhat  # eq. (16)
-        torque = (u_a + v + u_d) / m.torque_gain  # eq. (11) / (15)
-        if self._estimator is not None:
-            self._estimator.hold(x, xd, torque)
-        return ControlCommand(torque, dhat)
+        u_d = -dhat_mps2  # eq. (16); zero for the plain SFC
+        return (u_a + v + u_d) / m.torque_gain  # eq. (11) / (15)
 
     def report(self):
         out = super().report()
-        if self._estimator is not None:
-            out["faults"]["estimate_clipped_steps"] = self._estimator.clip_count
         out["gains"] = {
             "kp_per_s2": self._kp.tolist(),
             "kd_per_s": self._kd.tolist(),
