@@ -1,10 +1,14 @@
 """From a validated configuration to a ready-to-run simulation.
 
 :func:`build_run` turns a :class:`~fri_mpc.config.Config` into the objects of
-the block diagram (plant, reference, disturbance, support, controller,
+the block diagram (reference, disturbance, support, controller, plant,
 simulator) and is the last check before anything runs: every
 :class:`~fri_mpc.errors.ParameterError` raised while building is re-raised as
 a :class:`~fri_mpc.errors.ConfigError` naming the key to change.
+
+Each section's typed settings object goes to the block it configures: a key
+passes TOML -> :mod:`fri_mpc.config.settings` (validated) -> this module
+(which picks the block) -> the block's constructor, where it acts.
 """
 
 from __future__ import annotations
@@ -21,8 +25,11 @@ from .disturbance import Disturbance, Push, random_pushes
 from .errors import ConfigError, ParameterError
 from .metrics import compute_metrics
 from .model import LIPMParameters
-from .reference import PaperReference, Reference
-from .simulation import SimulationLog, SimulationSettings, Simulator
+from .plants.base import Plant
+from .plants.contact import make_contact
+from .plants.lipm import LIPMPlant
+from .reference import PaperReference, Reference, SampledReference
+from .simulation import SimulationLog, Simulator
 from .support import SupportPolygon, SupportSchedule, nao_double_support, nao_sole
 from .walking import FootstepPlan, WalkingReference, WalkingSchedule
 
@@ -32,21 +39,31 @@ class Run:
     """Everything one closed-loop run needs, built and checked."""
 
     config: Config
-    plant: LIPMParameters
+    params: LIPMParameters
     reference: Reference
     disturbance: Disturbance
     support: SupportSchedule
-    settings: SimulationSettings
     controller: Controller
+    plant: Plant
+    initial_com_m: tuple[float, float]
 
     @property
     def controller_name(self) -> str:
         return self.config.controller.name
 
+    @property
+    def settings(self):
+        """The ``[simulation]`` settings of the run."""
+        return self.config.simulation
+
+    def simulator(self) -> Simulator:
+        c = self.config
+        return Simulator(self.plant, self.params, self.controller, self.reference, self.support, self.disturbance,
+                         c.simulation, c.sensor, self.initial_com_m, c.plant.initial_com_velocity_mps)
+
     def simulate(self, progress: Callable[[float], None] | None = None) -> tuple[SimulationLog, dict]:
         """Run the closed loop; return the log and the ``metrics.json`` record."""
-        sim = Simulator(self.plant, self.controller, self.reference, self.disturbance, self.support, self.settings)
-        log = sim.run(progress)
+        log = self.simulator().run(progress)
         metrics = compute_metrics(log, self.controller_name, self.config.source.rsplit("/", 1)[-1])
         return log, metrics
 
@@ -63,6 +80,12 @@ def build_support(cfg: Config, reference: Reference) -> SupportSchedule:
 def build_polygon(cfg: Config) -> SupportPolygon:
     s = cfg.support
     origin = tuple(s.origin_m)
+    if s.kind in ("unbounded", "footsteps") and any(origin):
+        raise ConfigError("support.origin_m", list(origin),
+                          f"[0, 0]: support.kind = '{s.kind}' has no sole to place (origin_m moves a NAO sole)")
+    if s.kind != "polygon" and s.vertices_m:
+        raise ConfigError("support.vertices_m", [list(v) for v in s.vertices_m],
+                          f"no vertices unless support.kind = 'polygon' (it is '{s.kind}')")
     if s.kind == "nao_left":
         return nao_sole("left").transformed(origin)
     if s.kind == "nao_right":
@@ -72,8 +95,11 @@ def build_polygon(cfg: Config) -> SupportPolygon:
     if s.kind == "unbounded":
         return SupportPolygon.unbounded()
     if not s.vertices_m:
-        raise ConfigError("support.vertices_m", s.vertices_m, "at least 3 [x, y] pairs when support.kind = 'polygon'")
-    return SupportPolygon.from_vertices(s.vertices_m, name="support.vertices_m")
+        raise ConfigError("support.vertices_m", [], "at least 3 [x, y] pairs when support.kind = 'polygon'")
+    if any(origin):
+        raise ConfigError("support.origin_m", list(origin),
+                          "[0, 0] with support.kind = 'polygon': its vertices_m are already in world coordinates")
+    return SupportPolygon.from_vertices([list(v) for v in s.vertices_m], name="support.vertices_m")
 
 
 def build_walk(cfg: Config, model: LIPMParameters) -> WalkingReference:
@@ -102,8 +128,8 @@ def build_reference(cfg: Config, model: LIPMParameters) -> Reference:
         # only C1 + C2 != 0 makes the profile grow like e^{w t}
         raise ConfigError(
             "reference.c2_m",
-            r.c2_m,
-            f"a bounded profile: with c1_m = {r.c1_m} the desired CoM reaches {reach:.3g} m within "
+            list(r.c2_m),
+            f"a bounded profile: with c1_m = {list(r.c1_m)} the desired CoM reaches {reach:.3g} m within "
             f"{cfg.simulation.duration_s} s (> reference.max_com_m = {r.max_com_m}); use c2_m = -c1_m",
         )
     return ref
@@ -150,9 +176,29 @@ def _qualify(name: str) -> str:
     return next((f"{sec}.{name}" for sec, keys in SCHEMA.items() if name in keys), name)
 
 
+def check_initial_state(cfg: Config, params: LIPMParameters, support: SupportSchedule, com_m: np.ndarray) -> None:
+    """Refuse a start the fall test would end at once: the initial DCM beyond the fall distance outside the polygon."""
+    poly = support.polygon_at(0.0)
+    if not poly.is_bounded:
+        return
+    xi = com_m + np.asarray(cfg.plant.initial_com_velocity_mps, dtype=float) / params.omega
+    out = float(poly.distance_outside(xi))
+    if out > cfg.simulation.fall_dcm_distance_m:
+        raise ConfigError(
+            "plant.initial_com_m", [round(float(v), 6) for v in com_m],
+            f"an initial state whose DCM is inside the support polygon (it is {out:.3g} m outside, beyond "
+            f"simulation.fall_dcm_distance_m = {cfg.simulation.fall_dcm_distance_m}: the run would end at 0 s)")
+
+
+def build_plant(cfg: Config, params: LIPMParameters, disturbance: Disturbance, support: SupportSchedule) -> Plant:
+    """The plant of ``[plant]``: the exact LIPM with its contact model."""
+    sim = cfg.simulation
+    return LIPMPlant(params, disturbance, support, sim.control_period_s, sim.plant_step_s, make_contact(cfg.plant.contact))
+
+
 def _build(cfg: Config) -> Run:
     p = cfg.plant
-    plant = LIPMParameters(p.mass_kg, p.com_height_m, p.gravity_mps2)
+    params = LIPMParameters(p.mass_kg, p.com_height_m, p.gravity_mps2)
     sim = cfg.simulation
     mm = cfg.model
     model = LIPMParameters(  # what the controller believes; the plant may differ
@@ -164,29 +210,18 @@ def _build(cfg: Config) -> Run:
     start = np.zeros(2)
     if isinstance(reference, WalkingReference):
         start = np.asarray(reference.initial_com_m, dtype=float)
-    settings = SimulationSettings(
-        duration_s=sim.duration_s,
-        plant_step_s=sim.plant_step_s,
-        control_period_s=sim.control_period_s,
-        transient_s=sim.transient_s,
-        fall_dcm_distance_m=sim.fall_dcm_distance_m,
-        contact=p.contact,
-        initial_com_m=tuple(float(v) for v in start + np.asarray(p.initial_com_m)),
-        initial_com_velocity_mps=tuple(p.initial_com_velocity_mps),
-        sensor_noise_com_m=cfg.sensor.noise_com_m,
-        sensor_noise_velocity_mps=cfg.sensor.noise_com_velocity_mps,
-        sensor_delay_steps=cfg.sensor.delay_steps,
-        sensor_seed=cfg.sensor.seed,
-    )
-    disturbance = build_disturbance(cfg, plant)
+    initial_com = start + np.asarray(p.initial_com_m, dtype=float)
+    disturbance = build_disturbance(cfg, params)
     support = build_support(cfg, reference)
+    check_initial_state(cfg, params, support, initial_com)
     ctx = ControllerContext(
         model=model,
-        reference=reference,
+        reference=SampledReference(reference, sim.control_period_s, sim.n_steps + 1),
         support=support,
-        control_period_s=settings.control_period_s,
+        control_period_s=sim.control_period_s,
         settings=cfg.controller,
         estimator=cfg.estimator,
     )
     controller = make_controller(cfg.controller.name, ctx, disturbance=disturbance)
-    return Run(cfg, plant, reference, disturbance, support, settings, controller)
+    plant = build_plant(cfg, params, disturbance, support)
+    return Run(cfg, params, reference, disturbance, support, controller, plant, tuple(float(v) for v in initial_com))

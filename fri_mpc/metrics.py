@@ -92,7 +92,7 @@ def compute_metrics(log: SimulationLog, controller: str, config: str) -> dict[st
             "cop_outside_max_m": float(np.max(sig["cop_outside_m"])) if outside.size else 0.0,
             # a flat foot rotates whenever the CoP it must carry lies outside the sole
             "foot_rotation_time_s": float(np.sum(outside) * T),
-            "contact": log.settings.contact,
+            "contact": log.contact,
         },
         "fell": bool(log.fell),
         "fall_time_s": log.fall_time_s,

@@ -16,7 +16,7 @@ axes share one formula, as in the paper; arrays of shape ``(..., 2)`` hold
 ``[x, y]``.
 
 Three quantities are called "FRI" in or around the paper; this module gives
-each its own name so they cannot be confused (formulation note, section 2):
+each its own name so they cannot be confused (docs/formulation.md, section 2):
 
 - :func:`fri_eq9` ``x - xdd / w2``: the tracking output (paper eq. (9)),
   equal to ``p - d / w2`` under the plant;
@@ -169,16 +169,28 @@ class DiscreteLIPM:
         return -self.params.weight_N * self.Bd
 
 
+def zoh(A: np.ndarray, inputs: list[np.ndarray], period_s: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Exact zero-order-hold discretisation ``(e^{A T}, [int_0^T e^{A s} ds b for b in inputs])``.
+
+    One augmented matrix exponential ``expm([[A, B], [0, 0]] T)``: the single
+    place where the project discretises a linear system (the controllers'
+    model, the estimator's mean acceleration, the simulated plant).
+    """
+    n, m = A.shape[0], len(inputs)
+    M = np.zeros((n + m, n + m))
+    M[:n, :n] = A
+    for j, b in enumerate(inputs):
+        M[:n, n + j] = b
+    Phi = expm(M * period_s)
+    return Phi[:n, :n].copy(), [Phi[:n, n + j].copy() for j in range(m)]
+
+
 def discretise(params: LIPMParameters, period_s: float) -> DiscreteLIPM:
-    """Exact ZOH discretisation of one LIPM axis (augmented matrix exponential)."""
+    """Exact ZOH discretisation of one LIPM axis (see :func:`zoh`)."""
     check_positive("period_s", period_s, "s")
     A, B, E = continuous_matrices(params)
-    M = np.zeros((4, 4))
-    M[:2, :2] = A
-    M[:2, 2] = B
-    M[:2, 3] = E
-    Phi = expm(M * period_s)
-    return DiscreteLIPM(params, float(period_s), Phi[:2, :2].copy(), Phi[:2, 2].copy(), Phi[:2, 3].copy())
+    Ad, (Bd, Ed) = zoh(A, [B, E], period_s)
+    return DiscreteLIPM(params, float(period_s), Ad, Bd, Ed)
 
 
 def free_response(params: LIPMParameters, position0_m, velocity0_mps, time_s):

@@ -113,3 +113,33 @@ class PaperReference(Reference):
         if not np.all(np.isfinite(com)):
             return math.inf
         return float(np.max(np.abs(com)))
+
+
+class SampledReference(Reference):
+    """A reference evaluated once on the control grid ``k T``, ``k = 0 .. n - 1``.
+
+    ``sample(t)`` at a grid time returns the stored row (the same numbers the
+    wrapped reference gives, computed once for the whole run instead of once
+    per control step); any other time or an array of times is passed to the
+    wrapped reference. Other attributes (a walking plan, say) are the wrapped
+    reference's.
+    """
+
+    def __init__(self, reference: Reference, period_s: float, n_samples: int) -> None:
+        self.wrapped = reference
+        self.period_s = float(period_s)
+        self.grid = self.wrapped.sample(np.arange(n_samples) * self.period_s)
+        self.n_samples = int(n_samples)
+
+    def sample(self, time_s) -> ReferenceSample:
+        if isinstance(time_s, (float, int)) or np.ndim(time_s) == 0:
+            k = int(round(float(time_s) / self.period_s))
+            if 0 <= k < self.n_samples and abs(k * self.period_s - float(time_s)) <= 1e-9 * self.period_s:
+                g = self.grid
+                return ReferenceSample(g.com_m[k], g.com_velocity_mps[k], g.com_acceleration_mps2[k], g.fri_m[k])
+        return self.wrapped.sample(time_s)
+
+    def __getattr__(self, name: str):
+        if name in ("wrapped", "grid", "n_samples", "period_s"):  # not yet set (unpickling)
+            raise AttributeError(name)
+        return getattr(self.wrapped, name)

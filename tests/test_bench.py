@@ -92,7 +92,7 @@ def test_unknown_scenario_or_controller_is_refused(tmp_path):
 
 def test_capability_sweep_recovers_the_closed_form_bound():
     """oracle_dcm knows d: bisection finds A_max = 0.050 (w2 + 1) = 1.583 m/s^2 within 0.02."""
-    path = BENCH / "capability.toml"
+    path = BENCH / "scenarios" / "capability" / "sinusoid.toml"
     params, sole = model_and_sole(path)
     bound = closed_form_bound_mps2(params, sole)
     assert bound == pytest.approx(0.050 * (9.81 / 0.32 + 1), rel=1e-12)

@@ -89,9 +89,9 @@ def test_paper_config_is_table_one():
     """configs/paper.toml holds Table I and the paper's disturbances."""
     cfg = load_config(PAPER)
     assert (cfg.plant.mass_kg, cfg.plant.com_height_m, cfg.plant.gravity_mps2) == (5.18, 0.32, 9.81)
-    assert cfg.controller.settling_time_s == [0.1, 0.1] and cfg.controller.damping_ratio == [1.0, 1.0]
-    assert cfg.estimator.time_constant_s == [0.05, 0.05] and cfg.reference.switch_time_s == 0.1
-    assert cfg.disturbance.sine_amplitude_mps2 == [2.0, 2.0]
+    assert cfg.controller.settling_time_s == (0.1, 0.1) and cfg.controller.damping_ratio == (1.0, 1.0)
+    assert cfg.estimator.time_constant_s == (0.05, 0.05) and cfg.reference.switch_time_s == 0.1
+    assert cfg.disturbance.sine_amplitude_mps2 == (2.0, 2.0)
     assert cfg.controller.name == "sfc_ude"
 
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fri_mpc.controllers import ControlCommand, Controller, ControllerContext
+from fri_mpc.controllers import Controller, ControllerContext
 from fri_mpc.disturbance import Disturbance, Push, random_pushes
 from fri_mpc.model import LIPMParameters
 from fri_mpc.reference import PaperReference
-from fri_mpc.simulation import SimulationSettings, Simulator
 from fri_mpc.support import SupportSchedule, nao_sole
+from sim_helpers import simulate
 
 NAO = LIPMParameters()
 
@@ -87,18 +87,17 @@ class _Recorder(Controller):
     def _reset(self, m):
         self.seen = []
 
-    def _step(self, m):
+    def _control(self, m, dhat):
         self.seen.append(m.com_m[0])
-        return ControlCommand(np.zeros(2))
+        return np.zeros(2)
 
 
 @pytest.mark.parametrize("delay", [0, 1, 3])
 def test_measurement_delay_in_control_periods(delay):
     """With delay k the controller at step n sees the true state of step n - k (the initial state before that)."""
-    ctx = ControllerContext(NAO, PaperReference(NAO), SupportSchedule(nao_sole()), 1e-3)
+    ctx = ControllerContext(NAO, PaperReference(NAO), SupportSchedule(nao_sole()), 1e-3, None, None)
     ctrl = _Recorder(ctx)
-    st = SimulationSettings(duration_s=0.02, transient_s=0.0, initial_com_m=(0.01, 0.0), sensor_delay_steps=delay)
-    log = Simulator(NAO, ctrl, PaperReference(NAO), Disturbance(), SupportSchedule(nao_sole()), st).run()
+    log = simulate(ctrl, duration_s=0.02, initial_com_m=(0.01, 0.0), delay_steps=delay)
     true_x = log["com_m"][:, 0]
     expected = np.concatenate([np.full(delay, true_x[0]), true_x[: len(true_x) - delay]])
     np.testing.assert_array_equal(ctrl.seen, expected)

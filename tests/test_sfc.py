@@ -8,6 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
+from fri_mpc.config import ControllerSettings, EstimatorSettings
 from fri_mpc.controllers import ControllerContext, Measurement, make_controller
 from fri_mpc.controllers.sfc import PDGains, fri_error_pd_polynomial, settling_time_2pct
 from fri_mpc.model import LIPMParameters, continuous_matrices
@@ -42,7 +43,8 @@ def test_underdamped_settling_time_is_a_last_crossing():
 
 def _zero_reference_controller(name: str):
     ref = PaperReference(NAO, (0.0, 0.0), (0.0, 0.0), 0.0)
-    ctx = ControllerContext(NAO, ref, SupportSchedule(nao_sole("left")), 1e-3, {"settling_time_s": [0.1, 0.1], "damping_ratio": [1.0, 1.0]})
+    settings = ControllerSettings(settling_time_s=[0.1, 0.1], damping_ratio=[1.0, 1.0])
+    ctx = ControllerContext(NAO, ref, SupportSchedule(nao_sole("left")), 1e-3, settings, EstimatorSettings())
     return make_controller(name, ctx)
 
 

@@ -265,6 +265,7 @@ class DiscreteUDE:
         self._estimate = np.zeros(n)
         self._excess = np.zeros(n)
         self._clip_count = 0
+        self._channel_clips = np.zeros(n, dtype=np.int64)
         self._is_reset = False
         self._has_hold = False
 
@@ -300,6 +301,11 @@ class DiscreteUDE:
         return self._clip_count
 
     @property
+    def channel_clip_counts(self) -> np.ndarray:
+        """Per channel, the number of updates since ``reset`` in which that channel was clipped."""
+        return self._channel_clips.copy()
+
+    @property
     def estimate(self) -> np.ndarray:
         """Last returned estimate (after ``reset``: the reset value), shape (n_channels,)."""
         if not self._is_reset:
@@ -326,6 +332,7 @@ class DiscreteUDE:
         z[m:] = 0.0
         self._v_prev[:] = v
         self._clip_count = 0
+        self._channel_clips[:] = 0
         self._has_hold = False
         self._is_reset = True
         self._store_estimate(self._c @ z[:m], count=False)
@@ -398,6 +405,7 @@ class DiscreteUDE:
             np.subtract(raw, estimate, out=excess)
             if excess.dot(excess) != 0.0:
                 self._clip_count += 1
+                self._channel_clips += excess != 0.0
 
     def __repr__(self) -> str:
         bound = None if self._bound is None else self._bound.tolist()

@@ -24,6 +24,7 @@ from typing import Sequence
 from ..controllers import benchmark_controller_names, controller_names
 from ..errors import ConfigError, UnknownNameError
 from ..io import write_json
+from ..resources import capability_path
 from . import report
 from .capability import bisect_capability, closed_form_bound_mps2, model_and_sole
 from .runner import (
@@ -165,7 +166,7 @@ def run_bench(opts: BenchOptions) -> int:
 
 
 def _capability(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict:
-    path = _benchmarks_dir(opts) / "capability.toml"
+    path = capability_path()
     params, sole = model_and_sole(path)
     bound = closed_form_bound_mps2(params, sole)
     # quick: the binding instant of d_y = A cos t is t = 0, so 3 s runs see it

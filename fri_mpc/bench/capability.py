@@ -93,4 +93,4 @@ def bisect_capability(
 
 def model_and_sole(path: Path) -> tuple[LIPMParameters, SupportPolygon]:
     run = build_run(load_config(path))
-    return run.plant, run.support.polygon_at(0.0)
+    return run.params, run.support.polygon_at(0.0)

@@ -1,6 +1,28 @@
-"""Configuration: one schema, TOML files, ``--set`` overrides."""
+"""Configuration: typed settings per section, TOML files, packaged names, ``--set`` overrides."""
 
-from .loader import Config, Section, load_config, parse_override, to_toml, validate
+from .loader import Config, load_config, parse_override, read_toml, resolve_config, to_toml, validate
 from .schema import SCHEMA, Key, explain
+from .settings import (
+    SECTIONS,
+    ControllerSettings,
+    DisturbanceSettings,
+    EstimatorSettings,
+    HorizonSettings,
+    ModelErrorSettings,
+    MPCSettings,
+    PlantSettings,
+    PreviewSettings,
+    ReferenceSettings,
+    SensorSettings,
+    Settings,
+    SFCSettings,
+    SimulationSettings,
+    SupportSettings,
+)
 
-__all__ = ["Config", "Key", "SCHEMA", "Section", "explain", "load_config", "parse_override", "to_toml", "validate"]
+__all__ = [
+    "Config", "ControllerSettings", "DisturbanceSettings", "EstimatorSettings", "HorizonSettings", "Key",
+    "MPCSettings", "ModelErrorSettings", "PlantSettings", "PreviewSettings", "ReferenceSettings", "SCHEMA",
+    "SECTIONS", "SFCSettings", "SensorSettings", "Settings", "SimulationSettings", "SupportSettings", "explain",
+    "load_config", "parse_override", "read_toml", "resolve_config", "to_toml", "validate",
+]

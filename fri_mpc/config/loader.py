@@ -1,133 +1,165 @@
-"""Reading, validating and building a run from a TOML configuration.
+"""Reading and validating a configuration: a TOML file, a packaged name, a dict.
 
 Everything is checked before anything runs. :func:`validate` refuses unknown
-sections and keys, wrong types, values out of range and unknown names;
+sections and keys, wrong types, values out of range and unknown names (the
+typed models of :mod:`.settings` do the checking);
 :func:`fri_mpc.build.build_run` then refuses what only a combination of keys
 can get wrong (a control period that is no multiple of the plant step, a
 reference that leaves the room within the run, a polygon that is not convex,
 a solver that is not installed). Each refusal is a
-:class:`~fri_mpc.errors.ConfigError` that names the key, the value and what was
-expected.
+:class:`~fri_mpc.errors.ConfigError` (a ``ValueError``) whose message is one
+line naming the key, the value and what was expected.
 """
 
 from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from ..errors import ConfigError
-from .schema import SCHEMA, Key
-
-
-class Section(Mapping[str, Any]):
-    """Read-only view of one validated section (mapping and attribute access)."""
-
-    def __init__(self, name: str, values: dict[str, Any]) -> None:
-        self._name = name
-        self._values = dict(values)
-
-    def __getitem__(self, key: str) -> Any:
-        return self._values[key]
-
-    def __iter__(self):
-        return iter(self._values)
-
-    def __len__(self) -> int:
-        return len(self._values)
-
-    def __getattr__(self, key: str) -> Any:
-        try:
-            return self._values[key]
-        except KeyError:
-            raise AttributeError(f"[{self._name}] has no key {key!r}") from None
-
-    def as_dict(self) -> dict[str, Any]:
-        return dict(self._values)
+from ..resources import config_names, find_config
+from .settings import (
+    SECTIONS,
+    ControllerSettings,
+    DisturbanceSettings,
+    EstimatorSettings,
+    ModelErrorSettings,
+    PlantSettings,
+    ReferenceSettings,
+    SensorSettings,
+    Settings,
+    SimulationSettings,
+    SupportSettings,
+)
 
 
 @dataclass(frozen=True)
 class Config:
-    """A validated configuration: every section with every key filled in."""
+    """A validated configuration: one typed settings object per section.
 
-    sections: dict[str, Section]
+    Sections are read by attribute (``cfg.plant.mass_kg``) or by name
+    (``cfg["plant"]``). ``source`` is the file it came from (or a description
+    such as ``"<dict>"``); :attr:`name` is what results are filed under.
+    """
+
+    plant: PlantSettings = field(default_factory=PlantSettings)
+    model: ModelErrorSettings = field(default_factory=ModelErrorSettings)
+    sensor: SensorSettings = field(default_factory=SensorSettings)
+    simulation: SimulationSettings = field(default_factory=SimulationSettings)
+    reference: ReferenceSettings = field(default_factory=ReferenceSettings)
+    disturbance: DisturbanceSettings = field(default_factory=DisturbanceSettings)
+    support: SupportSettings = field(default_factory=SupportSettings)
+    controller: ControllerSettings = field(default_factory=ControllerSettings)
+    estimator: EstimatorSettings = field(default_factory=EstimatorSettings)
     source: str = "<defaults>"
 
-    def __getitem__(self, section: str) -> Section:
-        return self.sections[section]
-
-    def __getattr__(self, section: str) -> Section:
-        try:
-            return self.sections[section]
-        except KeyError:
-            raise AttributeError(section) from None
+    def __getitem__(self, section: str) -> Settings:
+        if section not in SECTIONS:
+            raise KeyError(section)
+        return getattr(self, section)
 
     def as_dict(self) -> dict[str, dict[str, Any]]:
-        return {name: sec.as_dict() for name, sec in self.sections.items()}
+        """Every section and key, values as TOML would hold them (lists for pairs)."""
+        return {name: _plain(getattr(self, name).model_dump()) for name in SECTIONS}
 
     @property
     def name(self) -> str:
-        return Path(self.source).stem if self.source != "<defaults>" else "defaults"
+        if self.source.startswith("<"):
+            return "defaults" if self.source == "<defaults>" else self.source.strip("<>")
+        return Path(self.source).stem
+
+    def with_overrides(self, overrides: Mapping[str, Any] | Iterable[str]) -> "Config":
+        """A new configuration with ``overrides`` (dotted keys) applied and validated."""
+        return validate(self.as_dict(), overrides, source=self.source)
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    return v
 
 
 # ---------------------------------------------------------------------------
-# value checks
+# overrides
 # ---------------------------------------------------------------------------
 
 
-def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
+def _split_key(dotted: Any, shown: Any) -> tuple[str, str]:
+    parts = dotted.strip().split(".") if isinstance(dotted, str) else []
+    if len(parts) != 2 or not all(parts):
+        raise ConfigError("--set" if isinstance(shown, str) and "=" in shown else "overrides", shown,
+                          "section.key=value" if isinstance(shown, str) and "=" in shown else "a dotted key 'section.key'")
+    return parts[0], parts[1]
 
 
-def _check_scalar(key: Key, full: str, v: Any, what: str = "") -> float:
-    if not _is_number(v):
-        raise ConfigError(full, v, key.range_text() + f" [{key.unit}]")
-    fv = float(v)
-    ok = math.isfinite(fv) or (fv == key.high == math.inf)
-    lo_ok = fv > key.low if key.low_open else fv >= key.low
-    if not (ok and lo_ok and fv <= key.high):
-        raise ConfigError(full, v, key.range_text() + f" [{key.unit}]")
-    return fv
+def parse_override(text: str) -> tuple[str, str, Any]:
+    """``"section.key=value"`` -> (section, key, value); value read as TOML, else a bare string."""
+    if not isinstance(text, str) or "=" not in text:
+        raise ConfigError("--set", text, "section.key=value")
+    lhs, rhs = text.split("=", 1)
+    sec, key = _split_key(lhs, text)
+    rhs = rhs.strip()
+    try:
+        value = tomllib.loads(f"v = {rhs}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = rhs
+    return sec, key, value
 
 
-def check_value(section: str, key: Key, value: Any) -> Any:
-    """Validate one value against its key; return it normalised."""
-    full = f"{section}.{key.name}"
-    t = key.type
-    if t == "bool":
-        if not isinstance(value, bool):
-            raise ConfigError(full, value, "true or false")
-        return value
-    if t == "str":
-        if not isinstance(value, str):
-            raise ConfigError(full, value, key.range_text())
-        choices = key.allowed_choices()
-        if choices is not None and value not in choices:
-            raise ConfigError(full, value, key.range_text())
-        return value
-    if t == "int":
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise ConfigError(full, value, key.range_text())
-        _check_scalar(key, full, value)
-        return int(value)
-    if t == "float":
-        return _check_scalar(key, full, value)
-    if t == "pair":
-        if not isinstance(value, (list, tuple)) or len(value) != 2:
-            raise ConfigError(full, value, f"[x, y]: two numbers in [{key.unit}]")
-        return [_check_scalar(key, full, v) for v in value]
-    if t == "points":
-        if not isinstance(value, (list, tuple)):
-            raise ConfigError(full, value, f"a list of [x, y] pairs in [{key.unit}]")
-        out = []
-        for p in value:
-            if not isinstance(p, (list, tuple)) or len(p) != 2:
-                raise ConfigError(full, value, f"a list of [x, y] pairs in [{key.unit}]")
-            out.append([_check_scalar(key, full, c) for c in p])
-        return out
-    raise ConfigError(full, value, f"a value of type {t}")  # a schema bug: refuse loudly
+def _override_items(overrides: Mapping[str, Any] | Iterable[str] | None) -> list[tuple[str, str, Any]]:
+    if overrides is None:
+        return []
+    if isinstance(overrides, Mapping):
+        return [(*_split_key(k, k), v) for k, v in overrides.items()]
+    if isinstance(overrides, str):
+        return [parse_override(overrides)]
+    return [parse_override(t) for t in overrides]
+
+
+# ---------------------------------------------------------------------------
+# validation
+# ---------------------------------------------------------------------------
+
+
+def _sections_text() -> str:
+    return "a section among " + ", ".join(f"[{s}]" for s in SECTIONS)
+
+
+def _section(name: str, body: Mapping[str, Any]) -> Settings:
+    return SECTIONS[name](**{str(k): v for k, v in body.items()})
+
+
+def validate(raw: Mapping[str, Any] | None = None, overrides: Mapping[str, Any] | Iterable[str] | None = (),
+             source: str = "<defaults>") -> Config:
+    """Check a configuration mapping (a parsed TOML file, or a dict from Python) plus overrides.
+
+    ``raw`` maps section names to tables of keys; ``overrides`` is either
+    ``"section.key=value"`` strings (as ``--set`` gives them; the value is read
+    as TOML) or a mapping of dotted keys to values. Missing keys take their
+    defaults. Raises :class:`~fri_mpc.errors.ConfigError` naming the first bad
+    key.
+    """
+    raw = {} if raw is None else raw
+    if not isinstance(raw, Mapping):
+        raise ConfigError("config", type(raw).__name__, "a mapping of sections, e.g. {'plant': {'mass_kg': 5.18}}")
+    merged: dict[str, dict[str, Any]] = {}
+    for sec, body in raw.items():
+        if sec not in SECTIONS:
+            raise ConfigError(str(sec), "[section]", _sections_text())
+        if not isinstance(body, Mapping):
+            raise ConfigError(str(sec), body, "a table of keys")
+        merged[sec] = dict(body)
+    for sec, key, value in _override_items(overrides):
+        if sec not in SECTIONS:
+            raise ConfigError(f"{sec}.{key}", value, _sections_text())
+        merged.setdefault(sec, {})[key] = value
+    values = {sec: _section(sec, merged.get(sec, {})) for sec in SECTIONS}
+    return Config(**values, source=source)
 
 
 # ---------------------------------------------------------------------------
@@ -135,60 +167,58 @@ def check_value(section: str, key: Key, value: Any) -> Any:
 # ---------------------------------------------------------------------------
 
 
-def parse_override(text: str) -> tuple[str, str, Any]:
-    """``"section.key=value"`` -> (section, key, value); value read as TOML, else a bare string."""
-    if "=" not in text:
-        raise ConfigError("--set", text, "section.key=value")
-    lhs, rhs = text.split("=", 1)
-    parts = lhs.strip().split(".")
-    if len(parts) != 2 or not all(parts):
-        raise ConfigError("--set", text, "section.key=value")
-    rhs = rhs.strip()
+def resolve_config(path_or_name: str | Path) -> Path:
+    """A configuration file: an existing path, or the name of a packaged one (``"paper"``, ``"walk"``).
+
+    Refuses (:class:`ConfigError` on key ``config``) a missing file, a
+    directory, and a name that is not packaged, listing the packaged names.
+    """
+    if not isinstance(path_or_name, (str, Path)):
+        raise ConfigError("config", path_or_name, "a TOML file path, a packaged name, a dict of sections or a Config")
+    p = Path(path_or_name)
+    if p.is_dir():
+        raise ConfigError("config", str(p), "a TOML file, not a directory")
+    if p.is_file():
+        return p
+    text = str(path_or_name)
+    if "/" not in text and "\\" not in text and not text.endswith(".toml"):
+        found = find_config(text)
+        if found is not None:
+            return found
+    raise ConfigError("config", text, "an existing TOML file or a packaged name: " + ", ".join(config_names()))
+
+
+def read_toml(p: Path, key: str = "config") -> dict[str, Any]:
+    """Parse a TOML file; every way it can be unreadable is a :class:`ConfigError` on ``key``."""
     try:
-        value = tomllib.loads(f"v = {rhs}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = rhs
-    return parts[0], parts[1], value
-
-
-def validate(raw: Mapping[str, Any], overrides: Iterable[str] = (), source: str = "<defaults>") -> Config:
-    """Check a raw TOML mapping (plus overrides) and fill in defaults."""
-    merged: dict[str, dict[str, Any]] = {}
-    for sec, body in raw.items():
-        if sec not in SCHEMA:
-            raise ConfigError(sec, "[section]", "a section among " + ", ".join(f"[{s}]" for s in SCHEMA))
-        if not isinstance(body, dict):
-            raise ConfigError(sec, body, "a table of keys")
-        merged[sec] = dict(body)
-    for text in overrides:
-        sec, key, value = parse_override(text)
-        if sec not in SCHEMA:
-            raise ConfigError(f"{sec}.{key}", value, "a section among " + ", ".join(f"[{s}]" for s in SCHEMA))
-        merged.setdefault(sec, {})[key] = value
-    sections = {}
-    for sec, keys in SCHEMA.items():
-        body = merged.get(sec, {})
-        for key in body:
-            if key not in keys:
-                raise ConfigError(f"{sec}.{key}", body[key], f"a key of [{sec}]: " + ", ".join(keys))
-        values = {}
-        for name, key in keys.items():
-            values[name] = check_value(sec, key, body[name]) if name in body else key.default
-        sections[sec] = Section(sec, values)
-    return Config(sections, source)
-
-
-def load_config(path: str | Path, overrides: Iterable[str] = ()) -> Config:
-    """Read, validate and complete a TOML configuration file."""
-    p = Path(path)
-    try:
-        with p.open("rb") as fh:
-            raw = tomllib.load(fh)
+        with open(p, "rb") as fh:
+            return tomllib.load(fh)
     except FileNotFoundError:
-        raise ConfigError("config", str(p), "an existing TOML file") from None
+        raise ConfigError(key, str(p), "an existing TOML file") from None
+    except IsADirectoryError:
+        raise ConfigError(key, str(p), "a TOML file, not a directory") from None
+    except PermissionError:
+        raise ConfigError(key, str(p), "a readable file (permission denied)") from None
+    except UnicodeDecodeError:
+        raise ConfigError(key, str(p), "a UTF-8 TOML text file (this one is binary)") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("config", str(p), f"valid TOML ({exc})") from None
-    return validate(raw, overrides, source=str(p))
+        raise ConfigError(key, str(p), f"valid TOML ({exc})") from None
+    except OSError as exc:
+        raise ConfigError(key, str(p), f"a readable file ({exc.strerror})") from None
+
+
+def load_config(path_or_name: str | Path | Mapping[str, Any] | Config,
+                overrides: Mapping[str, Any] | Iterable[str] | None = ()) -> Config:
+    """A validated configuration from a file, a packaged name, a dict or a :class:`Config`.
+
+    ``overrides``: ``"section.key=value"`` strings or a mapping of dotted keys.
+    """
+    if isinstance(path_or_name, Config):
+        return path_or_name.with_overrides(overrides or ())
+    if isinstance(path_or_name, Mapping):
+        return validate(path_or_name, overrides, source="<dict>")
+    p = resolve_config(path_or_name)
+    return validate(read_toml(p), overrides, source=str(p))
 
 
 def to_toml(cfg: Config) -> str:
@@ -211,3 +241,6 @@ def to_toml(cfg: Config) -> str:
         out += [f"{k} = {fmt(v)}" for k, v in body.items()]
         out.append("")
     return "\n".join(out)
+
+
+__all__ = ["Config", "load_config", "parse_override", "read_toml", "resolve_config", "to_toml", "validate"]

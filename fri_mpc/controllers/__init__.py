@@ -1,17 +1,20 @@
-"""Controllers, one interface (``reset``, ``step``), picked by name from a registry."""
+"""Controllers, one interface (``reset``, ``step``), picked by name from a registry.
 
-from .base import (
+Importing this package loads no controller module: the registry
+(:mod:`.registry`) imports a built-in the first time it is built or asked
+about, so the SFC runs without the MPC's solver stack being imported.
+"""
+
+from .base import ControlCommand, Controller, ControllerContext, Measurement
+from .registry import (
     CONTROLLERS,
-    ControlCommand,
-    Controller,
-    ControllerContext,
-    Measurement,
+    RegistryEntry,
     benchmark_controller_names,
     controller_names,
     make_controller,
     register,
+    registry_entry,
 )
-from . import oracle, sfc  # noqa: F401  (registers the controllers)
 
 __all__ = [
     "CONTROLLERS",
@@ -19,9 +22,10 @@ __all__ = [
     "Controller",
     "ControllerContext",
     "Measurement",
+    "RegistryEntry",
     "benchmark_controller_names",
     "controller_names",
     "make_controller",
     "register",
+    "registry_entry",
 ]
-from . import mpc, preview  # noqa: F401

@@ -22,16 +22,16 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError, UnknownNameError
 from ..model import LIPMParameters, torque_from_cop
 from ..reference import Reference
 from ..support import SupportSchedule
 from .estimation import LIPMDisturbanceEstimator
+from .registry import register  # noqa: F401  (the decorator every controller module uses)
 
 
 @dataclass(frozen=True)
@@ -54,7 +54,9 @@ class Measurement:
 
     @property
     def is_finite(self) -> bool:
-        return bool(math.isfinite(self.time_s) and np.all(np.isfinite(self.com_m)) and np.all(np.isfinite(self.com_velocity_mps)))
+        x, v = self.com_m, self.com_velocity_mps
+        return (math.isfinite(self.time_s) and math.isfinite(x[0]) and math.isfinite(x[1])
+                and math.isfinite(v[0]) and math.isfinite(v[1]))
 
 
 @dataclass(frozen=True)
@@ -171,60 +173,3 @@ class Controller(ABC):
     # convenience for controllers whose decision is a CoP
     def _torque_from_cop(self, cop_m) -> np.ndarray:
         return torque_from_cop(self.model, cop_m)
-
-
-@dataclass(frozen=True)
-class RegistryEntry:
-    name: str
-    factory: Callable[[ControllerContext], Controller]
-    uses_estimator: bool
-    summary: str
-    in_benchmark: bool = True
-    privileged: bool = False
-
-
-CONTROLLERS: dict[str, RegistryEntry] = {}
-
-
-def register(name: str, *, uses_estimator: bool, summary: str, in_benchmark: bool = True, privileged: bool = False):
-    """Class decorator: make a controller constructible by ``name``.
-
-    ``privileged = True``: a reference controller that is handed the true
-    disturbance (``cls(context, disturbance=...)``); it is kept out of the
-    benchmark's default matrix.
-    """
-
-    def deco(cls):
-        cls.name = name
-        cls.uses_estimator = uses_estimator
-        cls.privileged = privileged
-        CONTROLLERS[name] = RegistryEntry(name, cls, uses_estimator, summary, in_benchmark and not privileged, privileged)
-        return cls
-
-    return deco
-
-
-def controller_names() -> list[str]:
-    return sorted(CONTROLLERS)
-
-
-def benchmark_controller_names() -> list[str]:
-    """Registered controllers that the benchmark runs by default."""
-    return sorted(n for n, e in CONTROLLERS.items() if e.in_benchmark)
-
-
-def make_controller(name: str, context: ControllerContext, *, disturbance: Any = None) -> Controller:
-    """Build the controller registered as ``name``.
-
-    ``disturbance`` (the true one) reaches only a controller registered as
-    ``privileged``; it is required for those and never passed to the others.
-    """
-    try:
-        entry = CONTROLLERS[name]
-    except KeyError:
-        raise UnknownNameError("controller.name", name, controller_names()) from None
-    if entry.privileged:
-        if disturbance is None:
-            raise ParameterError("controller.name", name, "a run that hands this reference controller the true disturbance")
-        return entry.factory(context, disturbance=disturbance)
-    return entry.factory(context)

@@ -13,7 +13,7 @@ measured or differentiated (paper eq. (21)).
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -30,20 +30,17 @@ FILTER_PARAMETERS = {
 }
 
 
-def make_filters(settings: Mapping[str, Any]) -> list["ude.Filter"]:
-    """One filter per axis from the ``[estimator]`` settings (per-axis arrays)."""
-    name = settings.get("filter", "first_order")
+def make_filters(settings: Any) -> list["ude.Filter"]:
+    """One filter per axis from the ``[estimator]`` settings (per-axis pairs, read by attribute)."""
+    name = settings.filter
     keys = FILTER_PARAMETERS.get(name)
     if keys is None:
         # filters registered in ude but without a known parameter list take
         # the time constant (every ude filter is parameterised by bandwidth)
         keys = ("time_constant_s",)
-    from ..config.schema import SCHEMA  # the defaults of the [estimator] keys
-
-    defaults = {name: key.default for name, key in SCHEMA["estimator"].items()}
     filters = []
     for axis in range(2):
-        params = {k: float(settings.get(k, defaults[k])[axis]) for k in keys}
+        params = {k: float(getattr(settings, k)[axis]) for k in keys}
         try:
             filters.append(ude.make_filter(name, **params))
         except ude.InvalidParameterError as exc:
@@ -56,23 +53,37 @@ class LIPMDisturbanceEstimator:
 
     Call :meth:`update` with the measured velocity at each sample to get
     ``dhat``, then :meth:`hold` with the measured state and the torque that
-    will be held over the period.
+    will be held over the period. When both axes use the same filter (the
+    usual case) one two-channel :class:`ude.DiscreteUDE` serves both;
+    otherwise one per axis.
     """
 
-    def __init__(self, model: LIPMParameters, period_s: float, settings: Mapping[str, Any]) -> None:
-        self._disc = discretise(model, period_s)
+    def __init__(self, model: LIPMParameters, period_s: float, settings: Any) -> None:
+        """``settings``: the ``[estimator]`` settings (:class:`fri_mpc.config.EstimatorSettings`)."""
+        d = discretise(model, period_s)
         self._period_s = float(period_s)
-        bound = settings.get("estimate_bound_mps2")
-        self._estimators = [
-            ude.DiscreteUDE(f, period_s, n_channels=1, estimate_bound=bound) for f in make_filters(settings)
-        ]
+        # mean acceleration over the period, (v[k+1] - v[k]) / T, with v[k+1] from the exact model
+        self._ax = float(d.Ad[1, 0]) / self._period_s
+        self._av = (float(d.Ad[1, 1]) - 1.0) / self._period_s
+        self._au = float(d.Bd[1]) / self._period_s
+        bound = settings.estimate_bound_mps2
+        filters = make_filters(settings)
+        if filters[0] == filters[1]:
+            self._estimators = [ude.DiscreteUDE(filters[0], period_s, n_channels=2, estimate_bound=bound)]
+        else:
+            self._estimators = [ude.DiscreteUDE(f, period_s, n_channels=1, estimate_bound=bound) for f in filters]
         self._dhat = np.zeros(2)
+        self._acc = np.zeros(2)
         self._at_reset_sample = True
 
     def reset(self, velocity_mps) -> None:
         """Start at rest with ``dhat = 0``; the first :meth:`update` (same sample) returns it."""
-        for axis, est in enumerate(self._estimators):
-            est.reset(np.array([velocity_mps[axis]]))
+        v = np.asarray(velocity_mps, dtype=float)
+        if len(self._estimators) == 1:
+            self._estimators[0].reset(v)
+        else:
+            for axis, est in enumerate(self._estimators):
+                est.reset(v[axis : axis + 1])
         self._dhat = np.zeros(2)
         self._at_reset_sample = True
 
@@ -81,18 +92,26 @@ class LIPMDisturbanceEstimator:
         if self._at_reset_sample:  # no interval has elapsed since reset
             self._at_reset_sample = False
             return self._dhat.copy()
-        for axis, est in enumerate(self._estimators):
-            self._dhat[axis] = est.update(np.array([velocity_mps[axis]]))[0]
+        v = np.asarray(velocity_mps, dtype=float)
+        if len(self._estimators) == 1:
+            self._dhat = self._estimators[0].update(v)
+        else:
+            for axis, est in enumerate(self._estimators):
+                self._dhat[axis] = est.update(v[axis : axis + 1])[0]
         return self._dhat.copy()
 
     def hold(self, position_m, velocity_mps, torque_Nm) -> None:
         """Record the held torque: the model's mean acceleration over the period."""
-        d = self._disc
-        v_next = d.Ad[1, 0] * np.asarray(position_m) + d.Ad[1, 1] * np.asarray(velocity_mps) + d.Bd[1] * np.asarray(torque_Nm)
-        mean_acc = (v_next - np.asarray(velocity_mps)) / self._period_s
-        for axis, est in enumerate(self._estimators):
-            est.hold(np.array([mean_acc[axis]]))
+        acc = self._acc
+        for a in (0, 1):
+            acc[a] = self._ax * float(position_m[a]) + self._av * float(velocity_mps[a]) + self._au * float(torque_Nm[a])
+        if len(self._estimators) == 1:
+            self._estimators[0].hold(acc)
+        else:
+            for axis, est in enumerate(self._estimators):
+                est.hold(acc[axis : axis + 1])
 
     @property
     def clip_count(self) -> int:
-        return int(sum(getattr(est, "clip_count", 0) for est in self._estimators))
+        """Clipped (axis, update) pairs since reset: an update that clips both axes counts twice."""
+        return int(sum(int(est.channel_clip_counts.sum()) for est in self._estimators))

@@ -59,7 +59,7 @@ PROJECTION_TOL_M = 1e-9
 
 
 def _time_limit(settings) -> float:
-    v = settings.get("solver_time_limit_s", 0.0)
+    v = settings.solver_time_limit_s
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
         raise ParameterError("controller.solver_time_limit_s", v, "a finite number >= 0 in [s] (0: no limit)")
     return float(v)
@@ -73,11 +73,11 @@ class _MPCController(Controller):
         super().__init__(context)
         s = context.settings
         self.problem = MPCProblem.from_settings(context.model, s)
-        backend, solver = check_backend(s.get("backend", "daqp"), s.get("solver", "auto"))
-        fast_path = s.get("fast_path", True)
+        backend, solver = check_backend(s.backend, s.solver)
+        fast_path = s.fast_path
         if not isinstance(fast_path, bool):
             raise ParameterError("controller.fast_path", fast_path, "true or false")
-        self.solver = MPCSolver(self.problem, backend, solver, _time_limit(s), fast_path, s.get("solver_options"))
+        self.solver = MPCSolver(self.problem, backend, solver, _time_limit(s), fast_path, getattr(s, "solver_options", None))
         self.window = HorizonWindow(
             context.reference,
             context.support,

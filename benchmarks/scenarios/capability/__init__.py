@@ -1,0 +1,1 @@
+"""Capability-sweep configurations, installed as package data (fri_mpc.scenarios.capability)."""

@@ -1,0 +1,127 @@
+"""The Python API: one call from a configuration to a closed-loop result.
+
+>>> import fri_mpc
+>>> result = fri_mpc.simulate("paper", {"controller.name": "sfc", "simulation.duration_s": 2.0})
+>>> result.metrics["axes"]["x"]["fri_error_rms_m"]          # the same dict as metrics.json
+>>> result.log["fri_eq9_m"][:, 0]                            # a signal, per axis, units in the name
+>>> result.save("results/my_run")                           # what ``fri-mpc run`` writes
+
+Importing :mod:`fri_mpc` and simulating an SFC loads neither the MPC's solver
+stack (CasADi, OSQP, DAQP, qpsolvers) nor matplotlib; :meth:`SimulationResult.save`
+imports matplotlib for the figures, without changing its backend.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+import numpy as np
+
+from .build import Run, build_run
+from .config import Config, load_config, to_toml
+from .errors import ConfigError
+from .simulation import SimulationLog
+
+
+class SignalTable(Mapping):
+    """The per-step signals of a run: ``name -> array``, as ``log.csv`` has them.
+
+    Keys are the signal names with their unit (``"com_m"``, ``"fri_eq9_m"``,
+    ...): per-axis signals are ``(n, 2)`` arrays, the others ``(n,)``. The
+    CSV's own column names (``"com_x_m"``, ``"com_y_m"``) are accepted too and
+    give one column.
+    """
+
+    def __init__(self, log: SimulationLog) -> None:
+        self._signals = log.signals
+        self._columns: dict[str, tuple[str, int]] = {}
+        for name, data in self._signals.items():
+            if np.ndim(data) == 2:
+                stem, _, unit = name.rpartition("_")
+                for i, axis in enumerate("xy"):
+                    self._columns[f"{stem}_{axis}_{unit}"] = (name, i)
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        if key in self._signals:
+            return self._signals[key]
+        if key in self._columns:
+            name, i = self._columns[key]
+            return self._signals[name][:, i]
+        raise KeyError(f"{key!r}: not a signal of this run; signals: {', '.join(self._signals)}")
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._signals)
+
+    def __len__(self) -> int:
+        return len(self._signals)
+
+    @property
+    def columns(self) -> list[str]:
+        """The column names of ``log.csv``."""
+        out = []
+        for name, data in self._signals.items():
+            out += [c for c, (n, _) in self._columns.items() if n == name] if np.ndim(data) == 2 else [name]
+        return out
+
+
+@dataclass
+class SimulationResult:
+    """One closed-loop run: its configuration, metrics and signals."""
+
+    config: Config
+    run: Run
+    raw_log: SimulationLog
+    metrics: dict
+
+    @property
+    def log(self) -> SignalTable:
+        """Signal name -> numpy array (units in the names; the columns of ``log.csv``)."""
+        return SignalTable(self.raw_log)
+
+    @property
+    def fell(self) -> bool:
+        return bool(self.metrics["fell"])
+
+    def save(self, out_dir: str | Path, *, figures: bool = True) -> Path:
+        """Write ``metrics.json``, ``log.csv``, ``config.toml`` and (with ``figures``) the three figures."""
+        from .results import check_out_dir, write_run
+
+        out = check_out_dir(out_dir)
+        write_run(out, self.config, self.run, self.raw_log, self.metrics, figures=figures)
+        return out
+
+
+def simulate(config: str | Path | Mapping[str, Any] | Config, overrides: Mapping[str, Any] | None = None, *,
+             progress: Callable[[float], None] | None = None) -> SimulationResult:
+    """Build and run one closed loop.
+
+    Parameters
+    ----------
+    config:
+        A TOML file, the name of a packaged configuration (``"paper"``,
+        ``"walk"``, ``"push"``, ...; :func:`fri_mpc.config_names` lists them), a
+        dict of sections (validated exactly like a file), or a
+        :class:`~fri_mpc.config.Config`.
+    overrides:
+        Dotted keys and values applied on top, e.g.
+        ``{"controller.name": "mpc_ude", "plant.mass_kg": 30.0}``.
+    progress:
+        Called with the completed fraction about 100 times.
+
+    Raises
+    ------
+    fri_mpc.errors.ConfigError
+        (a ``ValueError``) naming the first bad key, before anything runs.
+    """
+    if overrides is not None and not isinstance(overrides, Mapping):
+        raise ConfigError("overrides", overrides, "a mapping of dotted keys to values, e.g. {'plant.mass_kg': 30.0}")
+    cfg = load_config(config, overrides or {})
+    run = build_run(cfg)
+    log, metrics = run.simulate(progress)
+    return SimulationResult(cfg, run, log, metrics)
+
+
+__all__ = ["SignalTable", "SimulationResult", "simulate", "to_toml"]

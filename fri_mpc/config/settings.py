@@ -1,0 +1,472 @@
+"""Typed settings: one frozen pydantic model per configurable part, defaults once.
+
+Every section of a configuration file is one model below, and every key one
+field whose name or description carries its unit. The same definitions drive
+
+- validation of a TOML file, of ``--set`` overrides and of a dict given from
+  Python (:func:`fri_mpc.config.validate`): pydantic checks types and ranges,
+  and a refusal is turned into the project's one-line message
+  ``section.key = value: expected ...`` (:class:`~fri_mpc.errors.ConfigError`,
+  a ``ValueError``);
+- ``fri-mpc config --explain`` (:func:`fri_mpc.config.explain`);
+- the objects the blocks of the simulation are built from: the simulator takes
+  :class:`SimulationSettings`, the estimator :class:`EstimatorSettings`, the
+  MPC :class:`MPCSettings` and so on; no block keeps defaults of its own.
+
+Field types are built by :func:`real`, :func:`integer`, :func:`pair`,
+:func:`points` and :func:`choice`, which attach a :class:`Spec` (kind, unit,
+range, choices) that both pydantic's constraints and the human-readable range
+text are made from, so the two cannot disagree.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Annotated, Any, Callable, Sequence
+
+from typing import ClassVar
+
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+
+from ..errors import ConfigError
+
+INF = math.inf
+
+
+@dataclass(frozen=True)
+class Spec:
+    """What a key accepts, in words: kind, unit and range or choices."""
+
+    kind: str  # float, int, bool, str, pair, points
+    unit: str = "-"
+    low: float = -INF
+    high: float = INF
+    low_open: bool = False
+    choices: Sequence[str] | Callable[[], Sequence[str]] | None = None
+    pair_meaning: str = "[x, y]"
+
+    def allowed_choices(self) -> list[str] | None:
+        if self.choices is None:
+            return None
+        return list(self.choices() if callable(self.choices) else self.choices)
+
+    def range_text(self) -> str:
+        choices = self.allowed_choices()
+        if choices is not None:
+            return "one of " + ", ".join(repr(c) for c in choices)
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "str":
+            return "a string"
+        lo = "(" if self.low_open else "["
+        lo_v = "-inf" if self.low == -INF else f"{self.low:g}"
+        hi_v = "inf" if self.high == INF else f"{self.high:g}"
+        what = {"float": "a number", "int": "an integer", "pair": f"{self.pair_meaning}, each",
+                "points": "[[x, y], ...], each"}[self.kind]
+        return f"{what} in {lo}{lo_v}, {hi_v}]"
+
+    def expected(self) -> str:
+        """The ``expected ...`` part of a refusal."""
+        text = self.range_text()
+        if self.kind in ("float", "int", "pair", "points"):
+            text += f" [{self.unit}]"
+        return text
+
+
+# ---------------------------------------------------------------------------
+# field types
+# ---------------------------------------------------------------------------
+
+
+def _number(v: Any) -> Any:
+    """TOML numbers only: a bool or a string is not a number (pydantic would coerce them)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ValueError("not a number")
+    return float(v)
+
+
+def _whole(v: Any) -> Any:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise ValueError("not an integer")
+    return v
+
+
+def _sequence(n: int | None) -> Callable[[Any], Any]:
+    def check(v: Any) -> Any:
+        if not isinstance(v, (list, tuple)) or (n is not None and len(v) != n):
+            raise ValueError("wrong shape")
+        return tuple(v)
+
+    return check
+
+
+def _bool(v: Any) -> Any:
+    if not isinstance(v, bool):
+        raise ValueError("not a bool")
+    return v
+
+
+def _string(v: Any) -> Any:
+    if not isinstance(v, str):
+        raise ValueError("not a string")
+    return v
+
+
+def _constraints(low: float, high: float, low_open: bool) -> dict[str, float]:
+    out: dict[str, float] = {}
+    if low != -INF:
+        out["gt" if low_open else "ge"] = low
+    if high != INF:
+        out["le"] = high
+    return out
+
+
+def real(low: float = -INF, high: float = INF, *, low_open: bool = False, unit: str = "-"):
+    """A finite float in ``[low, high]`` (``(low, high]`` with ``low_open``)."""
+    spec = Spec("float", unit, low, high, low_open)
+    return Annotated[float, BeforeValidator(_number), Field(allow_inf_nan=False, **_constraints(low, high, low_open)), spec]
+
+
+def integer(low: float = -INF, high: float = INF, *, unit: str = "-"):
+    spec = Spec("int", unit, low, high)
+    return Annotated[int, BeforeValidator(_whole), Field(**_constraints(low, high, False)), spec]
+
+
+def pair(low: float = -INF, high: float = INF, *, low_open: bool = False, unit: str = "-", meaning: str = "[x, y]"):
+    """Two floats, one per horizontal axis ``[x, y]`` (or ``[min, max]`` where ``meaning`` says so)."""
+    elem = Annotated[float, BeforeValidator(_number), Field(allow_inf_nan=False, **_constraints(low, high, low_open))]
+    spec = Spec("pair", unit, low, high, low_open, pair_meaning=meaning)
+    return Annotated[tuple[elem, elem], BeforeValidator(_sequence(2)), spec]
+
+
+def points(low: float = -INF, high: float = INF, *, unit: str = "-"):
+    """A list of ``[x, y]`` pairs."""
+    elem = Annotated[float, BeforeValidator(_number), Field(allow_inf_nan=False, **_constraints(low, high, False))]
+    point = Annotated[tuple[elem, elem], BeforeValidator(_sequence(2))]
+    spec = Spec("points", unit, low, high)
+    return Annotated[tuple[point, ...], BeforeValidator(_sequence(None)), spec]
+
+
+def choice(choices: Sequence[str] | Callable[[], Sequence[str]]):
+    """A string among ``choices`` (a sequence, or a function for registries)."""
+    spec = Spec("str", choices=choices)
+
+    def check(v: str) -> str:
+        allowed = spec.allowed_choices() or []
+        if v not in allowed:
+            raise ValueError("not a choice")
+        return v
+
+    return Annotated[str, BeforeValidator(_string), AfterValidator(check), spec]
+
+
+Flag = Annotated[bool, BeforeValidator(_bool), Spec("bool")]
+Text = Annotated[str, BeforeValidator(_string), Spec("str")]
+
+
+def _controller_names() -> list[str]:
+    from ..controllers.registry import controller_names
+
+    return controller_names()
+
+
+def _filter_names() -> list[str]:
+    import ude
+
+    return sorted(ude.FILTERS)
+
+
+#: QP backends the MPC knows (which of them have a solver installed is checked when an MPC is built);
+#: a test keeps this list equal to the backend registry of :mod:`fri_mpc.mpc.backends`
+BACKEND_NAMES = ("casadi", "daqp", "osqp", "qpsolvers")
+
+
+class Settings(BaseModel):
+    """Base of every section: frozen, unknown keys refused.
+
+    Built from keyword arguments (``PlantSettings(mass_kg=30.0)``) or by the
+    configuration loader; either way a bad value raises
+    :class:`~fri_mpc.errors.ConfigError` (a ``ValueError``) naming
+    ``section.key``, the value and what was expected.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=False)
+
+    #: the TOML section whose keys these are
+    section: ClassVar[str] = ""
+
+    def __init__(self, **data: Any) -> None:
+        try:
+            super().__init__(**data)
+        except ValidationError as exc:
+            raise refusal(type(self), data, exc) from None
+
+
+def refusal(model: type["Settings"], data: dict, exc: ValidationError) -> ConfigError:
+    """The one-line :class:`ConfigError` for the first error pydantic found in ``data``."""
+    err = exc.errors()[0]
+    cause = (err.get("ctx") or {}).get("error")
+    if isinstance(cause, ConfigError):  # a check across keys of the section, already in words
+        return cause
+    key = str(err["loc"][0]) if err["loc"] else "?"
+    full = f"{model.section}.{key}"
+    if err["type"] == "extra_forbidden":
+        return ConfigError(full, data.get(key), f"a key of [{model.section}]: " + ", ".join(model.model_fields))
+    return ConfigError(full, data.get(key, err.get("input")), field_spec(model, key).expected())
+
+
+# ---------------------------------------------------------------------------
+# the sections
+# ---------------------------------------------------------------------------
+
+
+class PlantSettings(Settings):
+    """``[plant]``: the true robot and how its feet meet the ground."""
+
+    section: ClassVar[str] = "plant"
+
+    mass_kg: real(0.0, 1e4, low_open=True, unit="kg") = Field(5.18, description="total mass m of the robot (Table I)")
+    com_height_m: real(0.0, 10.0, low_open=True, unit="m") = Field(0.32, description="constant CoM height Zc (Table I)")
+    gravity_mps2: real(0.0, 100.0, low_open=True, unit="m/s^2") = Field(9.81, description="gravitational acceleration g")
+    contact: choice(("ideal", "rigid_foot")) = Field(
+        "ideal", description="'ideal' applies any demanded torque; 'rigid_foot' keeps the CoP on the sole")
+    initial_com_m: pair(-10.0, 10.0, unit="m") = Field(
+        (0.0, 0.0), description="initial CoM position (walks: offset from the walk's start)")
+    initial_com_velocity_mps: pair(-10.0, 10.0, unit="m/s") = Field((0.0, 0.0), description="initial CoM velocity")
+
+
+class ModelErrorSettings(Settings):
+    """``[model]``: how the controller's model differs from the plant."""
+
+    section: ClassVar[str] = "model"
+
+    mass_error_fraction: real(-0.9, 9.0) = Field(0.0, description="controller's mass = plant's mass x (1 + this)")
+    com_height_error_fraction: real(-0.9, 9.0) = Field(
+        0.0, description="controller's CoM height = plant's x (1 + this)")
+
+
+class SensorSettings(Settings):
+    """``[sensor]``: what the controller measures of the true state."""
+
+    section: ClassVar[str] = "sensor"
+
+    noise_com_m: real(0.0, 1.0, unit="m") = Field(
+        0.0, description="standard deviation of white noise on the measured CoM position")
+    noise_com_velocity_mps: real(0.0, 10.0, unit="m/s") = Field(
+        0.0, description="standard deviation of white noise on the measured CoM velocity")
+    delay_steps: integer(0, 1000, unit="control periods") = Field(0, description="measurement delay")
+    seed: integer(0, 2**63 - 1) = Field(0, description="seed of the sensor noise")
+
+
+class SimulationSettings(Settings):
+    """``[simulation]``: timing and termination of a run."""
+
+    section: ClassVar[str] = "simulation"
+
+    duration_s: real(0.0, 3600.0, low_open=True, unit="s") = Field(10.0, description="simulated time")
+    plant_step_s: real(1e-6, 0.1, unit="s") = Field(1e-4, description="plant integration step")
+    control_period_s: real(1e-5, 1.0, unit="s") = Field(
+        1e-3, description="controller sample period (a multiple of plant_step_s)")
+    transient_s: real(0.0, 3600.0, unit="s") = Field(0.5, description="start of the error window of the metrics")
+    fall_dcm_distance_m: real(0.0, 10.0, low_open=True, unit="m") = Field(
+        0.10, description="a fall: the DCM this far outside the support polygon")
+
+    @model_validator(mode="after")
+    def _timing(self) -> "SimulationSettings":
+        if not self.transient_s < self.duration_s:
+            raise ConfigError("simulation.transient_s", self.transient_s, f"a number in [0, duration_s = {self.duration_s}) [s]")
+        if self.control_period_s > self.duration_s:
+            raise ConfigError("simulation.control_period_s", self.control_period_s, f"at most duration_s = {self.duration_s} [s]")
+        m = self.substeps_per_period
+        if m < 1 or abs(m * self.plant_step_s - self.control_period_s) > 1e-9 * self.control_period_s:
+            raise ConfigError("simulation.control_period_s", self.control_period_s,
+                              f"an integer multiple of simulation.plant_step_s = {self.plant_step_s} [s]")
+        return self
+
+    @property
+    def substeps_per_period(self) -> int:
+        """Plant steps per control period."""
+        return int(round(self.control_period_s / self.plant_step_s))
+
+    @property
+    def n_steps(self) -> int:
+        """Control periods in the run."""
+        return int(math.floor(self.duration_s / self.control_period_s + 1e-9))
+
+
+class ReferenceSettings(Settings):
+    """``[reference]``: what the FRI should track."""
+
+    section: ClassVar[str] = "reference"
+
+    kind: choice(("paper", "walk", "walk_turn")) = Field(
+        "paper", description="'paper': eq. (10) from rest; 'walk', 'walk_turn': footstep plans (LIPM CoM)")
+    c1_m: pair(-1.0, 1.0, unit="m") = Field((3e-4, 3e-4), description="C_1 of eq. (10) per axis")
+    c2_m: pair(-1.0, 1.0, unit="m") = Field(
+        (-3e-4, -3e-4), description="C_2 of eq. (10) per axis (C_2 = -C_1 keeps the profile bounded)")
+    switch_time_s: real(0.0, 100.0, unit="s") = Field(
+        0.1, description="t_d of eq. (10), DSP-to-SSP change time (Table I)")
+    max_com_m: real(0.0, 100.0, low_open=True, unit="m") = Field(
+        1.0, description="refuse a reference whose CoM leaves this distance within the run")
+    n_steps: integer(1, 10000) = Field(10, description="walk: number of steps")
+    step_length_m: real(-0.08, 0.08, unit="m") = Field(0.04, description="walk: advance per step")
+    step_width_m: real(0.08, 0.20, unit="m") = Field(0.10, description="walk: lateral distance between the ankles")
+    turn_per_step_rad: real(-0.5, 0.5, unit="rad") = Field(
+        0.15, description="walk_turn: yaw change per step (+: to the left)")
+    single_support_s: real(0.0, 10.0, low_open=True, unit="s") = Field(0.4, description="walk: single-support duration")
+    double_support_s: real(0.0, 10.0, low_open=True, unit="s") = Field(
+        0.1, description="walk: double support between steps (the paper's t_d)")
+    initial_double_support_s: real(0.0, 10.0, low_open=True, unit="s") = Field(
+        0.5, description="walk: both feet down before the first step")
+    final_double_support_s: real(0.0, 10.0, low_open=True, unit="s") = Field(
+        0.5, description="walk: the FRI settles between the last two feet")
+    first_swing: choice(("left", "right")) = Field("right", description="walk: the foot that steps first")
+
+
+class DisturbanceSettings(Settings):
+    """``[disturbance]``: the unknown acceleration ``d(t)`` and pushes."""
+
+    section: ClassVar[str] = "disturbance"
+
+    sine_amplitude_mps2: pair(-1e3, 1e3, unit="m/s^2") = Field((0.0, 0.0), description="amplitude A of A sin(om t + phi)")
+    sine_frequency_radps: pair(0.0, 1e4, unit="rad/s") = Field((1.0, 1.0), description="frequency om of the sinusoid")
+    sine_phase_rad: pair(-100.0, 100.0, unit="rad") = Field(
+        (0.0, 0.0), description="phase phi of the sinusoid (pi/2 makes a cosine)")
+    constant_mps2: pair(-1e3, 1e3, unit="m/s^2") = Field((0.0, 0.0), description="constant offset")
+    step_mps2: pair(-1e3, 1e3, unit="m/s^2") = Field((0.0, 0.0), description="height of a step")
+    step_time_s: real(0.0, 3600.0, unit="s") = Field(0.0, description="time of the step")
+    pulse_mps2: pair(-1e3, 1e3, unit="m/s^2") = Field(
+        (0.0, 0.0), description="height of a rectangular pulse (a push: force / mass)")
+    pulse_start_s: real(0.0, 3600.0, unit="s") = Field(0.0, description="start of the pulse")
+    pulse_duration_s: real(0.0, 3600.0, unit="s") = Field(0.0, description="duration of the pulse (0: no pulse)")
+    push_force_N: real(0.0, 1e4, unit="N") = Field(0.0, description="a push: horizontal force on the CoM (0: none)")
+    push_direction_rad: real(-10.0, 10.0, unit="rad") = Field(
+        0.0, description="direction of the push in the ground plane (0: +x)")
+    push_start_s: real(0.0, 3600.0, unit="s") = Field(1.0, description="start of the push")
+    push_duration_s: real(0.0, 10.0, low_open=True, unit="s") = Field(0.1, description="duration of the push")
+    random_push_count: integer(0, 10000) = Field(
+        0, description="number of random pushes (uniform direction and start time)")
+    random_push_force_N: pair(0.0, 1e4, unit="N", meaning="[min, max]") = Field(
+        (5.0, 10.0), description="[min, max] force of the random pushes")
+    random_push_duration_s: real(0.0, 10.0, low_open=True, unit="s") = Field(
+        0.1, description="duration of each random push")
+    random_push_seed: integer(0, 2**63 - 1) = Field(0, description="seed of the random pushes")
+
+
+class SupportSettings(Settings):
+    """``[support]``: where the CoP may act."""
+
+    section: ClassVar[str] = "support"
+
+    kind: choice(("nao_left", "nao_right", "nao_double", "polygon", "unbounded", "footsteps")) = Field(
+        "nao_left", description="a NAO sole, both soles' hull, any polygon, none, or the walk's footsteps")
+    vertices_m: points(-10.0, 10.0, unit="m") = Field(
+        (), description="vertices of a convex polygon (kind = 'polygon'), in world coordinates")
+    origin_m: pair(-10.0, 10.0, unit="m") = Field(
+        (0.0, 0.0), description="NAO soles: ankle of the single foot, or midpoint of both ankles (not with 'polygon')")
+    foot_separation_m: real(0.0, 2.0, low_open=True, unit="m") = Field(
+        0.10, description="distance between the ankles in double support")
+
+
+class SFCSettings(Settings):
+    """The paper's state feedback (``sfc``, ``sfc_ude``): gains from settling time and damping."""
+
+    section: ClassVar[str] = "controller"
+
+    settling_time_s: pair(0.0, 100.0, low_open=True, unit="s") = Field(
+        (0.1, 0.1), description="SFC design settling time t_s (wn = 4 / (zeta t_s))")
+    damping_ratio: pair(0.0, 100.0, low_open=True) = Field((1.0, 1.0), description="SFC damping ratio zeta")
+
+
+class HorizonSettings(Settings):
+    """The prediction grid shared by the MPC and preview control."""
+
+    section: ClassVar[str] = "controller"
+
+    horizon: integer(2, 1000, unit="samples") = Field(100, description="MPC / preview horizon N")
+    mpc_period_s: real(0.0, 1.0, low_open=True, unit="s") = Field(
+        0.01, description="sample period of the prediction grid (re-solved every control period)")
+
+
+class MPCSettings(HorizonSettings):
+    """The constrained MPC (``mpc``, ``mpc_ude``): cost, constraints and QP backend."""
+
+    backend: choice(BACKEND_NAMES) = Field(
+        "daqp", description="QP backend of the MPC (daqp: dual active set, fastest here)")
+    solver: Text = Field("auto", description="solver of the backend ('auto': its default; checked against what is installed)")
+    fri_weight: real(0.0, 1e12, low_open=True, unit="1/m^2") = Field(
+        1.0e4, description="MPC weight of the predicted eq.-(9) FRI error")
+    dcm_weight: real(0.0, 1e12, low_open=True, unit="1/m^2") = Field(1.0e6, description="MPC weight of the DCM error")
+    cop_rate_weight: real(0.0, 1e12, unit="1/m^2") = Field(
+        1.0e4, description="MPC weight of the CoP change between samples")
+    terminal_slack_weight: real(0.0, 1e16, low_open=True, unit="1/m^2") = Field(
+        1.0e10, description="MPC quadratic penalty of the terminal slack")
+    terminal_slack_linear_weight: real(0.0, 1e16, unit="1/m") = Field(
+        1.0e8, description="MPC linear (exact) penalty of the terminal slack")
+    max_polygon_edges: integer(3, 64) = Field(8, description="rows reserved per predicted sample for the support polygon")
+    cop_reserve_m: real(0.0, 0.1, unit="m") = Field(
+        0.015, description="how far inside the polygon the planned (not the applied) CoPs stay")
+    solver_time_limit_s: real(0.0, 10.0, unit="s") = Field(
+        0.0, description="time limit of one QP solve (0: none); a time-out falls back")
+    fast_path: Flag = Field(True, description="accept the unconstrained minimiser when it satisfies every constraint")
+
+
+class PreviewSettings(HorizonSettings):
+    """Kajita's preview control (``preview``, ``preview_ude``)."""
+
+    preview_zmp_weight: real(0.0, 1e12, low_open=True, unit="1/m^2") = Field(
+        1.0, description="preview control: weight of the ZMP error (Kajita 2003 Qe)")
+    preview_jerk_weight: real(0.0, 1e12, low_open=True, unit="s^6/m^2") = Field(
+        1.0e-6, description="preview control: weight of the CoM jerk (R)")
+    preview_state_weight: real(0.0, 1e12) = Field(
+        0.0, description="preview control: weight of the state increments (Qx)")
+
+
+class ControllerSettings(SFCSettings, MPCSettings, PreviewSettings):
+    """``[controller]``: which controller, and the settings of every family.
+
+    One flat TOML section; each controller reads the family it belongs to
+    (an object of this class is an :class:`SFCSettings`, an
+    :class:`MPCSettings` and a :class:`PreviewSettings`).
+    """
+
+    name: choice(_controller_names) = Field("sfc_ude", description="controller, from the registry")
+
+
+class EstimatorSettings(Settings):
+    """``[estimator]``: the UDE filter of each axis."""
+
+    section: ClassVar[str] = "estimator"
+
+    filter: choice(_filter_names) = Field("first_order", description="UDE filter G_f(s)")
+    time_constant_s: pair(0.0, 100.0, low_open=True, unit="s") = Field(
+        (0.05, 0.05), description="filter time constant tau (Table I: 0.05 s)")
+    natural_frequency_radps: pair(0.0, 1e5, low_open=True, unit="rad/s") = Field(
+        (20.0, 20.0), description="second-order filter natural frequency wf")
+    damping_ratio: pair(0.0, 100.0, low_open=True) = Field((1.0, 1.0), description="second-order filter damping zeta_f")
+    estimate_bound_mps2: real(0.0, 1e6, low_open=True, unit="m/s^2") = Field(
+        100.0, description="estimates beyond +/- this are clipped and counted")
+
+
+#: TOML section name -> its settings model, in the order ``--explain`` lists them
+SECTIONS: dict[str, type[Settings]] = {
+    "plant": PlantSettings,
+    "model": ModelErrorSettings,
+    "sensor": SensorSettings,
+    "simulation": SimulationSettings,
+    "reference": ReferenceSettings,
+    "disturbance": DisturbanceSettings,
+    "support": SupportSettings,
+    "controller": ControllerSettings,
+    "estimator": EstimatorSettings,
+}
+
+
+def field_spec(model: type[Settings], name: str) -> Spec:
+    """The :class:`Spec` attached to field ``name`` of ``model``."""
+    info = model.model_fields[name]
+    for meta in info.metadata:
+        if isinstance(meta, Spec):
+            return meta
+    raise KeyError(f"{model.__name__}.{name} has no Spec")  # a definition bug: every field is built with one

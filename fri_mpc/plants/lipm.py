@@ -1,0 +1,129 @@
+"""The exact LIPM plant: each horizontal axis ``xdd = w2 x + b u + d``, sampled exactly.
+
+Timing. The controller's torque is held over the control period ``T``
+(zero-order hold); the plant is integrated at its own step ``h = T / M``
+(default 0.1 ms). Within a step the held input enters through the exact
+matrix exponential (:func:`fri_mpc.model.zoh`) and the disturbance through
+Simpson's rule on the variation-of-constants integral::
+
+    s(t+h) = e^{Ah} s(t) + G u + (h/6) [e^{Ah} E d(t) + 4 e^{Ah/2} E d(t+h/2) + E d(t+h)]
+
+which is exact for any held input and fourth-order accurate in ``d``. Because
+the plant is linear, the ``M`` steps of one period compose into one map
+``s[k+1] = Phi s[k] + Gamma u[k] + sum_j W_j d(t_k + j h/2)``: the same
+arithmetic as stepping ``M`` times, done once. The disturbance term depends on
+time alone, so it is computed ahead in blocks of :data:`BLOCK` periods.
+
+Contact. A :mod:`contact model <fri_mpc.plants.contact>` turns the demanded
+CoP into the applied one (``ideal``: unchanged; ``rigid_foot``: projected onto
+the sole of the moment).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import expm
+
+from ..disturbance import Disturbance
+from ..model import LIPMParameters, continuous_matrices, zoh
+from ..support import SupportSchedule
+from .base import PlantState, PlantStep
+from .contact import Contact, IdealContact
+
+#: control periods of disturbance input computed at once (memory stays small on long runs)
+BLOCK = 4096
+
+
+def period_map(params: LIPMParameters, plant_step_s: float, substeps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(Phi, Gamma, W)`` of one control period of ``substeps`` plant steps (one axis).
+
+    ``W`` has one row per half plant step: the weight of ``d(t_k + j h / 2)``,
+    ``j = 0 .. 2M``, in the state update.
+    """
+    A, B, E = continuous_matrices(params)
+    h, M = plant_step_s, substeps
+    Ph, (Gh,) = zoh(A, [B], h)
+    Ph2 = expm(A * h / 2)
+    step_w = [h / 6 * (Ph @ E), 4 * h / 6 * (Ph2 @ E), h / 6 * E]  # Simpson weights of one plant step
+    Gamma = np.zeros(2)
+    W = np.zeros((2 * M + 1, 2))
+    for n in range(M):
+        Gamma = Ph @ Gamma + Gh
+        later = np.linalg.matrix_power(Ph, M - 1 - n)
+        for j in range(3):
+            W[2 * n + j] += later @ step_w[j]
+    return np.linalg.matrix_power(Ph, M), Gamma, W
+
+
+class LIPMPlant:
+    """The paper's pendulum as a :class:`~fri_mpc.plants.base.Plant` (``engine = "lipm"``).
+
+    Parameters
+    ----------
+    params:
+        The true robot (may differ from the controller's model).
+    disturbance:
+        ``d(t)``, applied exactly as above.
+    support:
+        Where the CoP may act, over time (for the contact model).
+    control_period_s, plant_step_s:
+        ``T`` and ``h``; ``T`` must be a whole multiple of ``h`` (checked by the build).
+    contact:
+        The contact model (default :class:`IdealContact`).
+    """
+
+    engine = "lipm"
+
+    def __init__(self, params: LIPMParameters, disturbance: Disturbance, support: SupportSchedule,
+                 control_period_s: float, plant_step_s: float, contact: Contact | None = None) -> None:
+        self.params = params
+        self.disturbance = disturbance
+        self.support = support
+        self.contact = contact or IdealContact()
+        self.period_s = float(control_period_s)
+        substeps = int(round(control_period_s / plant_step_s))
+        Phi, Gamma, self._W = period_map(params, plant_step_s, substeps)
+        (self._p00, self._p01), (self._p10, self._p11) = Phi.tolist()
+        self._g0, self._g1 = Gamma.tolist()
+        self._half_times = np.arange(2 * substeps + 1) * (plant_step_s / 2)
+        self._w2, self._b, self._weight = params.omega2, params.torque_gain, params.weight_N
+        self.reset(np.zeros(2), np.zeros(2))
+
+    def reset(self, com_m, com_velocity_mps) -> None:
+        self._x = [float(com_m[0]), float(com_m[1])]
+        self._v = [float(com_velocity_mps[0]), float(com_velocity_mps[1])]
+        self._block_start = None
+
+    def state(self) -> PlantState:
+        return PlantState(np.array(self._x), np.array(self._v))
+
+    def _inputs(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Disturbance at sample ``k`` and its state input over period ``k``: ``(2,)`` and ``(2 axes, 2 states)``."""
+        start = self._block_start
+        if start is None or not (start <= k < start + BLOCK):
+            start = self._block_start = k
+            t = (k + np.arange(BLOCK)) * self.period_s
+            d = self.disturbance.value(t[:, None] + self._half_times[None, :])  # (BLOCK, 2M+1, 2 axes)
+            self._d_now = d[:, 0, :].tolist()
+            self._w_block = np.einsum("kja,js->kas", d, self._W).tolist()
+        return self._d_now[k - start], self._w_block[k - start]
+
+    def advance(self, time_s: float, torque_Nm) -> PlantStep:
+        k = int(round(time_s / self.period_s))
+        d, w = self._inputs(k)
+        cop_dem = np.array([-float(torque_Nm[0]) / self._weight, -float(torque_Nm[1]) / self._weight])
+        cop_app = self.contact.applied_cop(cop_dem, self.support.polygon_at(time_s))
+        if cop_app is cop_dem:
+            u = (float(torque_Nm[0]), float(torque_Nm[1]))
+        else:
+            u = (-self._weight * float(cop_app[0]), -self._weight * float(cop_app[1]))
+        x, v = self._x, self._v
+        acc = [self._w2 * x[a] + self._b * u[a] + d[a] for a in (0, 1)]
+        for a in (0, 1):
+            xa, va = x[a], v[a]
+            x[a] = self._p00 * xa + self._p01 * va + self._g0 * u[a] + w[a][0]
+            v[a] = self._p10 * xa + self._p11 * va + self._g1 * u[a] + w[a][1]
+        return PlantStep(np.array(u), cop_app, np.array(acc))
+
+    def fall_reason(self) -> str | None:
+        return None  # the pendulum has no foot of its own to tip; the simulator's DCM test decides

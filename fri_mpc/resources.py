@@ -1,0 +1,67 @@
+"""Configuration files shipped with the package: example configs and benchmark scenarios.
+
+The repository's ``configs/`` and ``benchmarks/scenarios/`` folders are
+installed as the package data ``fri_mpc.configs`` and ``fri_mpc.scenarios``
+(see ``pyproject.toml``), so a non-editable install can run
+``fri-mpc run paper`` and ``fri-mpc bench`` from any directory. A packaged
+configuration is found by its file stem.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+#: packages that hold packaged TOML files, searched in this order
+_CONFIG_PACKAGES = ("fri_mpc.configs", "fri_mpc.scenarios")
+
+
+def _folder(package: str) -> Path | None:
+    try:
+        root = resources.files(package)
+    except ModuleNotFoundError:
+        return None
+    path = Path(str(root))
+    return path if path.is_dir() else None
+
+
+def _tomls(package: str) -> dict[str, Path]:
+    folder = _folder(package)
+    if folder is None:
+        return {}
+    return {p.stem: p for p in sorted(folder.glob("*.toml"))}
+
+
+def config_paths() -> dict[str, Path]:
+    """Every packaged configuration by name: the example configs, then the benchmark scenarios."""
+    out: dict[str, Path] = {}
+    for package in reversed(_CONFIG_PACKAGES):  # configs/ wins a name clash
+        out.update(_tomls(package))
+    return dict(sorted(out.items()))
+
+
+def config_names() -> list[str]:
+    return list(config_paths())
+
+
+def find_config(name: str) -> Path | None:
+    """The packaged configuration called ``name`` (a file stem), or None."""
+    return config_paths().get(name)
+
+
+def scenario_dir() -> Path:
+    """The folder of the benchmark scenarios (one TOML file per scenario)."""
+    folder = _folder("fri_mpc.scenarios")
+    if folder is None:  # a broken install: say what is missing rather than run an empty benchmark
+        raise FileNotFoundError("the packaged benchmark scenarios (fri_mpc.scenarios) are not installed")
+    return folder
+
+
+def scenario_paths() -> dict[str, Path]:
+    """Benchmark scenarios by name."""
+    return _tomls("fri_mpc.scenarios")
+
+
+def capability_path(name: str = "sinusoid") -> Path:
+    """A capability-sweep configuration shipped under ``benchmarks/scenarios/capability/``."""
+    return scenario_dir() / "capability" / f"{name}.toml"
