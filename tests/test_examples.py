@@ -1,0 +1,166 @@
+"""The examples in examples/ run through the public API, briefly, and show what they claim.
+
+Each example is loaded from its file (examples/ is not a package) and its
+``main`` or its helpers are called with a short duration.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def load(name: str):
+    spec = importlib.util.spec_from_file_location(f"example_{name}", EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def quickstart():
+    return load("quickstart")
+
+
+@pytest.fixture(scope="module")
+def own_robot():
+    return load("own_robot")
+
+
+@pytest.fixture(scope="module")
+def compare():
+    return load("compare_controllers")
+
+
+# -- quickstart --------------------------------------------------------------
+
+
+def test_quickstart_error_follows_the_closed_form_pointwise(quickstart):
+    """After the 0.5 s transient the logged FRI error is the closed-form sinusoid to 5 % of its amplitude.
+
+    The phasor is docs/formulation.md, section 6: the continuous CoM-error term
+    (amplitude 6.45e-5 m) plus the sampled-data term d' T / (2 w2) (3.26e-5 m),
+    9.69e-5 m in all. The transients are gone by 0.5 s (CoM poles at -40 1/s,
+    filter pole at -20 1/s: e^(-10)); what remains (about 2 % of the amplitude
+    over [0.5, 1] s) is the estimator's extra half-period lag and the ramp reference.
+    """
+    result = quickstart.run(1.0)
+    t = result.log["time_s"]
+    window = t >= 0.5
+    error = result.log["reference_fri_m"][window] - result.log["fri_eq9_m"][window]
+    predicted = quickstart.predicted_fri_error_m(t[window])
+    amplitude = abs(quickstart.error_phasor()) * quickstart.PAPER["amplitude_mps2"]
+    assert amplitude == pytest.approx(9.69e-5, rel=0.01)  # the sum above, by hand
+    assert np.max(np.abs(error - predicted)) < 0.05 * amplitude
+
+
+def test_quickstart_main_prints_a_ratio_near_one(quickstart, capsys):
+    """main runs, prints both RMS values per axis, and their ratio is within 5 % of 1 (same closed form)."""
+    assert quickstart.main(["--duration", "1.0"]) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines() if line[:2] in ("x ", "y ")]
+    assert len(rows) == 2
+    for row in rows:
+        assert float(row[-1]) == pytest.approx(1.0, abs=0.05)
+
+
+@pytest.mark.parametrize("argv", [["--duration", "0"], ["--duration", "abc"], ["--duration", "0.5"], ["--nope"]])
+def test_quickstart_refuses_bad_arguments(quickstart, argv):
+    with pytest.raises(SystemExit) as exc:
+        quickstart.main(argv)
+    assert exc.value.code == 2
+
+
+# -- own_robot ---------------------------------------------------------------
+
+
+def test_own_robot_push_bound_matches_the_formula(own_robot):
+    """58 kg, Zc = 0.814 m, edge 0.065 m, D = 0.2 s: m w2 edge / (1 - e^(-w D)) = 90.8 N (by hand)."""
+    w2 = 9.81 / 0.814
+    expected = 58.0 * w2 * 0.065 / (1.0 - math.exp(-math.sqrt(w2) * 0.2))
+    assert own_robot.push_bound_N(own_robot.ROBOT, 0.2) == pytest.approx(expected, rel=1e-12)
+    assert expected == pytest.approx(90.8, abs=0.1)
+
+
+def test_own_robot_mpc_keeps_the_cop_on_the_sole_and_sfc_does_not(own_robot):
+    """A push at 70 % of the bound: mpc_ude's demanded CoP stays on the sole, sfc_ude's leaves it.
+
+    mpc_ude: the CoP is its decision variable, hard-constrained to the sole
+    (docs/formulation.md, section 10), so it is on the sole to rounding.
+    sfc_ude: its UDE cancels the push a = F / m, which by eq. (9) takes a CoP
+    offset a / w2 (0.091 m here) once dhat has converged (1 - e^(-D / tau) = 98 %
+    of a by the end of the 0.2 s push); the sole's edge is at 0.065 m, so it
+    demands at least half of that excess, 0.5 (0.98 a / w2 - 0.065) = 0.012 m, outside.
+    """
+    out = own_robot.run(duration_s=1.0, push_fraction=0.7, push_duration_s=0.2, contact="ideal")
+    robot = own_robot.ROBOT
+    w2 = 9.81 / robot["com_height_m"]
+    a = out["_push_N"] / robot["mass_kg"]
+    excess_m = a / w2 * (1.0 - math.exp(-0.2 / 0.05)) - 0.065
+    assert excess_m > 0.02
+    assert out["mpc_ude"]["support"]["cop_outside_max_m"] <= 1e-9
+    assert out["sfc_ude"]["support"]["cop_outside_max_m"] >= 0.5 * excess_m
+
+
+def test_own_robot_main_runs(own_robot, capsys):
+    assert own_robot.main(["--duration", "0.8", "--push-duration", "0.1"]) == 0
+    out = capsys.readouterr().out
+    assert "mpc_ude" in out and "keeps the CoP on the sole" in out
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["--contact", "soft"], ["--push-fraction", "-1"], ["--duration", "0.4"], ["--push-duration", "x"]],
+)
+def test_own_robot_refuses_bad_arguments(own_robot, argv):
+    with pytest.raises(SystemExit) as exc:
+        own_robot.main(argv)
+    assert exc.value.code == 2
+
+
+# -- compare_controllers -----------------------------------------------------
+
+
+def test_compare_table_shows_what_the_ude_buys(compare):
+    """paper_unbounded, 1 s: sfc's FRI RMS is at least 10 times sfc_ude's on both axes.
+
+    Closed forms (docs/formulation.md, sections 4 and 6), at 1 rad/s: sfc's
+    FRI error amplitude is 2 (1 + 1/w2) / |1600 - 1 + 80 j| = 1.29 mm,
+    sfc_ude's 0.0969 mm, a ratio of 13.3. The first is in phase with d, the
+    second with d'; over the window [0.5, 1] s their RMS factors (sin and cos
+    on that interval) differ by at most 0.67 / 0.72, so each axis's ratio
+    lies in [12.4, 14.3].
+    """
+    rows = compare.run_table("paper_unbounded", ["sfc", "sfc_ude"], 1.0)
+    m = {row["controller"]: row["metrics"] for row in rows}
+    for axis in "xy":
+        ratio = m["sfc"]["axes"][axis]["fri_error_rms_m"] / m["sfc_ude"]["axes"][axis]["fri_error_rms_m"]
+        assert 10.0 <= ratio <= 17.0, (axis, ratio)
+    table = compare.format_table(rows)
+    assert len(table.splitlines()) == 2 + len(rows)
+
+
+def test_compare_main_writes_the_figure(compare, tmp_path, capsys):
+    out = tmp_path / "compare.png"
+    argv = ["--scenario", "paper_unbounded", "--controllers", "sfc,sfc_ude", "--duration", "0.6", "--plot", str(out)]
+    assert compare.main(argv) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "sfc_ude" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [["--controllers", "sfc,nope"], ["--controllers", ","], ["--duration", "-1"]])
+def test_compare_refuses_bad_arguments(compare, argv):
+    with pytest.raises(SystemExit) as exc:
+        compare.main(argv)
+    assert exc.value.code == 2
+
+
+def test_compare_refuses_an_unknown_scenario_with_exit_code_2(compare, capsys):
+    assert compare.main(["--scenario", "no_such_scenario", "--controllers", "sfc", "--duration", "0.6"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "no_such_scenario" in err
