@@ -47,8 +47,8 @@ def test_quickstart_error_follows_the_closed_form_pointwise(quickstart):
     The phasor is docs/formulation.md, section 6: the continuous CoM-error term
     (amplitude 6.45e-5 m) plus the sampled-data term d' T / (2 w2) (3.26e-5 m),
     9.69e-5 m in all. The transients are gone by 0.5 s (CoM poles at -40 1/s,
-    filter pole at -20 1/s: e^(-10)); what remains (about 2 % of the amplitude
-    over [0.5, 1] s) is the estimator's extra half-period lag and the ramp reference.
+    filter pole at -20 1/s: e^(-10)); what remains (measured: about 2 % of the
+    amplitude over [0.5, 1] s) is what the two-term closed form leaves out.
     """
     result = quickstart.run(1.0)
     t = result.log["time_s"]
@@ -126,21 +126,33 @@ def test_own_robot_refuses_bad_arguments(own_robot, argv):
 # -- compare_controllers -----------------------------------------------------
 
 
-def test_compare_table_shows_what_the_ude_buys(compare):
-    """paper_unbounded, 1 s: sfc's FRI RMS is at least 10 times sfc_ude's on both axes.
+def _window_rms(phasor: complex, phase_rad: float, t: np.ndarray) -> float:
+    """RMS over ``t`` of ``Im(phasor 2 e^{j (t + phase)})``: a steady error to d = 2 sin(t + phase)."""
+    return float(np.sqrt(np.mean(np.imag(phasor * 2.0 * np.exp(1j * (t + phase_rad))) ** 2)))
 
-    Closed forms (docs/formulation.md, sections 4 and 6), at 1 rad/s: sfc's
-    FRI error amplitude is 2 (1 + 1/w2) / |1600 - 1 + 80 j| = 1.29 mm,
-    sfc_ude's 0.0969 mm, a ratio of 13.3. The first is in phase with d, the
-    second with d'; over the window [0.5, 1] s their RMS factors (sin and cos
-    on that interval) differ by at most 0.67 / 0.72, so each axis's ratio
-    lies in [12.4, 14.3].
+
+def test_compare_table_shows_what_the_ude_buys(compare):
+    """paper_unbounded, 1 s: the ratio of sfc's FRI RMS to sfc_ude's matches the closed forms within 5 %.
+
+    Closed forms at 1 rad/s (docs/formulation.md, sections 4 and 6), per unit of d:
+    sfc ``-(1 + 1/w2) / (s^2 + Kd s + Kp)`` (1.29 mm for A = 2, nearly in phase
+    with -d); sfc_ude ``-[(1 + 1/w2) (1 - Gf) / (s^2 + Kd s + Kp) + s T / (2 w2)]``
+    (0.0969 mm, about 94 degrees behind). Over the short window [0.5, 1] s the RMS
+    of each sinusoid depends on its phase, so the expected ratio is computed on that
+    window: 11.1 on x (d = 2 sin t), 16.0 on y (d = 2 cos t), both far above 1.
     """
     rows = compare.run_table("paper_unbounded", ["sfc", "sfc_ude"], 1.0)
     m = {row["controller"]: row["metrics"] for row in rows}
-    for axis in "xy":
+    w2, T, tau, kp, kd, s = 9.81 / 0.32, 1e-3, 0.05, 1600.0, 80.0, 1j
+    com_loop = 1.0 / (s * s + kd * s + kp)
+    p_sfc = -(1.0 + 1.0 / w2) * com_loop
+    p_ude = -((1.0 + 1.0 / w2) * com_loop * (1.0 - 1.0 / (1.0 + tau * s)) + s * T / (2.0 * w2))
+    t = np.arange(500, 1001) * 1e-3  # the metrics window at the 1 ms control period
+    for axis, phase in (("x", 0.0), ("y", math.pi / 2)):
+        expected = _window_rms(p_sfc, phase, t) / _window_rms(p_ude, phase, t)
         ratio = m["sfc"]["axes"][axis]["fri_error_rms_m"] / m["sfc_ude"]["axes"][axis]["fri_error_rms_m"]
-        assert 10.0 <= ratio <= 17.0, (axis, ratio)
+        assert expected > 10.0
+        assert ratio == pytest.approx(expected, rel=0.05), (axis, ratio, expected)
     table = compare.format_table(rows)
     assert len(table.splitlines()) == 2 + len(rows)
 
