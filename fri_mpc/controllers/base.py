@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..model import LIPMParameters, torque_from_cop
 from ..reference import Reference
 from ..support import SupportSchedule
@@ -51,6 +52,12 @@ class Measurement:
     time_s: float
     com_m: np.ndarray
     com_velocity_mps: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("com_m", "com_velocity_mps"):
+            v = getattr(self, name)
+            if np.shape(v) != (2,):
+                raise ParameterError(f"Measurement.{name}", v, "[x, y]: an array of shape (2,)")
 
     @property
     def is_finite(self) -> bool:
