@@ -131,15 +131,22 @@ class SampledReference(Reference):
         self.grid = self.wrapped.sample(np.arange(n_samples) * self.period_s)
         self.n_samples = int(n_samples)
 
+    def index_of(self, time_s: float) -> int | None:
+        """The grid index ``k`` with ``k T = time_s``, or None off the grid."""
+        k = int(round(float(time_s) / self.period_s))
+        if 0 <= k < self.n_samples and abs(k * self.period_s - float(time_s)) <= 1e-9 * self.period_s:
+            return k
+        return None
+
     def sample(self, time_s) -> ReferenceSample:
         if isinstance(time_s, (float, int)) or np.ndim(time_s) == 0:
-            k = int(round(float(time_s) / self.period_s))
-            if 0 <= k < self.n_samples and abs(k * self.period_s - float(time_s)) <= 1e-9 * self.period_s:
+            k = self.index_of(time_s)
+            if k is not None:
                 g = self.grid
                 return ReferenceSample(g.com_m[k], g.com_velocity_mps[k], g.com_acceleration_mps2[k], g.fri_m[k])
         return self.wrapped.sample(time_s)
 
     def __getattr__(self, name: str):
-        if name in ("wrapped", "grid", "n_samples", "period_s"):  # not yet set (unpickling)
+        if name in ("wrapped", "grid", "n_samples", "period_s", "index_of"):  # not yet set (unpickling)
             raise AttributeError(name)
         return getattr(self.wrapped, name)

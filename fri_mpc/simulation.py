@@ -21,6 +21,7 @@ whole run before the loop.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -155,7 +156,7 @@ class Simulator:
             cmd = ctrl.last_command
             self._count_fault("controller_exceptions")
         u = cmd.torque_Nm
-        if not (np.isfinite(u[0]) and np.isfinite(u[1])):
+        if not (math.isfinite(u[0]) and math.isfinite(u[1])):
             self._count_fault("nonfinite_commands")
             u = np.zeros(2)
         return cmd, u

@@ -54,6 +54,7 @@ For the first-order filter the update reduces to
 from __future__ import annotations
 
 from math import isfinite as _isfinite
+from operator import mul
 
 import numpy as np
 
@@ -203,9 +204,10 @@ class DiscreteUDE:
     keeps tracking the true disturbance, so the output leaves saturation as
     soon as the disturbance comes back within the bound (no wind-up).
 
-    Cost: ``hold`` + ``update`` is a handful of operations on preallocated
-    arrays (one (n+1) x (n+2) matrix product over the channels), about 3
-    microseconds in CPython for n <= 2 and one or two channels.
+    Cost: ``hold`` + ``update`` is one (m+1) x (m+2) matrix-vector product per
+    channel (m = filter order), done on plain Python floats: for the order-1
+    and order-2 filters and the few channels of a balance controller that is
+    cheaper than numpy's per-call overhead, and it is linear in the channels.
 
     Args:
         filter: The UDE filter ``Gf``.
@@ -242,37 +244,32 @@ class DiscreteUDE:
                     f"None or finite positive values, scalar or of shape ({n},)",
                 )
             self._bound = bound
-            self._neg_bound = -bound
         a, b, _ = self._filter.state_space()
         ad, bd, c = self._filter.discrete_state_space(t)
         m = a.shape[0]
         self._order = m
-        # One step as a single matrix product over the channels (columns):
+        # One step per channel as one small matrix product on plain floats:
         #   [q_{k+1}; dhat_{k+1}] = step @ [q_k; v_{k+1} - v_k; a_k]
-        # since T dbar_k = (v_{k+1} - v_k) - T a_k.
+        # since T dbar_k = (v_{k+1} - v_k) - T a_k. Filters have order 1 or 2 and
+        # controllers a few channels, so Python floats beat numpy's per-call cost.
         step = np.zeros((m + 1, m + 2))
         step[:m, :m] = ad
         step[:m, m : m + 1] = bd / t
         step[:m, m + 1 : m + 2] = -bd
         step[m, :] = c @ step[:m, :]
         self._step = step
-        self._c = c[0, :].copy()
-        self._q_unit = -np.linalg.solve(a, b)  # (m, 1): filter at rest, C q_unit = 1
-        # Two preallocated buffers [q; dv; a] used alternately, with their row views.
-        self._buffer = self._make_buffer()
-        self._spare = self._make_buffer()
-        self._v_prev = np.zeros(n)
-        self._estimate = np.zeros(n)
-        self._excess = np.zeros(n)
+        self._rows = [tuple(float(x) for x in row) for row in step]
+        self._c = [float(x) for x in c[0, :]]
+        self._q_unit = [float(x) for x in -np.linalg.solve(a, b)[:, 0]]  # filter at rest: C q_unit = 1
+        self._bounds = None if self._bound is None else [float(x) for x in self._bound]
+        self._q = [[0.0] * m for _ in range(n)]
+        self._v_prev = [0.0] * n
+        self._a = [0.0] * n
+        self._estimate = [0.0] * n
         self._clip_count = 0
-        self._channel_clips = np.zeros(n, dtype=np.int64)
+        self._channel_clips = [0] * n
         self._is_reset = False
         self._has_hold = False
-
-    def _make_buffer(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        m = self._order
-        z = np.zeros((m + 2, self._n_channels))
-        return z, z[: m + 1], z[m], z[m + 1]  # whole, [q; dhat] output rows, dv, a
 
     # ----------------------------------------------------------------- props
     @property
@@ -303,14 +300,15 @@ class DiscreteUDE:
     @property
     def channel_clip_counts(self) -> np.ndarray:
         """Per channel, the number of updates since ``reset`` in which that channel was clipped."""
-        return self._channel_clips.copy()
+        return np.array(self._channel_clips, dtype=np.int64)
+
 
     @property
     def estimate(self) -> np.ndarray:
         """Last returned estimate (after ``reset``: the reset value), shape (n_channels,)."""
         if not self._is_reset:
             raise EstimatorUsageError("DiscreteUDE.estimate read before reset()")
-        return self._estimate.copy()
+        return np.array(self._estimate)
 
     # ------------------------------------------------------------- protocol
     def reset(self, velocity: object, estimate: object = 0.0) -> None:
@@ -326,16 +324,14 @@ class DiscreteUDE:
         """
         v = _channel_vector("velocity", velocity, self._n_channels)
         e = _channel_vector("estimate", estimate, self._n_channels)
-        m = self._order
-        z = self._buffer[0]
-        z[:m] = self._q_unit * e
-        z[m:] = 0.0
-        self._v_prev[:] = v
+        self._q = [[qu * float(ec) for qu in self._q_unit] for ec in e]
+        self._v_prev = [float(x) for x in v]
+        self._a = [0.0] * self._n_channels
         self._clip_count = 0
-        self._channel_clips[:] = 0
+        self._channel_clips = [0] * self._n_channels
         self._has_hold = False
         self._is_reset = True
-        self._store_estimate(self._c @ z[:m], count=False)
+        self._store_estimate([sum(ci * qi for ci, qi in zip(self._c, q)) for q in self._q], count=False)
 
     def hold(self, model_acceleration: object) -> None:
         """Record the model's mean acceleration over the interval that starts now.
@@ -353,13 +349,18 @@ class DiscreteUDE:
         """
         if not self._is_reset:
             raise EstimatorUsageError("DiscreteUDE.hold() called before reset()")
-        a = np.asarray(model_acceleration, dtype=float)
-        if a.shape != self._v_prev.shape:
-            a = _channel_vector("model_acceleration", model_acceleration, self._n_channels)
-        elif not all(map(_isfinite, a.tolist())):
-            raise NonFiniteInputError("model_acceleration", model_acceleration)
-        np.copyto(self._buffer[3], a)
+        self._a = self._channels("model_acceleration", model_acceleration)
         self._has_hold = True
+
+    def _channels(self, name: str, value: object) -> list[float]:
+        """``value`` as one float per channel; refuses a wrong shape or a non-finite entry."""
+        arr = np.asarray(value, dtype=float)
+        if arr.shape != (self._n_channels,):
+            arr = _channel_vector(name, value, self._n_channels)
+        out = arr.tolist()
+        if not all(map(_isfinite, out)):
+            raise NonFiniteInputError(name, value)
+        return out
 
     def update(self, velocity: object) -> np.ndarray:
         """Advance one sample with the velocity measured now; return ``dhat``.
@@ -377,35 +378,34 @@ class DiscreteUDE:
             raise EstimatorUsageError(
                 "DiscreteUDE.update() called twice without hold() in between"
             )
-        v = np.asarray(velocity, dtype=float)
-        if v.shape != self._v_prev.shape:
-            v = _channel_vector("velocity", velocity, self._n_channels)
-        elif not all(map(_isfinite, v.tolist())):
-            raise NonFiniteInputError("velocity", velocity)
-        z, _, dv, _ = self._buffer
-        v_prev = self._v_prev
-        np.subtract(v, v_prev, out=dv)
-        spare = self._spare
-        np.matmul(self._step, z, out=spare[1])  # [q_{k+1}; dhat_{k+1}]
-        self._buffer, self._spare = spare, self._buffer
-        np.copyto(v_prev, v)
+        v = self._channels("velocity", velocity)
+        m = self._order
+        raw = []
+        for ch in range(self._n_channels):
+            z = (*self._q[ch], v[ch] - self._v_prev[ch], self._a[ch])
+            new = [sum(map(mul, row, z)) for row in self._rows]
+            self._q[ch] = new[:m]
+            raw.append(new[m])
+        self._v_prev = v
         self._has_hold = False
-        self._store_estimate(spare[2])  # row m of the new buffer holds dhat_{k+1}
-        return self._estimate.copy()
+        self._store_estimate(raw)
+        return np.array(self._estimate)
 
-    def _store_estimate(self, raw: np.ndarray, count: bool = True) -> None:
-        estimate = self._estimate
-        if self._bound is None:
-            estimate[:] = raw
+    def _store_estimate(self, raw: list[float], count: bool = True) -> None:
+        if self._bounds is None:
+            self._estimate = raw
             return
-        np.maximum(raw, self._neg_bound, out=estimate)
-        np.minimum(estimate, self._bound, out=estimate)
-        if count:
-            excess = self._excess
-            np.subtract(raw, estimate, out=excess)
-            if excess.dot(excess) != 0.0:
-                self._clip_count += 1
-                self._channel_clips += excess != 0.0
+        clipped = False
+        est = []
+        for ch, (r, bound) in enumerate(zip(raw, self._bounds)):
+            e = -bound if r < -bound else bound if r > bound else r
+            if e != r and count:
+                self._channel_clips[ch] += 1
+                clipped = True
+            est.append(e)
+        self._estimate = est
+        if clipped:
+            self._clip_count += 1
 
     def __repr__(self) -> str:
         bound = None if self._bound is None else self._bound.tolist()

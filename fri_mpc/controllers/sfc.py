@@ -122,15 +122,27 @@ class _StateFeedback(Controller):
         self.gains = [PDGains.from_settling_time(float(ts[i]), float(zeta[i])) for i in range(2)]
         self._kp = np.array([g.kp for g in self.gains])
         self._kd = np.array([g.kd for g in self.gains])
+        self._kp_list, self._kd_list = self._kp.tolist(), self._kd.tolist()
+        self._omega2, self._b = self.model.omega2, self.model.torque_gain
+        self._reference = context.reference
+        # the reference's part of v depends on time alone: on a sampled reference, once for the run
+        grid = getattr(context.reference, "grid", None)
+        self._feedforward = None if grid is None else self._reference_term(grid).tolist()
+
+    def _reference_term(self, ref) -> np.ndarray:
+        """``xdd_des + Kd xdot_des + Kp x_des``: the part of v of eq. (13) that does not depend on the state."""
+        return ref.com_acceleration_mps2 + self._kd * ref.com_velocity_mps + self._kp * ref.com_m
 
     def _control(self, measurement: Measurement, dhat_mps2: np.ndarray) -> np.ndarray:
-        m = self.model
         x, xd = measurement.com_m, measurement.com_velocity_mps
-        ref = self.context.reference.sample(measurement.time_s)
-        v = ref.com_acceleration_mps2 + self._kd * (ref.com_velocity_mps - xd) + self._kp * (ref.com_m - x)  # eq. (13)
-        u_a = -m.omega2 * x
-        u_d = -dhat_mps2  # eq. (16); zero for the plain SFC
-        return (u_a + v + u_d) / m.torque_gain  # eq. (11) / (15)
+        k = self._reference.index_of(measurement.time_s) if self._feedforward is not None else None
+        f = self._feedforward[k] if k is not None else self._reference_term(self._reference.sample(measurement.time_s))
+        kp, kd, w2, b = self._kp_list, self._kd_list, self._omega2, self._b
+        # eq. (13): v = xdd_des + Kd (xdot_des - xdot) + Kp (x_des - x); u_a = -w2 x; u_d = -dhat (eq. (16), 0 for sfc)
+        return np.array([
+            (f[a] - kd[a] * xd[a] - kp[a] * x[a] - w2 * x[a] - dhat_mps2[a]) / b  # eq. (11) / (15)
+            for a in (0, 1)
+        ])
 
     def report(self):
         out = super().report()
