@@ -193,6 +193,10 @@ def check_initial_state(cfg: Config, params: LIPMParameters, support: SupportSch
 def build_plant(cfg: Config, params: LIPMParameters, disturbance: Disturbance, support: SupportSchedule) -> Plant:
     """The plant of ``[plant]``: the exact LIPM with its contact model."""
     sim = cfg.simulation
+    if cfg.plant.engine != "lipm":
+        raise ConfigError("plant.engine", cfg.plant.engine, "'lipm' (the MuJoCo engine is not built into this version)")
+    if cfg.plant.ankle_height_m != 0.0:
+        raise ConfigError("plant.ankle_height_m", cfg.plant.ankle_height_m, "0 (the ankle on the sole plane) in this version")
     return LIPMPlant(params, disturbance, support, sim.control_period_s, sim.plant_step_s, make_contact(cfg.plant.contact))
 
 

@@ -10,6 +10,7 @@ from .settings import (
     HorizonSettings,
     ModelErrorSettings,
     MPCSettings,
+    MujocoSettings,
     PlantSettings,
     PreviewSettings,
     ReferenceSettings,
@@ -22,7 +23,7 @@ from .settings import (
 
 __all__ = [
     "Config", "ControllerSettings", "DisturbanceSettings", "EstimatorSettings", "HorizonSettings", "Key",
-    "MPCSettings", "ModelErrorSettings", "PlantSettings", "PreviewSettings", "ReferenceSettings", "SCHEMA",
+    "MPCSettings", "ModelErrorSettings", "MujocoSettings", "PlantSettings", "PreviewSettings", "ReferenceSettings", "SCHEMA",
     "SECTIONS", "SFCSettings", "SensorSettings", "Settings", "SimulationSettings", "SupportSettings", "explain",
     "load_config", "parse_override", "read_toml", "resolve_config", "to_toml", "validate",
 ]

@@ -27,6 +27,7 @@ from .settings import (
     DisturbanceSettings,
     EstimatorSettings,
     ModelErrorSettings,
+    MujocoSettings,
     PlantSettings,
     ReferenceSettings,
     SensorSettings,
@@ -54,6 +55,7 @@ class Config:
     support: SupportSettings = field(default_factory=SupportSettings)
     controller: ControllerSettings = field(default_factory=ControllerSettings)
     estimator: EstimatorSettings = field(default_factory=EstimatorSettings)
+    mujoco: MujocoSettings = field(default_factory=MujocoSettings)
     source: str = "<defaults>"
 
     def __getitem__(self, section: str) -> Settings:

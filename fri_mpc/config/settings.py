@@ -234,6 +234,10 @@ class PlantSettings(Settings):
     initial_com_m: pair(-10.0, 10.0, unit="m") = Field(
         (0.0, 0.0), description="initial CoM position (walks: offset from the walk's start)")
     initial_com_velocity_mps: pair(-10.0, 10.0, unit="m/s") = Field((0.0, 0.0), description="initial CoM velocity")
+    engine: choice(("lipm", "mujoco")) = Field(
+        "lipm", description="physics: 'lipm' the exact pendulum; 'mujoco' the telescopic-leg multibody ([mujoco])")
+    ankle_height_m: real(0.0, 1.0, unit="m") = Field(
+        0.0, description="height of the ankle axis above the sole (0: the paper's LIPM; NAO about 0.045)")
 
 
 class ModelErrorSettings(Settings):
@@ -449,6 +453,46 @@ class EstimatorSettings(Settings):
         100.0, description="estimates beyond +/- this are clipped and counted")
 
 
+#: physics steps of the MuJoCo plant per contact time constant, at least
+STEPS_PER_CONTACT_TIMECONST = 8
+#: largest leg-correction natural frequency times physics step (the light foot rocks beyond it)
+LEG_WN_STEP_MAX = 0.01
+
+
+class MujocoSettings(Settings):
+    """``[mujoco]``: the multibody plant of ``plant.engine = "mujoco"`` (ignored by the LIPM engine)."""
+
+    section: ClassVar[str] = "mujoco"
+
+    timestep_s: real(1e-6, 0.01, unit="s") = Field(
+        0.00025, description="physics step (at most contact_timeconst_s / 8; divides the control period)")
+    foot_mass_kg: real(0.0, 100.0, low_open=True, unit="kg") = Field(0.1, description="mass of the foot body")
+    sole_thickness_m: real(0.0, 0.2, low_open=True, unit="m") = Field(0.01, description="thickness of the sole prism")
+    friction_coefficient: real(0.0, 10.0, low_open=True) = Field(1.0, description="sliding friction of sole and ground")
+    contact_timeconst_s: real(0.0, 1.0, low_open=True, unit="s") = Field(
+        0.002, description="MuJoCo solref time constant of the sole contact")
+    contact_dampratio: real(0.0, 100.0, low_open=True) = Field(2.0, description="MuJoCo solref damping ratio")
+    contact_impedance: real(0.0, 0.9999, low_open=True) = Field(
+        0.99, description="MuJoCo solimp d0 = dwidth of the sole contact, in (0, 1)")
+    contact_sphere_radius_m: real(0.0, 0.05, low_open=True, unit="m") = Field(
+        0.001, description="radius of the contact sphere at each sole vertex")
+    leg_natural_frequency_radps: real(0.0, 1e4, low_open=True, unit="rad/s") = Field(
+        40.0, description="height correction of the leg (at most 0.01 / timestep_s)")
+    leg_damping_ratio: real(0.0, 100.0, low_open=True) = Field(1.0, description="damping of the leg's height correction")
+
+    @model_validator(mode="after")
+    def _steps(self) -> "MujocoSettings":
+        limit = self.contact_timeconst_s / STEPS_PER_CONTACT_TIMECONST
+        if self.timestep_s > limit * (1 + 1e-9):
+            raise ConfigError("mujoco.timestep_s", self.timestep_s,
+                              f"at most contact_timeconst_s / {STEPS_PER_CONTACT_TIMECONST} = {limit:g} s "
+                              "(the contact is too stiff for the step)")
+        if self.leg_natural_frequency_radps * self.timestep_s > LEG_WN_STEP_MAX * (1 + 1e-9):
+            raise ConfigError("mujoco.leg_natural_frequency_radps", self.leg_natural_frequency_radps,
+                              f"at most {LEG_WN_STEP_MAX} / timestep_s = {LEG_WN_STEP_MAX / self.timestep_s:g} rad/s")
+        return self
+
+
 #: TOML section name -> its settings model, in the order ``--explain`` lists them
 SECTIONS: dict[str, type[Settings]] = {
     "plant": PlantSettings,
@@ -460,6 +504,7 @@ SECTIONS: dict[str, type[Settings]] = {
     "support": SupportSettings,
     "controller": ControllerSettings,
     "estimator": EstimatorSettings,
+    "mujoco": MujocoSettings,
 }
 
 
