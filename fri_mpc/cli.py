@@ -11,37 +11,42 @@ key, the value and what was expected; nothing runs.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
-import time
 from pathlib import Path
 from typing import Sequence
 
 from . import __version__
-from .errors import ConfigError, UnknownNameError
+from .bench import add_parser as add_bench_parser
+from .errors import ConfigError, FriMpcError, UnknownNameError
+from .io import prepare_output_dir
+from .progress import fraction_callback
 
 EXIT_CONFIG = 2
 
 
-class Progress:
-    """A one-line progress bar on stderr (silent when stderr is not a terminal)."""
+def _has_display() -> bool:
+    """Whether a window could be opened (always on Windows and macOS; X11 or Wayland elsewhere)."""
+    if sys.platform.startswith(("win", "darwin")):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
-    def __init__(self, label: str, enabled: bool | None = None, stream=None) -> None:
-        self.stream = stream or sys.stderr
-        self.enabled = self.stream.isatty() if enabled is None else enabled
-        self.label = label
-        self.t0 = time.perf_counter()
 
-    def __call__(self, fraction: float) -> None:
-        if not self.enabled:
-            return
-        width = 30
-        n = int(round(width * fraction))
-        elapsed = time.perf_counter() - self.t0
-        eta = elapsed * (1 - fraction) / fraction if fraction > 0 else float("nan")
-        self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (width - n)}] {100 * fraction:5.1f} %  eta {eta:5.1f} s ")
-        if fraction >= 1.0:
-            self.stream.write("\n")
-        self.stream.flush()
+def choose_matplotlib_backend() -> None:
+    """The command only writes PNG files: without a display, matplotlib's Agg (no window toolkit).
+
+    A backend the user chose (``MPLBACKEND``) is kept. matplotlib is not
+    imported here when it has not been yet: the environment variable is what
+    it reads on import.
+    """
+    if os.environ.get("MPLBACKEND") or _has_display():
+        return
+    if "matplotlib" in sys.modules:
+        import matplotlib
+
+        matplotlib.use("Agg")
+    else:
+        os.environ["MPLBACKEND"] = "Agg"
 
 
 def _fmt(v) -> str:
@@ -79,10 +84,9 @@ def cmd_run(args) -> int:
 
     cfg = load_config(args.config, args.set or [])
     run = build_run(cfg)
-    out = Path(args.out) if args.out else Path("results") / cfg.name
+    out = prepare_output_dir(Path(args.out) if args.out else Path("results") / cfg.name, "--out")
     label = f"{cfg.name} [{run.controller_name}]"
-    log, metrics = run.simulate(Progress(label, enabled=None if not args.quiet else False))
-    out.mkdir(parents=True, exist_ok=True)
+    log, metrics = run.simulate(fraction_callback(label, enabled=False if args.quiet else None))
     write_json(out / "metrics.json", metrics)
     write_log_csv(out / "log.csv", log)
     atomic_write_text(out / "config.toml", to_toml(cfg))
@@ -97,21 +101,29 @@ def cmd_run(args) -> int:
 
 
 def cmd_config(args) -> int:
-    from .build import build_run
-    from .config import explain, load_config, to_toml
+    """``config [FILE] [--set ...] [--explain]``.
 
-    if args.explain or not args.config:
+    With a file, or with ``--set`` alone (applied to the defaults), the
+    configuration is validated and built (every refusal exits 2) and printed in
+    full; with ``--explain`` every key is listed instead, after the same
+    validation of whatever file and overrides were given. Neither: ``--explain``.
+    """
+    from .build import build_run
+    from .config import explain, load_config, to_toml, validate
+
+    overrides = args.set or []
+    if not args.config and not overrides:
         print(explain())
         return 0
-    cfg = load_config(args.config, args.set or [])
+    cfg = load_config(args.config, overrides) if args.config else validate({}, overrides, source="<defaults>")
     build_run(cfg)
-    print(to_toml(cfg))
+    print(explain() if args.explain else to_toml(cfg))
     return 0
 
 
 def cmd_ude_response(args) -> int:
     from .io import write_json
-    from .ude_response import DEFAULT_FILTERS, plot_sweep, sweep
+    from .ude_response import DEFAULT_FILTERS, plot_sweep, sweep, sweep_table
 
     import ude
 
@@ -121,15 +133,13 @@ def cmd_ude_response(args) -> int:
             raise UnknownNameError("--filters", f, sorted(ude.FILTERS))
     if not (args.corner > 0 and args.corner < 1e4):
         raise ConfigError("--corner", args.corner, "a corner frequency in (0, 1e4) rad/s")
-    out = Path(args.out)
-    result = sweep(filters, corner_radps=args.corner, progress=Progress("ude-response", enabled=None))
+    out = prepare_output_dir(args.out, "--out")
+    result = sweep(filters, corner_radps=args.corner,
+                   progress=fraction_callback("ude-response", enabled=False if args.quiet else None))
     write_json(out / "ude_response.json", result.as_dict())
     plot_sweep(result, out / "ude_response.png")
-    header = "om [rad/s] | " + " | ".join(f"{f} analytic / simulated" for f in filters)
-    print(header)
-    for i, w in enumerate(result.omegas_radps):
-        cells = [f"{result.analytic[f][i]:.4g} / {result.simulated[f][i]:.4g}" for f in filters]
-        print(f"{w:10.3g} | " + " | ".join(cells))
+    print(f"estimation error amplitude |d - dhat| / A for d = A sin(om t), filters at corner {args.corner:g} rad/s")
+    print(sweep_table(result))
     print(f"written {out}/ude_response.png and ude_response.json")
     return 0
 
@@ -138,7 +148,8 @@ def cmd_controllers(args) -> int:
     from .controllers import CONTROLLERS
 
     for name, entry in sorted(CONTROLLERS.items()):
-        print(f"{name:<14} {'UDE ' if entry.uses_estimator else '    '} {entry.summary}")
+        note = "" if entry.in_benchmark else " (not in the bench matrix by default)"
+        print(f"{name:<14} {'UDE ' if entry.uses_estimator else '    '} {entry.summary}{note}")
     return 0
 
 
@@ -154,19 +165,23 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_run)
 
-    c = sub.add_parser("config", help="validate a configuration, or list every key with --explain")
-    c.add_argument("config", nargs="?", help="TOML configuration to validate and print in full")
-    c.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE")
-    c.add_argument("--explain", action="store_true", help="list every key: default, unit, range, meaning")
+    c = sub.add_parser("config", help="validate a configuration and print it in full, or list every key with --explain",
+                       description="Validate a configuration (a file, or the defaults with --set overrides) and "
+                                   "print it in full; every refusal exits 2 with one line. Without a file and "
+                                   "without --set: the same as --explain.")
+    c.add_argument("config", nargs="?", help="TOML configuration to validate (default: the built-in defaults)")
+    c.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE",
+                   help="override a key (repeatable); without a file, applied to the defaults and validated alike")
+    c.add_argument("--explain", action="store_true",
+                   help="list every key: default, unit, range, meaning (after validating any file and --set)")
     c.set_defaults(func=cmd_config)
 
     u = sub.add_parser("ude-response", help="estimation-error frequency response of the UDE filters")
     u.add_argument("--filters", help="comma-separated filter names (default: all)")
     u.add_argument("--corner", type=float, default=20.0, help="common corner frequency 1/tau = wf in rad/s")
     u.add_argument("--out", default="results/ude_response", help="output folder")
+    u.add_argument("--quiet", action="store_true", help="no progress bar or lines")
     u.set_defaults(func=cmd_ude_response)
-
-    from .bench import add_parser as add_bench_parser
 
     add_bench_parser(sub)
 
@@ -175,12 +190,23 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def refusal_line(exc: ValueError) -> str:
+    """The one line printed for a refused input: an option (``--out``) or a configuration key."""
+    name = str(getattr(exc, "name", ""))
+    what = "option" if name.startswith("--") else "configuration"
+    return f"fri-mpc: {what} refused: {' '.join(str(exc).split())}"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    choose_matplotlib_backend()
     try:
         return args.func(args)
-    except (ConfigError, UnknownNameError) as exc:
-        print(f"fri-mpc: configuration refused: {exc}", file=sys.stderr)
+    except ValueError as exc:
+        # every bad-input error of fri_mpc (ConfigError, ParameterError, ...) subclasses both
+        if not isinstance(exc, FriMpcError):
+            raise
+        print(refusal_line(exc), file=sys.stderr)
         return EXIT_CONFIG
     except KeyboardInterrupt:
         print("fri-mpc: interrupted", file=sys.stderr)

@@ -1,7 +1,13 @@
-"""Result files, written atomically.
+"""Result files, written atomically, and the output folder checked before any work.
 
 Every file is written to a temporary file in the same folder and renamed into
-place, so an interrupted run never leaves a half-written ``metrics.json``.
+place, so an interrupted run never leaves a half-written ``metrics.json``. The
+file gets the mode any other program's would: ``0o666`` less the process's
+umask (a temporary file alone would be private, ``0o600``).
+
+:func:`prepare_output_dir` creates the output folder and proves it writable
+before a command starts its work, so a bad ``--out`` is refused in one line
+rather than after a whole run.
 """
 
 from __future__ import annotations
@@ -10,22 +16,75 @@ import json
 import math
 import os
 import tempfile
+import threading
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .errors import ConfigError
 from .simulation import SIGNALS, SimulationLog
+
+_UMASK_LOCK = threading.Lock()
+
+
+def current_umask() -> int:
+    """The process's umask, read without changing it where the system allows.
+
+    Linux reports it in ``/proc/self/status`` (``Umask:`` line, octal). Elsewhere
+    the only route is to set and restore it (``os.umask`` returns the old
+    value); that is done under a lock so two writer threads of this module
+    cannot observe each other's temporary value.
+    """
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    with _UMASK_LOCK:
+        old = os.umask(0o077)
+        os.umask(old)
+    return old
+
+
+def prepare_output_dir(path: str | Path, key: str = "--out") -> Path:
+    """Create the output folder ``path`` and check that a file can be written in it.
+
+    Raises :class:`~fri_mpc.errors.ConfigError` naming ``key`` when ``path`` is
+    an existing file, cannot be created (``/proc/x``, a parent that is a file)
+    or is not writable. Call it after the configuration is validated and
+    before any work.
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ConfigError(key, str(path), "an output folder, not an existing file")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(key, str(path), f"a folder that can be created ({exc.strerror or exc})") from None
+    try:
+        with tempfile.TemporaryFile(dir=p, prefix=".fri-mpc-probe."):
+            pass
+    except OSError as exc:
+        raise ConfigError(key, str(path), f"a folder where files can be written ({exc.strerror or exc})") from None
+    return p
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename."""
+    """Write ``data`` to ``path`` through a temporary file and a rename.
+
+    The file's mode follows the umask (``0o666 & ~umask``, e.g. ``0o644`` under
+    the usual ``0o022``), set on the temporary file before the rename.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
+        os.chmod(tmp, 0o666 & ~current_umask())
         os.replace(tmp, path)
     except BaseException:
         try:

@@ -1,25 +1,30 @@
 """Figures of one run: the paper's Fig. 4 and Fig. 5, and the CoP against the sole.
 
 All functions take a :class:`~fri_mpc.simulation.SimulationLog` and write a
-PNG; matplotlib runs on its non-interactive Agg backend.
+PNG. Importing this module does not import matplotlib, and nothing here picks
+matplotlib's backend: :func:`pyplot` imports it when a figure is drawn, under
+whatever backend the program chose (the ``fri-mpc`` command picks the
+non-interactive Agg when there is no display).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
-
-from .io import atomic_write_bytes  # noqa: E402
-from .simulation import SimulationLog  # noqa: E402
-from .support import SupportSchedule  # noqa: E402
+from .io import atomic_write_bytes
+from .simulation import SimulationLog
+from .support import SupportSchedule
 
 AXES = ("x", "y")
+
+
+def pyplot():
+    """``matplotlib.pyplot``, imported on first use (never at import of this module)."""
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def save_figure(fig, path: str | Path) -> None:
@@ -28,8 +33,23 @@ def save_figure(fig, path: str | Path) -> None:
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=130)
-    plt.close(fig)
+    pyplot().close(fig)
     atomic_write_bytes(path, buf.getvalue())
+
+
+def error_limit(t: np.ndarray, err: np.ndarray, start_s: float, margin: float = 1.5) -> float | None:
+    """Half-height of an error axis that shows the error window ``t >= start_s`` in full.
+
+    ``margin`` times the largest finite ``|err|`` in the window; ``None`` when
+    the window has no finite non-zero sample (leave matplotlib's autoscale).
+    The transient before ``start_s`` may leave the frame: it is not in the
+    metrics, and letting it set the scale squashes the error that is.
+    """
+    win = (t >= start_s) & np.isfinite(err)
+    if not np.any(win):
+        return None
+    lim = float(np.max(np.abs(err[win])))
+    return margin * lim if lim > 0 and np.isfinite(lim) else None
 
 
 def _window(ax, log: SimulationLog) -> None:
@@ -39,7 +59,7 @@ def _window(ax, log: SimulationLog) -> None:
 def plot_fri(log: SimulationLog, path: str | Path, title: str = "") -> None:
     """Fig. 4: desired vs actual eq.-(9) FRI per axis, and the tracking error."""
     t = log["time_s"]
-    fig, axs = plt.subplots(2, 2, figsize=(11, 6.2), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    fig, axs = pyplot().subplots(2, 2, figsize=(11, 6.2), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
     for i, axis in enumerate(AXES):
         top, bot = axs[0, i], axs[1, i]
         top.plot(t, 100 * log["reference_fri_m"][:, i], "k--", lw=1.6, label=f"desired $x_{{FRI,des}}$" if i == 0 else "desired $y_{FRI,des}$")
@@ -54,11 +74,9 @@ def plot_fri(log: SimulationLog, path: str | Path, title: str = "") -> None:
         bot.set_ylabel("error [mm]")
         bot.set_xlabel("time [s]")
         bot.grid(alpha=0.3)
-        win = t >= log.settings.transient_s
-        if np.any(win):
-            lim = 1000 * np.max(np.abs(err[win]))
-            if np.isfinite(lim) and lim > 0:
-                bot.set_ylim(-1.5 * lim, 1.5 * lim)
+        lim = error_limit(t, 1000 * err, log.settings.transient_s)
+        if lim is not None:
+            bot.set_ylim(-lim, lim)
     fig.suptitle(title or "FRI trajectory tracking (grey: transient, excluded from metrics)", fontsize=11)
     fig.tight_layout()
     save_figure(fig, path)
@@ -68,7 +86,7 @@ def plot_ude(log: SimulationLog, path: str | Path, title: str = "") -> None:
     """Fig. 5: actual disturbance and its estimate per axis, and the estimation error."""
     t = log["time_s"]
     d, dh = log["disturbance_mps2"], log["disturbance_estimate_mps2"]
-    fig, axs = plt.subplots(2, 2, figsize=(11, 6.2), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    fig, axs = pyplot().subplots(2, 2, figsize=(11, 6.2), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
     has = np.any(np.isfinite(dh))
     for i, axis in enumerate(AXES):
         top, bot = axs[0, i], axs[1, i]
@@ -76,6 +94,9 @@ def plot_ude(log: SimulationLog, path: str | Path, title: str = "") -> None:
         if has:
             top.plot(t, dh[:, i], "C1--", lw=1.2, label=f"estimate $\\hat d_{axis}$")
             bot.plot(t, d[:, i] - dh[:, i], color="C3", lw=0.8)
+            lim = error_limit(t, d[:, i] - dh[:, i], log.settings.transient_s)
+            if lim is not None:
+                bot.set_ylim(-lim, lim)
         else:
             bot.text(0.5, 0.5, "no estimator in this controller", ha="center", va="center", transform=bot.transAxes)
         _window(bot, log)
@@ -92,6 +113,8 @@ def plot_ude(log: SimulationLog, path: str | Path, title: str = "") -> None:
 
 
 def _draw_polygon(ax, verts, **kw) -> None:
+    from matplotlib.patches import Polygon as PolygonPatch
+
     ax.add_patch(PolygonPatch(100 * np.asarray(verts), closed=True, **kw))
 
 
@@ -100,7 +123,7 @@ def plot_support(log: SimulationLog, support: SupportSchedule, path: str | Path,
     t = log["time_s"]
     cop = log["cop_demanded_m"]
     out = log["cop_outside_m"]
-    fig = plt.figure(figsize=(12, 6))
+    fig = pyplot().figure(figsize=(12, 6))
     gs = fig.add_gridspec(3, 2, width_ratios=[1.1, 1.4])
     ax = fig.add_subplot(gs[:, 0])
     sample_times = np.linspace(t[0], t[-1], 400) if len(t) else []
@@ -119,7 +142,7 @@ def plot_support(log: SimulationLog, support: SupportSchedule, path: str | Path,
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [cm]")
     ax.set_ylabel("y [cm]")
-    ax.set_title("from above (green: support polygon)")
+    ax.set_title("from above (green: support polygon)" if drawn else "from above (support unbounded: no polygon)")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8, markerscale=4)
     ax.autoscale_view()
@@ -128,14 +151,16 @@ def plot_support(log: SimulationLog, support: SupportSchedule, path: str | Path,
     tt = t[:: max(1, len(t) // 400)]
     for i, axis in enumerate(AXES):
         a = fig.add_subplot(gs[i, 1])
-        a.plot(t, 100 * cop[:, i], color="C0", lw=0.9, label=f"demanded CoP {axis}")
-        if polys and polys[0].is_bounded:
+        a.plot(t, 100 * cop[:, i], color="C0", lw=0.9)
+        bounded = bool(polys) and polys[0].is_bounded
+        if bounded:
             lo = [100 * p.vertices_m[:, i].min() for p in polys]
             hi = [100 * p.vertices_m[:, i].max() for p in polys]
-            a.fill_between(tt, lo, hi, color="C2", alpha=0.15, step="post", label="polygon extent")
-        a.set_ylabel(f"{axis} [cm]")
+            a.fill_between(tt, lo, hi, color="C2", alpha=0.15, step="post")
+        if i == 0:  # the key in a title, where no legend box can cover a curve
+            a.set_title("demanded CoP (blue)" + (" and the polygon's extent (green)" if bounded else ""), fontsize=9)
+        a.set_ylabel(f"CoP {axis} [cm]")
         a.grid(alpha=0.3)
-        a.legend(loc="upper right", fontsize=8)
     a = fig.add_subplot(gs[2, 1])
     a.plot(t, 1000 * out, color="C3", lw=0.9)
     a.set_ylabel("outside [mm]")

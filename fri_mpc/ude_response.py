@@ -132,11 +132,28 @@ def sweep(
     return SweepResult(om, analytic, simulated, corner_radps)
 
 
+def sweep_table(result: SweepResult) -> str:
+    """The sweep as an aligned plain-text table: one row per frequency, two columns per filter."""
+    head = ["om [rad/s]"]
+    for f in result.analytic:
+        head += [f"{f} closed form", f"{f} simulated"]
+    rows = []
+    for i, w in enumerate(result.omegas_radps):
+        row = [f"{w:.3g}"]
+        for f in result.analytic:
+            row += [f"{result.analytic[f][i]:.4g}", f"{result.simulated[f][i]:.4g}"]
+        rows.append(row)
+    width = [max(len(r[j]) for r in [head, *rows]) for j in range(len(head))]
+    lines = ["  ".join(c.rjust(w) for c, w in zip(r, width)) for r in [head, *rows]]
+    lines.insert(1, "  ".join("-" * w for w in width))
+    return "\n".join(lines)
+
+
 def plot_sweep(result: SweepResult, path) -> None:
     """Bode magnitude of the estimation error: closed-form lines, simulated markers."""
-    from .plots import plt, save_figure
+    from .plots import pyplot, save_figure
 
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig, ax = pyplot().subplots(figsize=(8, 5))
     dense = np.geomspace(result.omegas_radps.min() / 1.5, result.omegas_radps.max() * 1.5, 400)
     for i, name in enumerate(result.analytic):
         color = f"C{i}"

@@ -2,10 +2,16 @@
 
 ``fri-mpc bench`` runs the matrix (:mod:`.runner`), the disturbance capability
 sweep (:mod:`.capability`), the UDE frequency sweep
-(:mod:`fri_mpc.ude_response`), the MPC step-time table
-(``benchmarks/mpc_step.py``) and, when the ``peers`` extra is installed,
-``benchmarks/peers.py``; then writes ``results.json``, ``results.md`` and the
+(:mod:`fri_mpc.ude_response`), the speed stage (the MPC step-time table,
+``benchmarks/mpc_step.py``, and when the ``peers`` extra is installed
+``benchmarks/peers.py``); then writes ``results.json``, ``results.md`` and the
 figures (:mod:`.report`).
+
+Every stage shows its progress (:mod:`fri_mpc.progress`: a bar on a terminal,
+plain lines otherwise). The output folder is checked before any work. A
+benchmark narrowed with ``--controllers`` runs the speed stage only when an
+MPC controller is among them (the tables time ``mpc_ude``'s backends) and says
+so; ``--no-speed`` skips it.
 """
 
 from __future__ import annotations
@@ -16,19 +22,24 @@ import os
 import platform
 import subprocess
 import sys
-from functools import partial
+import threading
+import time
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 from ..controllers import benchmark_controller_names, controller_names
 from ..errors import ConfigError, UnknownNameError
-from ..io import write_json
+from ..io import prepare_output_dir, write_json
+from ..progress import fraction_callback, progress_bar
 from . import report
 from .capability import bisect_capability, closed_form_bound_mps2, model_and_sole
 from .runner import (
     QUICK_DURATION_S,
     Cell,
+    benchmarks_dir,
+    capability_file,
     check_cells,
     default_jobs,
     discover_scenarios,
@@ -36,6 +47,15 @@ from .runner import (
     run_matrix,
     versions,
 )
+
+#: ``progress(done, total, text)`` of the speed stage; ``total`` is None while unknown
+StageProgress = Callable[[int, "int | None", str], None]
+
+#: the speed stage: ``stage(out_dir, quick, progress) -> (speed_markdown, peers_markdown)``
+SpeedStage = Callable[[Path, bool, StageProgress], "tuple[str | None, str | None]"]
+
+#: controllers whose cost the speed tables measure (the MPC step-time table times ``mpc_ude``)
+SPEED_CONTROLLERS = ("mpc", "mpc_ude")
 
 
 @dataclass(frozen=True)
@@ -50,6 +70,8 @@ class BenchOptions:
     ude_sweep: bool = True
     speed: bool = True
     progress: bool | None = None
+    #: the speed stage; None: the repository scripts (:func:`script_speed_stage`)
+    speed_stage: SpeedStage | None = None
 
 
 def machine_description() -> str:
@@ -65,18 +87,55 @@ def machine_description() -> str:
     return f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores, {cpu}, Python {platform.python_version()}"
 
 
-def _bar(label: str, enabled: bool | None):
-    from ..cli import Progress
+def _stage_progress(desc: str, enabled: bool | None) -> tuple[StageProgress, Callable[[], None]]:
+    """A ``progress(done, total, text)`` for a stage, and its ``close``.
 
-    return Progress(label, enabled=enabled)
+    With a known total it is :func:`fri_mpc.progress.progress_bar`; while the
+    total is unknown, a counter: tqdm without a total on a terminal, one plain
+    line per report otherwise.
+    """
+    state: dict = {"bar": None, "t0": time.perf_counter()}
+    tty = sys.stderr.isatty() if enabled is None else enabled
+
+    def progress(done: int, total: int | None, text: str) -> None:
+        if enabled is False:
+            return
+        bar = state["bar"]
+        if bar is None:
+            if total is not None:
+                bar = progress_bar(total, desc, enabled=enabled, unit="case")
+            elif tty:
+                from tqdm import tqdm
+
+                bar = tqdm(total=None, desc=desc, unit="case", file=sys.stderr, dynamic_ncols=True)
+            state["bar"] = bar
+        if bar is None:  # plain lines, total unknown
+            print(f"{desc}: {done} done after {time.perf_counter() - state['t0']:.0f} s; {text}",
+                  file=sys.stderr, flush=True)
+            return
+        if text:
+            bar.set_postfix_str(text[:60])
+        if done > bar.n:
+            bar.update(done - bar.n)
+
+    def close() -> None:
+        if state["bar"] is not None:
+            state["bar"].close()
+
+    return progress, close
 
 
-def _benchmarks_dir(opts: BenchOptions) -> Path:
-    if opts.scenario_dir is not None:
-        return Path(opts.scenario_dir).resolve().parent
-    from .runner import default_scenario_dir
-
-    return default_scenario_dir().resolve().parent
+def _speed_applies(opts: BenchOptions, ctrls: Sequence[str]) -> str | None:
+    """Why the speed stage is left out of this benchmark, or None when it runs."""
+    if not opts.speed:
+        return "The speed tables were skipped (`--no-speed`)."
+    if opts.quick:
+        return ("The MPC step-time table (`benchmarks/mpc_step.py`) and the peers table are left out of "
+                "`--quick`; run `fri-mpc bench` without it, or the scripts themselves.")
+    if opts.controllers and not any(c in SPEED_CONTROLLERS for c in ctrls):
+        return ("The MPC step-time and peers tables time the MPC's backends; no MPC controller is among "
+                "`--controllers`, so they were left out.")
+    return None
 
 
 def run_bench(opts: BenchOptions) -> int:
@@ -91,8 +150,7 @@ def run_bench(opts: BenchOptions) -> int:
         overrides = (f"simulation.duration_s={QUICK_DURATION_S}",)
     cells = [Cell(s, c, overrides) for s in scenarios for c in ctrls]
     check_cells(cells)  # every refusal before anything runs
-    out = Path(opts.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_output_dir(opts.out, "--out")
     header = {
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "machine": machine_description(),
@@ -101,23 +159,31 @@ def run_bench(opts: BenchOptions) -> int:
         "controllers": ctrls,
         "scenarios": [s.name for s in scenarios],
     }
-    bar = _bar(f"bench: {len(scenarios)} scenarios x {len(ctrls)} controllers", opts.progress)
+    # on a terminal a bar; otherwise one line per finished run (its outcome is worth the line)
+    lines = opts.progress is None and not sys.stderr.isatty()
+    bar = progress_bar(len(cells), f"bench: {len(scenarios)} scenarios x {len(ctrls)} controllers",
+                       enabled=False if lines else opts.progress, unit="run")
 
     finished: list[dict] = []
 
     def collect(rec, done, total):
         finished.append(rec)
         write_json(out / "results.json", {"header": header, "records": [dict(r, plot=None) for r in finished]})
-        bar(done / total)
-        if not bar.enabled and opts.progress is None:
+        bar.update(1)
+        if lines:
             m = rec["metrics"]
             status = f"fell at {m['fall_time_s']:.2f} s" if m["fell"] else "ok"
             print(f"  [{done}/{total}] {rec['scenario']} / {rec['controller']}: {status} ({m['wall_time_s']:.1f} s)",
                   file=sys.stderr, flush=True)
 
+    skip_speed = _speed_applies(opts, ctrls)
     print(f"bench: {len(cells)} runs ({len(scenarios)} scenarios x {len(ctrls)} controllers), {opts.jobs} job(s)"
           f"{', quick' if opts.quick else ''}; results in {out}/", flush=True)
+    if skip_speed is None:
+        print("bench: the speed tables (MPC step time per backend, peers) follow the runs and take about two "
+              "minutes; --no-speed skips them", flush=True)
     result = run_matrix(cells, jobs=opts.jobs, on_record=collect)
+    bar.close()
     records = result.records
     header["interrupted"] = result.interrupted
 
@@ -129,12 +195,15 @@ def run_bench(opts: BenchOptions) -> int:
                 capability = _capability(opts, ctrls, out)
             if opts.ude_sweep:
                 ude_sweep = _ude_sweep(opts, out)
-            if opts.speed and not opts.quick:
-                speed_md = _script_table(opts, "mpc_step.py", out)
-                peers_md = _script_table(opts, "peers.py", out, optional=True)
-            elif opts.speed:
-                speed_md = ("The MPC step-time table (`benchmarks/mpc_step.py`) and the peers table are left out of "
-                            "`--quick`; run `fri-mpc bench` without it, or the scripts themselves.")
+            if skip_speed is None:
+                stage = opts.speed_stage or script_speed_stage(opts.scenario_dir)
+                progress, close = _stage_progress("speed tables", opts.progress)
+                try:
+                    speed_md, peers_md = stage(out, opts.quick, progress)
+                finally:
+                    close()
+            else:
+                speed_md = skip_speed
         except KeyboardInterrupt:
             header["interrupted"] = True
     payload = {"header": header, "records": [dict(r, plot=None) for r in records]}
@@ -144,15 +213,19 @@ def run_bench(opts: BenchOptions) -> int:
         payload["ude_sweep"] = ude_sweep
     write_json(out / "results.json", payload)
 
-    for s in scenarios:
+    figures = [s for s in scenarios if any(r["scenario"] == s.name for r in records)]
+    fig_bar = progress_bar(len(figures) + 1, "figures", enabled=opts.progress, unit="scenario")
+    for s in figures:
         recs = [r for r in records if r["scenario"] == s.name]
-        if recs:
-            report.plot_fri_overlay(recs, s.name, out / f"{s.name}_fri.png")
-            report.plot_cop_grid(recs, s.name, out / f"{s.name}_cop.png")
-            if any(r["metrics"]["axes"]["x"]["ude_error_rms_mps2"] is not None for r in recs):
-                report.plot_ude_overlay(recs, s.name, out / f"{s.name}_ude.png")
+        report.plot_fri_overlay(recs, s.name, out / f"{s.name}_fri.png")
+        report.plot_cop_grid(recs, s.name, out / f"{s.name}_cop.png")
+        if any(r["metrics"]["axes"]["x"]["ude_error_rms_mps2"] is not None for r in recs):
+            report.plot_ude_overlay(recs, s.name, out / f"{s.name}_ude.png")
+        fig_bar.update(1)
     if records:
         report.plot_step_times(records, ctrls, out / "step_time.png")
+    fig_bar.update(1)
+    fig_bar.close()
     text = report.write_markdown(out / "results.md", records, scenarios, ctrls, header, capability, ude_sweep, speed_md, peers_md)
     summary_start = text.index("## Summary")
     summary_end = text.index("\n## ", summary_start + 5) if "\n## " in text[summary_start + 5:] else len(text)
@@ -165,19 +238,20 @@ def run_bench(opts: BenchOptions) -> int:
 
 
 def _capability(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict:
-    path = _benchmarks_dir(opts) / "capability.toml"
+    path = capability_file(opts.scenario_dir)
     params, sole = model_and_sole(path)
     bound = closed_form_bound_mps2(params, sole)
     # quick: the binding instant of d_y = A cos t is t = 0, so 3 s runs see it
     tol = 0.1 if opts.quick else 0.01
     extra = [f"simulation.duration_s={QUICK_DURATION_S}"] if opts.quick else []
     names = list(ctrls) + (["oracle_dcm"] if "oracle_dcm" not in ctrls else [])
-    bar = _bar("capability sweep", opts.progress)
+    bar = progress_bar(len(names), "capability sweep", enabled=opts.progress, unit="controller")
     results = {}
     job = partial(bisect_capability, path, low=0.0, high=4.0, tol=tol, overrides=tuple(extra))
-    for i, r in enumerate(pool_map(job, names, opts.jobs)):
+    for r in pool_map(job, names, opts.jobs):
         results[r.controller] = r
-        bar((i + 1) / len(names))
+        bar.update(1)
+    bar.close()
     rows = []
     for c in names:
         r = results[c]
@@ -202,17 +276,19 @@ def _ude_sweep(opts: BenchOptions, out: Path) -> dict:
     from ..ude_response import DEFAULT_FILTERS, plot_sweep, simulated_error_amplitude, sweep
 
     omegas = np.geomspace(0.1, 50.0, 4 if opts.quick else 10)
-    res = sweep(DEFAULT_FILTERS, omegas, progress=_bar("UDE frequency sweep", opts.progress))
+    res = sweep(DEFAULT_FILTERS, omegas, progress=fraction_callback("UDE frequency sweep", enabled=opts.progress))
     plot_sweep(res, out / "ude_sweep.png")
     data = res.as_dict()
-    noise_cfg = _benchmarks_dir(opts) / "scenarios" / "sensor_noise.toml"
+    noise_cfg = discover_scenarios(opts.scenario_dir, None)
+    noise_path = next((s.path for s in noise_cfg if s.name == "sensor_noise"), None)
     rows = []
+    bar = progress_bar(len(DEFAULT_FILTERS), "UDE filter table", enabled=opts.progress, unit="filter")
     for f in DEFAULT_FILTERS:
         row = {"filter": f,
                "error_1": simulated_error_amplitude(f, 1.0)["error_amplitude_mps2"],
                "error_10": simulated_error_amplitude(f, 10.0)["error_amplitude_mps2"],
                "noise": None}
-        if noise_cfg.exists():
+        if noise_path is not None:
             from ..build import build_run
             from ..config import load_config
             from ..ude_response import estimator_overrides
@@ -220,47 +296,91 @@ def _ude_sweep(opts: BenchOptions, out: Path) -> dict:
             ov = ["controller.name=sfc_ude", *estimator_overrides(f)]
             if opts.quick:
                 ov.append(f"simulation.duration_s={QUICK_DURATION_S}")
-            _, m = build_run(load_config(noise_cfg, ov)).simulate()
+            _, m = build_run(load_config(noise_path, ov)).simulate()
             row["noise"] = max(m["axes"]["x"]["ude_noise_rms_mps2"], m["axes"]["y"]["ude_noise_rms_mps2"])
         rows.append(row)
+        bar.update(1)
+    bar.close()
     data["filter_table"] = rows
     return data
 
 
-def _script_table(opts: BenchOptions, script: str, out: Path, optional: bool = False) -> str | None:
-    """Run ``benchmarks/<script> --json`` and return its Markdown table (None when absent)."""
-    path = _benchmarks_dir(opts) / script
+def script_speed_stage(scenario_dir: Path | None = None) -> SpeedStage:
+    """The speed stage through the repository scripts ``benchmarks/mpc_step.py`` and ``peers.py``.
+
+    Each script's per-case lines on stderr are its progress. A script that is
+    absent (an installed package without the repository) leaves its table out.
+    """
+    bdir = benchmarks_dir(scenario_dir)
+
+    def stage(out: Path, quick: bool, progress: StageProgress) -> tuple[str | None, str | None]:
+        speed = _script_table(bdir / "mpc_step.py", out, quick, progress)
+        peers = _script_table(bdir / "peers.py", out, quick, progress, optional=True)
+        return speed, peers
+
+    return stage
+
+
+def _script_table(path: Path, out: Path, quick: bool, progress: StageProgress, optional: bool = False) -> str | None:
+    """Run ``<script> --json`` (its stderr lines as progress) and return its Markdown table (None when absent)."""
     if not path.exists():
         return None
-    json_path = out / (Path(script).stem + ".json")
+    script = path.name
+    json_path = out / (path.stem + ".json")
     cmd = [sys.executable, str(path), "--json", str(json_path)]
-    if opts.quick:
+    if quick:
         cmd.append("--quick")
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    tail: list[str] = []
+    done = 0
+    stdout_parts: list[str] = []
+    reader = threading.Thread(target=lambda: stdout_parts.append(proc.stdout.read()), daemon=True)
+    reader.start()
+    try:
+        for line in proc.stderr:
+            line = line.rstrip()
+            if not line:
+                continue
+            tail = (tail + [line])[-40:]
+            done += 1
+            progress(done, None, f"{script}: {' '.join(line.split())}")
+        proc.wait()
+    except BaseException:
+        proc.kill()
+        raise
+    reader.join()
+    stdout = "".join(stdout_parts)
     if proc.returncode != 0:
         if optional and proc.returncode == 3:  # the optional extra is not installed
             return None
-        return f"`{script}` failed (exit {proc.returncode}):\n\n```\n{proc.stderr.strip()[-2000:]}\n```"
+        err = "\n".join(tail)[-2000:]
+        return f"`{script}` failed (exit {proc.returncode}):\n\n```\n{err}\n```"
     try:
-        text = json.loads(json_path.read_text()).get("markdown") or proc.stdout
+        text = json.loads(json_path.read_text()).get("markdown") or stdout
     except (OSError, ValueError):
-        text = proc.stdout
+        text = stdout
     # the script's own headings sit below results.md's "## Speed" / "## Peers"
     return "\n".join("##" + line if line.startswith("#") else line for line in text.splitlines())
 
 
 def add_parser(sub) -> None:
     b = sub.add_parser("bench", help="run every controller on every scenario and write results.md")
-    b.add_argument("--quick", action="store_true", help=f"shorter runs ({QUICK_DURATION_S:g} s) and coarser sweeps, for smoke use")
+    b.add_argument("--quick", action="store_true",
+                   help=f"shorter runs ({QUICK_DURATION_S:g} s), coarser sweeps, no speed tables: for smoke use")
     b.add_argument("--out", default="results/bench", metavar="DIR", help="output folder (default results/bench)")
-    b.add_argument("--controllers", help="comma-separated controller names (default: all registered)")
-    b.add_argument("--scenarios", help="comma-separated scenario names (default: every file in benchmarks/scenarios)")
-    b.add_argument("--scenario-dir", help="folder of scenario .toml files")
+    b.add_argument("--controllers",
+                   help="comma-separated controller names (default: " + ", ".join(benchmark_controller_names())
+                        + "; also registered: " + (", ".join(sorted(set(controller_names()) - set(benchmark_controller_names()))) or "none")
+                        + ", which the capability sweep always includes as the reference)")
+    b.add_argument("--scenarios", help="comma-separated scenario names (default: every packaged scenario)")
+    b.add_argument("--scenario-dir", help="folder of scenario .toml files (default: the packaged ones)")
     b.add_argument("--jobs", type=int, default=default_jobs(), help="worker processes (default: up to 2)")
     b.add_argument("--no-capability", action="store_true", help="skip the disturbance capability sweep")
     b.add_argument("--no-ude-sweep", action="store_true", help="skip the UDE frequency sweep")
-    b.add_argument("--no-speed", action="store_true", help="skip the MPC step-time and peers tables")
-    b.add_argument("--quiet", action="store_true", help="no progress bars")
+    b.add_argument("--no-speed", action="store_true",
+                   help="skip the MPC step-time and peers tables (about two minutes; also left out by --quick and "
+                        "when --controllers names no MPC controller)")
+    b.add_argument("--quiet", action="store_true", help="no progress bars or lines")
     b.set_defaults(func=cmd_bench)
 
 

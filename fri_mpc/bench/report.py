@@ -1,32 +1,53 @@
 """The benchmark's report: ``results.md`` tables and the figures.
 
 Every number in a table is read from a record of the run; nothing is typed
-in. In each per-scenario table the best value of each column is in bold
-(smallest error, smallest CoP excursion, fastest step; a fall is never best).
+in. Formatting rules (written once here, stated in ``results.md``):
+
+- bold marks the best value of a column among the controllers that did not
+  fall, and only where at least two of them have a value (a lone survivor is
+  not "best" at anything, least of all speed);
+- a number is printed to three significant digits but never finer than what
+  the column resolves (:data:`RESOLUTION`): a smaller value reads ``< 0.001``
+  (in mm), not ``9.43e-10``;
+- a length beyond :data:`DIVERGED_MM` is not a measurement but a run whose
+  demand ran away after a fall: it reads ``diverged``.
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ..plots import plt, save_figure
+from ..plots import pyplot, save_figure
 
-#: (column title, function of a record's metrics -> number or None, smaller is better)
-COLUMNS = (
-    ("FRI RMS x [mm]", lambda m: 1e3 * m["axes"]["x"]["fri_error_rms_m"]),
-    ("FRI RMS y [mm]", lambda m: 1e3 * m["axes"]["y"]["fri_error_rms_m"]),
-    ("CoM RMS [mm]", lambda m: 1e3 * max(m["axes"]["x"]["com_error_rms_m"], m["axes"]["y"]["com_error_rms_m"])),
-    ("UDE RMS [m/s^2]", lambda m: _maybe_max(m["axes"]["x"]["ude_error_rms_mps2"], m["axes"]["y"]["ude_error_rms_mps2"])),
-    ("CoP outside max [mm]", lambda m: 1e3 * m["support"]["cop_outside_max_m"]),
-    ("CoP outside [% of run]", lambda m: 100 * m["support"]["cop_outside_fraction"]),
-    ("step median [us]", lambda m: m["controller_step_us"]["median"]),
-    ("real-time factor", lambda m: m.get("real_time_factor")),
+#: a length in a table beyond this (10 m, a hundred NAO feet) is a numerical
+#: run-away after a fall, not a distance; printed as "diverged", in [mm]
+DIVERGED_MM = 1e4
+
+#: finest step each kind of column resolves, in its unit: lengths to 1 um
+#: (the demanded CoP is tested against the polygon at 1e-9 m, tracking errors
+#: of interest are tenths of a mm), estimation errors to 1e-4 m/s^2, step
+#: times to 0.1 us (perf_counter_ns over a few-us step)
+RESOLUTION = {"mm": 1e-3, "mps2": 1e-4, "us": 0.1, "ratio": 1e-2, "percent": 0.1}
+
+#: (column title, function of a record's metrics -> number or None, kind)
+COLUMNS: tuple[tuple[str, Callable[[dict], Any], str], ...] = (
+    ("FRI RMS x [mm]", lambda m: 1e3 * m["axes"]["x"]["fri_error_rms_m"], "mm"),
+    ("FRI RMS y [mm]", lambda m: 1e3 * m["axes"]["y"]["fri_error_rms_m"], "mm"),
+    ("CoM RMS [mm]", lambda m: 1e3 * max(m["axes"]["x"]["com_error_rms_m"], m["axes"]["y"]["com_error_rms_m"]), "mm"),
+    ("UDE RMS [m/s^2]", lambda m: _maybe_max(m["axes"]["x"]["ude_error_rms_mps2"], m["axes"]["y"]["ude_error_rms_mps2"]), "mps2"),
+    ("CoP outside max [mm]", lambda m: 1e3 * m["support"]["cop_outside_max_m"], "mm"),
+    ("CoP outside [% of run]", lambda m: 100 * m["support"]["cop_outside_fraction"], "percent"),
+    ("step median [us]", lambda m: m["controller_step_us"]["median"], "us"),
+    ("real-time factor", lambda m: m.get("real_time_factor"), "ratio"),
 )
 LARGER_IS_BETTER = {"real-time factor"}
+
+BOLD_RULE = ("Bold: the best value of a column among the controllers that did not fall (where at least two did "
+             "not); '< 0.001' is below the table's resolution; 'diverged': the demand ran away after a fall.")
 
 
 def _maybe_max(a, b):
@@ -35,22 +56,51 @@ def _maybe_max(a, b):
     return max(a, b)
 
 
-def _fmt(v: Any) -> str:
+def _metric(fn: Callable[[dict], Any], m: dict):
+    """A column's value, or None when the metric is null (no sample in the error window)."""
+    try:
+        v = fn(m)
+    except TypeError:  # None * 1e3: the run fell before the error window
+        return None
+    return v
+
+
+def fmt_value(v: Any, kind: str = "") -> str:
+    """One table cell by the rules of this module (three significant digits, the column's resolution)."""
     if v is None:
         return "-"
     if isinstance(v, bool):
         return "yes" if v else "no"
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            return "-"
-        if v == 0:
-            return "0"
-        if abs(v) >= 1e5:
-            return f"{v:.3g}"  # e.g. the demand of a controller running away after its foot tipped
-        if abs(v) >= 100:
-            return f"{v:.0f}"
+    if not isinstance(v, (int, float)):
+        return str(v)
+    v = float(v)
+    if not math.isfinite(v):
+        return "-"
+    if kind == "mm" and abs(v) > DIVERGED_MM:
+        return "diverged"
+    if v == 0:
+        return "0"
+    res = RESOLUTION.get(kind)
+    if res is not None and abs(v) < res / 2:
+        return f"< {res:g}"
+    if res is None and (abs(v) >= 1e5 or abs(v) < 1e-3):
         return f"{v:.3g}"
-    return str(v)
+    decimals = max(0, 2 - math.floor(math.log10(abs(v))))
+    if res is not None:
+        decimals = min(decimals, max(0, -math.floor(math.log10(res) + 1e-9)))
+    return f"{v:.{decimals}f}"
+
+
+def _fmt(v: Any) -> str:
+    return fmt_value(v)
+
+
+def digits_for(tolerance: float) -> int:
+    """Decimals that tell apart two values ``tolerance`` apart: one more than the tolerance's own.
+
+    ``0.01`` -> 3 (1.0156 and 1.0234 read 1.016 and 1.023, not 1.02 twice).
+    """
+    return max(0, 1 - math.floor(math.log10(tolerance)))
 
 
 def _fell_cell(m: dict) -> str:
@@ -64,28 +114,40 @@ def _mpc_cell(m: dict) -> str:
     return f"{mp.get('fallback_steps', 0)} / {mp.get('slack_steps', 0)}"
 
 
-def scenario_table(records: Sequence[dict]) -> list[str]:
-    """Markdown table of one scenario: controllers as rows, best value per column in bold."""
-    heads = [c[0] for c in COLUMNS]
-    values = [[fn(r["metrics"]) for _, fn in COLUMNS] for r in records]
-    best = []
-    for j, head in enumerate(heads):
-        col = [(v[j], r["metrics"]["fell"]) for v, r in zip(values, records)]
-        ok = [v for v, fell in col if v is not None and not fell and math.isfinite(v)]
-        if not ok or len(records) < 2:
+def best_values(records: Sequence[dict]) -> list[float | None]:
+    """Per column, the best value among the records that did not fall, or None.
+
+    None when fewer than two records that did not fall have a value: with
+    nothing to compare against, nothing is marked best.
+    """
+    best: list[float | None] = []
+    for head, fn, _ in COLUMNS:
+        ok = [v for r in records if not r["metrics"]["fell"]
+              for v in [_metric(fn, r["metrics"])] if v is not None and math.isfinite(v)]
+        if len(ok) < 2:
             best.append(None)
         else:
             best.append(max(ok) if head in LARGER_IS_BETTER else min(ok))
+    return best
+
+
+def scenario_table(records: Sequence[dict]) -> list[str]:
+    """Markdown table of one scenario: controllers as rows, best value per column in bold."""
+    heads = [c[0] for c in COLUMNS]
+    best = best_values(records)
     lines = ["| controller | " + " | ".join(heads) + " | fell | MPC fallback / slack steps |"]
     lines.append("|---" * (len(heads) + 3) + "|")
-    for r, vals in zip(records, values):
+    for r in records:
+        m = r["metrics"]
         cells = []
-        for j, v in enumerate(vals):
-            s = _fmt(v)
-            if best[j] is not None and v is not None and not r["metrics"]["fell"] and np.isclose(v, best[j], rtol=1e-9, atol=0):
+        for (_, fn, kind), b in zip(COLUMNS, best):
+            v = _metric(fn, m)
+            s = fmt_value(v, kind)
+            # the same rounded text as the best: equal as far as the table can tell
+            if b is not None and v is not None and not m["fell"] and s == fmt_value(b, kind) and s not in ("-", "diverged"):
                 s = f"**{s}**"
             cells.append(s)
-        lines.append(f"| {r['controller']} | " + " | ".join(cells) + f" | {_fell_cell(r['metrics'])} | {_mpc_cell(r['metrics'])} |")
+        lines.append(f"| {r['controller']} | " + " | ".join(cells) + f" | {_fell_cell(m)} | {_mpc_cell(m)} |")
     return lines
 
 
@@ -104,7 +166,7 @@ def summary_table(records: Sequence[dict], scenarios: Sequence[str], controllers
             else:
                 fri = 1e3 * max(m["axes"]["x"]["fri_error_rms_m"], m["axes"]["y"]["fri_error_rms_m"])
                 out = 1e3 * m["support"]["cop_outside_max_m"]
-                cells.append(f"{_fmt(fri)}" + (f" (CoP out {_fmt(out)})" if out > 1e-3 else ""))
+                cells.append(fmt_value(fri, "mm") + (f" (CoP out {fmt_value(out, 'mm')})" if out >= 1e-3 else ""))
         lines.append(f"| {c} | " + " | ".join(cells) + " |")
     return lines
 
@@ -135,6 +197,7 @@ def write_markdown(
             "FRI tracking error (RMS of the worse axis, mm, after the transient); CoP out: the largest distance "
             "of the demanded CoP outside the support polygon in mm (the foot would rotate).", ""]
     out += summary_table(records, names, controllers)
+    out += ["", "In the tables per scenario below: " + BOLD_RULE]
     for s in scenarios:
         recs = [r for r in records if r["scenario"] == s.name]
         if not recs:
@@ -149,10 +212,13 @@ def write_markdown(
                 capability["description"], "",
                 "| controller | largest amplitude survived flat-footed [m/s^2] | first failing [m/s^2] | runs |",
                 "|---|---|---|---|"]
+        # enough decimals to tell apart two amplitudes one bisection tolerance apart
+        nd = digits_for(capability.get("tolerance_mps2", 0.01))
+        amp = lambda v: "-" if v is None else f"{v:.{nd}f}"  # noqa: E731
         for row in capability["controllers"]:
-            up = "none up to the range" if row["saturated"] else _fmt(row["upper_mps2"])
-            out.append(f"| {row['controller']} | {_fmt(row['amplitude_mps2'])} | {up} | {row['runs']} |")
-        out.append(f"| closed-form bound | {_fmt(capability['bound_mps2'])} | | |")
+            up = "none up to the range" if row["saturated"] else amp(row["upper_mps2"])
+            out.append(f"| {row['controller']} | {amp(row['amplitude_mps2'])} | {up} | {row['runs']} |")
+        out.append(f"| closed-form bound | {capability['bound_mps2']:.{nd + 1}f} | | |")
         out += ["", "![capability](capability.png)"]
     if ude_sweep:
         out += ["", "## UDE estimation error against frequency", "",
@@ -195,108 +261,215 @@ def _arr(rec, name):
     return np.asarray(rec["plot"][name], dtype=float)
 
 
+def _scenario_series(records: Sequence[dict], name: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(time_s, values)`` of a scenario signal over the whole run (not cut at a fall).
+
+    Records carry ``scenario_time_s`` and ``scenario_<name>`` (the reference
+    and the true disturbance are functions of the scenario and time alone);
+    an older record without them falls back to the longest record's log.
+    """
+    for r in records:
+        if "scenario_time_s" in r["plot"]:
+            return _arr(r, "scenario_time_s"), _arr(r, f"scenario_{name}")
+    longest = max(records, key=lambda r: len(r["plot"]["time_s"]))
+    return _arr(longest, "time_s"), _arr(longest, name)
+
+
+def _label(r: dict) -> str:
+    m = r["metrics"]
+    return r["controller"] + (f" (fell at {m['fall_time_s']:.2f} s)" if m["fell"] else "")
+
+
+def _mark_fall(ax, r: dict, color: str) -> None:
+    """A dotted vertical line at the time the run fell."""
+    if r["metrics"]["fell"] and r["metrics"]["fall_time_s"] is not None:
+        ax.axvline(r["metrics"]["fall_time_s"], color=color, ls=":", lw=1.0)
+
+
+def signal_limits(curves: Sequence[np.ndarray], pad: float = 0.15) -> tuple[float, float] | None:
+    """y-limits that show every finite sample of ``curves`` with ``pad`` of the span either side."""
+    vals = [c[np.isfinite(c)] for c in curves if c.size]
+    vals = [v for v in vals if v.size]
+    if not vals:
+        return None
+    lo = min(float(v.min()) for v in vals)
+    hi = max(float(v.max()) for v in vals)
+    span = hi - lo
+    if span <= 0:
+        span = max(abs(hi), 1e-3)
+    return lo - pad * span, hi + pad * span
+
+
 def plot_fri_overlay(records: Sequence[dict], title: str, path: Path) -> None:
-    """Desired and actual FRI of every controller, and the absolute error on a log scale."""
-    fig, axs = plt.subplots(2, 2, figsize=(12, 6.5), sharex=True, gridspec_kw={"height_ratios": [1.4, 1]})
+    """Desired and actual FRI of every controller, and the absolute error on a log scale.
+
+    The desired FRI is the scenario's, over the whole run; the y-scale of the
+    FRI panels is set by the desired FRI and the runs that did not fall (a
+    fallen run leaves the frame; a dotted line marks its fall).
+    """
+    fig, axs = pyplot().subplots(2, 2, figsize=(12, 6.5), sharex=True, gridspec_kw={"height_ratios": [1.4, 1]})
+    t_ref, ref = _scenario_series(records, "reference_fri_m")
+    survivors = [r for r in records if not r["metrics"]["fell"]]
     for i, axis in enumerate("xy"):
         top, bot = axs[0, i], axs[1, i]
-        ref = records[0]
-        top.plot(_arr(ref, "time_s"), 100 * _arr(ref, "reference_fri_m")[:, i], "k--", lw=1.8, label="desired")
+        top.plot(t_ref, 100 * ref[:, i], "k--", lw=1.8, label="desired", zorder=5)
+        floor, peak = np.inf, 0.0
         for k, r in enumerate(records):
             t = _arr(r, "time_s")
-            lab = r["controller"] + (" (fell)" if r["metrics"]["fell"] else "")
-            top.plot(t, 100 * _arr(r, "fri_eq9_m")[:, i], color=f"C{k}", lw=0.9, label=lab)
-            err = np.abs(_arr(r, "reference_fri_m")[:, i] - _arr(r, "fri_eq9_m")[:, i])
-            bot.semilogy(t, 1e3 * np.maximum(err, 1e-7), color=f"C{k}", lw=0.8)
+            top.plot(t, 100 * _arr(r, "fri_eq9_m")[:, i], color=f"C{k}", lw=0.9, label=_label(r))
+            err_mm = 1e3 * np.abs(_arr(r, "reference_fri_m")[:, i] - _arr(r, "fri_eq9_m")[:, i])
+            # an error of exactly 0 (no disturbance yet) has no place on a log axis: left out, not clipped
+            shown = np.where(err_mm > 0, err_mm, np.nan)
+            bot.semilogy(t, shown, color=f"C{k}", lw=0.8)
+            if np.any(np.isfinite(shown)):
+                floor = min(floor, float(np.nanmin(shown)))
+                if not r["metrics"]["fell"]:
+                    peak = max(peak, float(np.nanmax(shown)))
+            _mark_fall(top, r, f"C{k}")
+            _mark_fall(bot, r, f"C{k}")
         top.set_ylabel(f"{axis}-FRI (eq. 9) [cm]")
         top.grid(alpha=0.3)
         bot.set_ylabel("|error| [mm]")
         bot.set_xlabel("time [s]")
         bot.grid(alpha=0.3, which="both")
-        lo, hi = np.nanpercentile(100 * np.concatenate([_arr(r, "fri_eq9_m")[:, i] for r in records]), [1, 99])
-        pad = 0.2 * (hi - lo + 1e-3)
-        top.set_ylim(lo - pad, hi + pad)
+        lim = signal_limits([100 * ref[:, i]] + [100 * _arr(r, "fri_eq9_m")[:, i] for r in survivors])
+        if lim is not None:
+            top.set_ylim(*lim)
+        if np.isfinite(floor) and peak > 0:
+            # eight decades below the largest error of a run that stood: the decay stays visible,
+            # float round-off (1e-12 mm) does not set the scale
+            bot.set_ylim(max(floor, peak * 1e-8) / 2, peak * 3)
     axs[0, 0].legend(fontsize=8, loc="best")
-    fig.suptitle(f"{title}: FRI tracking, all controllers", fontsize=10)
+    fig.suptitle(f"{title}: FRI tracking, all controllers (dotted: where a run fell)", fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
 
 
+def _same_as(curves: dict[str, np.ndarray], name: str, tol: float) -> str | None:
+    """The first earlier curve that ``curves[name]`` matches within ``tol`` everywhere, if any."""
+    mine = curves[name]
+    for other, c in curves.items():
+        if other == name:
+            return None
+        if c.shape == mine.shape and np.all(np.abs(c - mine) <= tol):
+            return other
+    return None
+
+
 def plot_ude_overlay(records: Sequence[dict], title: str, path: Path) -> None:
-    """True disturbance and each estimating controller's estimate."""
+    """True disturbance (the scenario's, over the whole run) and each estimating controller's estimate.
+
+    The y-scale is set by the true disturbance and the estimates of the runs
+    that did not fall, so an estimate that ran to its clip of +-100 m/s^2 in a
+    fall does not flatten the others; a dotted line marks each fall. Estimates
+    that coincide with an earlier one (within 1 % of the scale) say so in the
+    legend, since they hide each other.
+    """
     recs = [r for r in records if np.any(np.isfinite(_arr(r, "disturbance_estimate_mps2")))]
-    fig, axs = plt.subplots(1, 2, figsize=(12, 4), sharex=True)
+    t_d, d = _scenario_series(records, "disturbance_mps2")
+    fig, axs = pyplot().subplots(1, 2, figsize=(12, 4.2), sharex=True)
+    styles = ["--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1))]
+    lims = [signal_limits([d[:, i]] + [_arr(r, "disturbance_estimate_mps2")[:, i] for r in recs
+                                       if not r["metrics"]["fell"]]) for i in range(2)]
+    scale = max([hi - lo for lo, hi in (lim for lim in lims if lim)] or [1.0])
+    curves = {r["controller"]: _arr(r, "disturbance_estimate_mps2") for r in recs}
+    labels = {}
+    for r in recs:
+        labels[r["controller"]] = _label(r)
+        twin = _same_as(curves, r["controller"], 0.01 * scale)
+        if twin is not None:
+            labels[r["controller"]] += f" (same as {twin}, hidden under it)"
     for i, axis in enumerate("xy"):
         ax = axs[i]
-        ref = records[0]
-        ax.plot(_arr(ref, "time_s"), _arr(ref, "disturbance_mps2")[:, i], "k-", lw=2, label="true d")
+        ax.plot(t_d, d[:, i], "k-", lw=2, label="true d", zorder=1)
         for k, r in enumerate(recs):
-            ax.plot(_arr(r, "time_s"), _arr(r, "disturbance_estimate_mps2")[:, i], "--", color=f"C{k}", lw=1, label=r["controller"])
+            ax.plot(_arr(r, "time_s"), _arr(r, "disturbance_estimate_mps2")[:, i], ls=styles[k % len(styles)],
+                    color=f"C{k}", lw=1.2, label=labels[r["controller"]], zorder=2)
+            _mark_fall(ax, r, f"C{k}")
+        if lims[i] is not None:
+            ax.set_ylim(*lims[i])
         ax.set_ylabel(f"$d_{axis}$ [m/s$^2$]")
         ax.set_xlabel("time [s]")
         ax.grid(alpha=0.3)
-    axs[0].legend(fontsize=8)
-    fig.suptitle(f"{title}: disturbance and its estimates", fontsize=10)
+    axs[0].legend(fontsize=8, loc="best")
+    fig.suptitle(f"{title}: disturbance and its estimates (scale: runs that did not fall; dotted: a fall)",
+                 fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
 
 
 def plot_cop_grid(records: Sequence[dict], title: str, path: Path) -> None:
-    """Demanded CoP against the support polygon(s), one panel per controller, from above."""
+    """Demanded CoP against the support polygon(s), one panel per controller, from above.
+
+    Polygons are filled with one opaque light green and outlined, so the many
+    overlapping polygons of a walk read as one support area with its
+    footprints, not as darkening blobs. The view frames the polygons and the
+    CoM path with a 2 cm margin.
+    """
     from matplotlib.patches import Polygon as Patch
 
     n = len(records)
     cols = min(n, 3)
     rows = int(math.ceil(n / cols))
-    fig, axs = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.8 * rows), squeeze=False)
+    fig, axs = pyplot().subplots(rows, cols, figsize=(4.2 * cols, 3.8 * rows), squeeze=False)
+    any_polygon = False
     for k, r in enumerate(records):
         ax = axs[k // cols, k % cols]
         for verts in r["plot"]["polygons_m"]:
-            ax.add_patch(Patch(100 * np.asarray(verts), closed=True, facecolor="C2", alpha=0.12, edgecolor="C2"))
+            any_polygon = True
+            ax.add_patch(Patch(100 * np.asarray(verts), closed=True, facecolor="#dcefdc", edgecolor="C2",
+                               lw=0.7, zorder=0))
         cop = _arr(r, "cop_demanded_m")
-        ax.plot(100 * cop[:, 0], 100 * cop[:, 1], lw=0.7, color="C0", label="demanded CoP")
+        ax.plot(100 * cop[:, 0], 100 * cop[:, 1], lw=0.7, color="C0", label="demanded CoP", zorder=2)
         com = _arr(r, "com_m")
-        ax.plot(100 * com[:, 0], 100 * com[:, 1], lw=1.0, color="k", label="CoM")
+        ax.plot(100 * com[:, 0], 100 * com[:, 1], lw=1.0, color="k", label="CoM", zorder=3)
         m = r["metrics"]
-        ax.set_title(f"{r['controller']}: out max {1e3 * m['support']['cop_outside_max_m']:.2g} mm"
-                     + (", fell" if m["fell"] else ""), fontsize=9)
+        ax.set_title(f"{r['controller']}: outside max {fmt_value(1e3 * m['support']['cop_outside_max_m'], 'mm')} mm"
+                     + (f", fell at {m['fall_time_s']:.2f} s" if m["fell"] else ""), fontsize=9)
         ax.grid(alpha=0.3)
         ax.set_xlabel("x [cm]")
         ax.set_ylabel("y [cm]")
-        # the view: the polygons and the CoM path, plus 10 cm; a demand that runs
-        # away after a fall leaves the frame rather than shrinking the feet to a dot
-        pts = [100 * np.asarray(v) for v in r["plot"]["polygons_m"]] + [100 * com]
+        # the view: the polygons and the CoM path (and the demand when nothing bounds it),
+        # plus 2 cm; a demand that runs away after a fall leaves the frame
+        polys = [100 * np.asarray(v) for v in r["plot"]["polygons_m"]]
+        pts = polys + [100 * com] + ([] if polys else [100 * cop])
         pts = np.vstack([p for p in pts if len(p)])
-        finite = np.all(np.isfinite(pts), axis=1)
-        lo, hi = pts[finite].min(axis=0) - 10.0, pts[finite].max(axis=0) + 10.0
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
+        pts = pts[np.all(np.isfinite(pts), axis=1)]
+        if len(pts):
+            lo, hi = pts.min(axis=0) - 2.0, pts.max(axis=0) + 2.0
+            ax.set_xlim(lo[0], hi[0])
+            ax.set_ylim(lo[1], hi[1])
         ax.set_aspect("equal", adjustable="box")
     for k in range(n, rows * cols):
         axs[k // cols, k % cols].axis("off")
-    axs[0, 0].legend(fontsize=7)
-    fig.suptitle(f"{title}: demanded CoP and the support polygon (green)", fontsize=10)
+    axs[0, 0].legend(fontsize=7, loc="best")
+    what = "the support polygons (green)" if any_polygon else "no support polygon (unbounded: any CoP allowed)"
+    fig.suptitle(f"{title}: demanded CoP and {what}", fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
 
 
 def plot_step_times(records: Sequence[dict], controllers: Sequence[str], path: Path) -> None:
-    """Median and p95 controller step time per controller (over its runs)."""
+    """Median and p95 controller step time per controller (median over its runs), on a linear axis from 0."""
     med, p95 = [], []
     for c in controllers:
         ms = [r["metrics"]["controller_step_us"] for r in records if r["controller"] == c]
+        ms = [m for m in ms if m["median"] is not None]
         med.append(float(np.median([m["median"] for m in ms])) if ms else np.nan)
         p95.append(float(np.median([m["p95"] for m in ms])) if ms else np.nan)
     x = np.arange(len(controllers))
-    fig, ax = plt.subplots(figsize=(max(6, 1.3 * len(controllers)), 4))
-    ax.bar(x - 0.2, med, 0.4, label="median")
-    ax.bar(x + 0.2, p95, 0.4, label="p95")
+    fig, ax = pyplot().subplots(figsize=(max(6, 1.3 * len(controllers)), 4))
+    b1 = ax.bar(x - 0.2, med, 0.4, label="median")
+    b2 = ax.bar(x + 0.2, p95, 0.4, label="p95")
+    ax.bar_label(b1, fmt="%.0f", fontsize=7, padding=1)
+    ax.bar_label(b2, fmt="%.0f", fontsize=7, padding=1)
     ax.set_xticks(x, controllers)
-    ax.set_yscale("log")
+    top = np.nanmax([*med, *p95, 0.0]) if len(controllers) else 0.0
+    ax.set_ylim(0, 1.15 * top if top > 0 else 1.0)
     ax.set_ylabel("controller step [us]")
-    ax.set_title("controller step time in closed loop (median over scenarios)")
-    ax.grid(alpha=0.3, axis="y", which="both")
-    ax.legend()
+    ax.set_title("controller step time in closed loop (median over scenarios; control period 1000 us)")
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(loc="upper left")
     fig.tight_layout()
     save_figure(fig, path)
 
@@ -305,8 +478,10 @@ def plot_capability(capability: dict, path: Path) -> None:
     rows = capability["controllers"]
     names = [r["controller"] for r in rows]
     vals = [r["amplitude_mps2"] for r in rows]
-    fig, ax = plt.subplots(figsize=(max(6, 1.2 * len(names)), 4))
-    ax.bar(range(len(names)), vals, color=["C0" if not r["saturated"] else "C1" for r in rows])
+    fig, ax = pyplot().subplots(figsize=(max(6, 1.2 * len(names)), 4))
+    bars = ax.bar(range(len(names)), vals, color=["C0" if not r["saturated"] else "C1" for r in rows])
+    nd = digits_for(capability.get("tolerance_mps2", 0.01))
+    ax.bar_label(bars, fmt=f"%.{nd}f", fontsize=7, padding=1)
     ax.axhline(capability["bound_mps2"], color="k", ls="--", lw=1.5, label=f"closed-form bound {capability['bound_mps2']:.3f} m/s$^2$")
     ax.set_xticks(range(len(names)), names)
     ax.set_ylabel("largest A survived flat-footed [m/s$^2$]")

@@ -1,10 +1,14 @@
 """The benchmark matrix: every controller on every scenario, in worker processes.
 
-A scenario is a configuration file under ``benchmarks/scenarios/`` (its first
-comment line is its title); adding a file adds a scenario. Each cell of the
-matrix builds the scenario with ``controller.name`` set, simulates it and
-returns a record: the scenario, the controller, the whole ``metrics.json``,
-the wall time, and a decimated log for the plots.
+A scenario is a configuration file among the packaged benchmark scenarios
+(:func:`fri_mpc.resources.scenario_paths`, from ``benchmarks/scenarios/``), or
+in the folder given as ``--scenario-dir``; its first comment line is its
+title, and adding a file adds a scenario. Each cell of the matrix builds the
+scenario with ``controller.name`` set, simulates it and returns a record: the
+scenario, the controller, the whole ``metrics.json``, the wall time, a
+decimated log for the plots, and the scenario's own desired FRI and true
+disturbance over the whole duration (so a figure draws them to the end even
+when every run fell early).
 
 ``results.json`` is rewritten atomically after every finished cell, so an
 interrupted benchmark keeps every record that was complete.
@@ -62,20 +66,50 @@ class Scenario:
         return cls(path.stem, path, title)
 
 
+def _packaged() -> tuple[dict[str, Path], Path] | None:
+    """The packaged scenario files and capability file, when :mod:`fri_mpc.resources` provides them."""
+    try:
+        from ..resources import capability_path, scenario_paths
+    except ImportError:  # a tree without fri_mpc.resources: the source tree's benchmarks/
+        return None
+    return dict(scenario_paths()), Path(capability_path())
+
+
 def default_scenario_dir() -> Path:
-    """``benchmarks/scenarios`` of the working directory, else of the source tree."""
-    here = Path("benchmarks") / "scenarios"
-    if here.is_dir():
-        return here
+    """``benchmarks/scenarios`` of the source tree (used when no packaged scenarios exist)."""
     return Path(__file__).resolve().parents[2] / "benchmarks" / "scenarios"
 
 
+def benchmarks_dir(scenario_dir: Path | None = None) -> Path:
+    """The folder above the scenario folder (``benchmarks/``): the speed scripts live there."""
+    if scenario_dir is not None:
+        return Path(scenario_dir).resolve().parent
+    return default_scenario_dir().resolve().parent
+
+
+def capability_file(scenario_dir: Path | None = None) -> Path:
+    """The capability sweep's configuration: beside a given scenario folder, else the packaged one."""
+    packaged = _packaged() if scenario_dir is None else None
+    if packaged is not None:
+        return packaged[1]
+    return benchmarks_dir(scenario_dir) / "capability.toml"
+
+
 def discover_scenarios(directory: Path | None = None, names: Sequence[str] | None = None) -> list[Scenario]:
-    """The scenarios in ``directory`` (sorted), optionally only ``names``."""
-    directory = Path(directory) if directory else default_scenario_dir()
-    found = {p.stem: Scenario.from_file(p) for p in sorted(directory.glob("*.toml"))}
+    """The scenarios in ``directory`` (default: the packaged ones), sorted by name, optionally only ``names``."""
+    packaged = _packaged() if directory is None else None
+    if packaged is not None:
+        paths = sorted(packaged[0].items())
+        where = "the packaged scenarios"
+    else:
+        directory = Path(directory) if directory else default_scenario_dir()
+        if not directory.is_dir():
+            raise ConfigError("--scenario-dir", str(directory), "a folder with scenario .toml files")
+        paths = [(p.stem, p) for p in sorted(directory.glob("*.toml"))]
+        where = str(directory)
+    found = {name: Scenario.from_file(Path(p)) for name, p in paths}
     if not found:
-        raise ConfigError("--scenario-dir", str(directory), "a folder with scenario .toml files")
+        raise ConfigError("--scenario-dir", where, "a folder with scenario .toml files")
     if names:
         unknown = [n for n in names if n not in found]
         if unknown:
@@ -126,6 +160,7 @@ def run_cell(cell: Cell) -> dict:
     metrics["wall_time_s"] = wall
     metrics["real_time_factor"] = metrics["simulated_time_s"] / wall if wall > 0 else None
     plot = {name: log[name][::PLOT_STRIDE].tolist() for name in PLOT_SIGNALS}
+    plot.update(scenario_series(run))
     poly = run.support.polygon_at(0.0)
     plot["polygons_m"] = _polygons_over_run(run.support, log["time_s"])
     plot["initial_polygon_m"] = poly.vertices_m.tolist()
@@ -135,6 +170,22 @@ def run_cell(cell: Cell) -> dict:
         "controller": cell.controller,
         "metrics": metrics,
         "plot": plot,
+    }
+
+
+def scenario_series(run) -> dict[str, list]:
+    """The scenario's desired FRI and true disturbance over its whole duration, at the plots' stride.
+
+    Both are functions of the scenario and time alone (not of the controller),
+    so they exist where a run that fell has no log left.
+    """
+    T = run.settings.control_period_s
+    n = int(round(run.settings.duration_s / T)) + 1
+    t = np.arange(0, n, PLOT_STRIDE) * T
+    return {
+        "scenario_time_s": t.tolist(),
+        "scenario_reference_fri_m": np.asarray(run.reference.sample(t).fri_m).tolist(),
+        "scenario_disturbance_mps2": np.asarray(run.disturbance.value(t)).tolist(),
     }
 
 
