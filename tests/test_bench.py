@@ -6,6 +6,7 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fri_mpc.bench import BenchOptions, run_bench
@@ -131,3 +132,172 @@ def test_ctrl_c_keeps_the_complete_records(tmp_path, jobs):
     assert 1 <= len(data["records"]) < 4
     assert all("fri_error_rms_m" in r["metrics"]["axes"]["x"] for r in data["records"])
     assert data["header"]["interrupted"] is True
+
+
+# ---------------------------------------------------------------------------
+# results.md formatting rules and figure scaling (synthetic records: no runs)
+# ---------------------------------------------------------------------------
+
+from fri_mpc.bench import _speed_applies  # noqa: E402
+from fri_mpc.bench import report  # noqa: E402
+
+
+def _metrics(fri_m=0.001, fell=False, step_us=40.0, cop_out_m=0.0, rtf=1.0):
+    axis = {"fri_error_rms_m": fri_m, "fri_error_max_m": fri_m, "com_error_rms_m": fri_m, "com_error_max_m": fri_m,
+            "ude_error_rms_mps2": None, "ude_error_max_mps2": None}
+    return {"axes": {"x": dict(axis), "y": dict(axis)}, "fell": fell, "fall_time_s": 1.0 if fell else None,
+            "support": {"cop_outside_max_m": cop_out_m, "cop_outside_fraction": 0.0},
+            "controller_step_us": {"median": step_us, "p95": step_us}, "real_time_factor": rtf}
+
+
+def _row(lines, name):
+    return next(line for line in lines if line.startswith(f"| {name} |")).split("|")[2:-1]
+
+
+@pytest.mark.parametrize("value, kind, text", [
+    (9.43e-10, "mm", "< 0.001"),   # below the 1 um resolution of a length column
+    (2.46e14, "mm", "diverged"),   # beyond DIVERGED_MM = 1e4 mm: a run-away, not a distance
+    (1419.3, "mm", "1419"),        # three significant digits, but no fewer integer digits
+    (0.0752, "mm", "0.075"),       # 3 significant digits would be 0.0752: capped at the 0.001 mm resolution
+    (33.64, "mm", "33.6"),
+    (38.26, "us", "38.3"),
+    (0.0, "mm", "0"),
+    (None, "mm", "-"),
+    (float("nan"), "us", "-"),
+    (0.005, "", "0.005"),          # a ratio without a unit: three significant digits, no padding zeros
+])
+def test_table_numbers_follow_the_formatting_rules(value, kind, text):
+    """Each cell reads what the measurement supports (see report's module docstring for the rules)."""
+    assert report.fmt_value(value, kind) == text
+
+
+def test_capability_amplitudes_one_tolerance_apart_read_differently():
+    """Bisection to 0.01 m/s^2: 1.0156 and 1.0234 need three decimals (1.016 / 1.023), not 1.02 twice."""
+    nd = report.digits_for(0.01)
+    assert nd == 3 and f"{1.0156:.{nd}f}" != f"{1.0234:.{nd}f}"
+    assert report.digits_for(0.1) == 2
+
+
+def test_a_lone_survivor_is_not_marked_best():
+    """One controller stood, two fell: nothing is bold, not even its (slowest) step time."""
+    recs = [{"controller": "a", "metrics": _metrics(fell=True, step_us=10.0)},
+            {"controller": "b", "metrics": _metrics(fell=True, step_us=20.0)},
+            {"controller": "c", "metrics": _metrics(step_us=90.0)}]
+    lines = report.scenario_table(recs)
+    assert not any("**" in line for line in lines)
+
+
+def test_bold_is_the_best_among_runs_that_stood():
+    """Two stood: the smaller FRI error and the faster step are bold; the fallen run's smaller numbers are not."""
+    recs = [{"controller": "a", "metrics": _metrics(fri_m=0.002, step_us=50.0)},
+            {"controller": "b", "metrics": _metrics(fri_m=0.001, step_us=80.0)},
+            {"controller": "c", "metrics": _metrics(fri_m=0.0001, step_us=5.0, fell=True)}]
+    lines = report.scenario_table(recs)
+    a, b, c = _row(lines, "a"), _row(lines, "b"), _row(lines, "c")
+    assert b[0].strip() == "**1.00**" and "**" not in a[0]     # FRI RMS x: 1 mm beats 2 mm
+    assert a[6].strip() == "**50.0**" and "**" not in b[6]     # step median: 50 us beats 80 us
+    assert "**" not in "".join(c)                                # 0.1 mm and 5 us, but it fell
+    assert "did not fall" in report.BOLD_RULE
+
+
+def _capture_figure(monkeypatch):
+    """Replace save_figure so a test can read the figure's axes instead of a PNG."""
+    figs = []
+    monkeypatch.setattr(report, "save_figure", lambda fig, path: figs.append(fig))
+    return figs
+
+
+def _plot_record(name, t_end, estimate, fell):
+    t = np.arange(0.0, t_end + 1e-9, 0.01)
+    d = np.column_stack([2 * np.sin(t), 2 * np.cos(t)])
+    full_t = np.arange(0.0, 10.0 + 1e-9, 0.01)
+    return {"controller": name,
+            "metrics": {"fell": fell, "fall_time_s": t_end if fell else None},
+            "plot": {"time_s": t, "disturbance_estimate_mps2": estimate(t, d), "disturbance_mps2": d,
+                     "fri_eq9_m": 0.01 * d, "reference_fri_m": np.zeros_like(d),
+                     "scenario_time_s": full_t, "scenario_disturbance_mps2": np.column_stack([2 * np.sin(full_t), 2 * np.cos(full_t)]),
+                     "scenario_reference_fri_m": np.zeros((full_t.size, 2))}}
+
+
+def test_estimate_panels_scale_to_the_runs_that_stood(monkeypatch):
+    """An estimate clipped at +-100 m/s^2 in a fall does not set the scale: |d| = 2, so the limits stay within +-3."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    figs = _capture_figure(monkeypatch)
+    stood = _plot_record("stood", 10.0, lambda t, d: d, fell=False)
+    fell = _plot_record("fell", 3.0, lambda t, d: np.where(t[:, None] > 2.0, 100.0, d), fell=True)
+    report.plot_ude_overlay([stood, fell], "s", Path("unused.png"))
+    for ax in figs[0].axes:
+        lo, hi = ax.get_ylim()
+        # signal_limits: [-2, 2] padded by 15 % of the 4 m/s^2 span = [-2.6, 2.6]
+        assert lo == pytest.approx(-2.6, abs=0.01) and hi == pytest.approx(2.6, abs=0.01)
+        # the fall is marked by a vertical line at 3.0 s
+        assert any(len(line.get_xdata()) == 2 and np.allclose(line.get_xdata(), [3.0, 3.0]) for line in ax.get_lines())
+    assert "fell at 3.00 s" in " ".join(t.get_text() for t in figs[0].axes[0].get_legend().get_texts())
+
+
+def test_reference_is_drawn_over_the_whole_scenario(monkeypatch):
+    """Every run fell by 4.5 s; the desired FRI and true d still run to the scenario's 10 s."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    figs = _capture_figure(monkeypatch)
+    recs = [_plot_record("a", 4.4, lambda t, d: d, fell=True), _plot_record("b", 4.5, lambda t, d: d, fell=True)]
+    report.plot_fri_overlay(recs, "s", Path("unused.png"))
+    report.plot_ude_overlay(recs, "s", Path("unused.png"))
+    fri_ref = next(l for l in figs[0].axes[0].get_lines() if l.get_label() == "desired")
+    true_d = next(l for l in figs[1].axes[0].get_lines() if l.get_label() == "true d")
+    assert fri_ref.get_xdata()[-1] == pytest.approx(10.0) and true_d.get_xdata()[-1] == pytest.approx(10.0)
+
+
+def test_identical_estimates_say_they_hide_each_other(monkeypatch):
+    """Two controllers with the same estimate: the second's legend entry names the first."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    figs = _capture_figure(monkeypatch)
+    recs = [_plot_record("a", 10.0, lambda t, d: d, fell=False), _plot_record("b", 10.0, lambda t, d: d, fell=False)]
+    report.plot_ude_overlay(recs, "s", Path("unused.png"))
+    texts = [t.get_text() for t in figs[0].axes[0].get_legend().get_texts()]
+    assert "b (same as a, hidden under it)" in texts and "a" in texts
+
+
+def test_a_narrowed_bench_narrows_its_speed_stage():
+    """The speed tables time the MPC: left out (and said why) without an MPC controller, in --quick, with --no-speed."""
+    base = dict(out=Path("unused"))
+    assert "no MPC controller" in _speed_applies(BenchOptions(controllers=["sfc", "sfc_ude"], **base), ["sfc", "sfc_ude"])
+    assert _speed_applies(BenchOptions(controllers=["sfc", "mpc_ude"], **base), ["sfc", "mpc_ude"]) is None
+    assert _speed_applies(BenchOptions(**base), ["sfc"]) is None  # not narrowed: the full suite times the MPC
+    assert "--quick" in _speed_applies(BenchOptions(quick=True, **base), ["mpc"])
+    assert "--no-speed" in _speed_applies(BenchOptions(speed=False, **base), ["mpc"])
+
+
+def test_speed_stage_is_a_callable_with_progress(tmp_path):
+    """run_bench calls the given speed stage with a progress callback and puts its Markdown under ## Speed."""
+    calls = []
+
+    def stage(out, quick, progress):
+        progress(1, 2, "case 1")
+        progress(2, 2, "case 2")
+        calls.append((out, quick))
+        return "### fake speed table", None
+
+    scen = _small_suite(tmp_path)
+    out = tmp_path / "out"
+    rc = run_bench(BenchOptions(out=out, controllers=["mpc"], scenarios=["paper_unbounded"], jobs=1, scenario_dir=scen,
+                                capability=False, ude_sweep=False, speed=True, progress=False, speed_stage=stage))
+    assert rc == 0 and calls == [(out, False)]
+    assert "### fake speed table" in (out / "results.md").read_text().split("## Speed")[1]
+
+
+def test_bench_refuses_an_output_file_before_any_run(tmp_path, monkeypatch):
+    """--out naming an existing file: ConfigError naming --out, raised before the matrix starts."""
+    import fri_mpc.bench as bench
+
+    monkeypatch.setattr(bench, "run_matrix", lambda *a, **k: pytest.fail("the matrix ran"))
+    target = tmp_path / "file"
+    target.write_text("x")
+    with pytest.raises(ConfigError, match="^--out"):
+        run_bench(BenchOptions(out=target, controllers=["sfc"], scenarios=["paper_unbounded"],
+                               scenario_dir=_small_suite(tmp_path), progress=False))

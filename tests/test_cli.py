@@ -58,3 +58,84 @@ def test_log_csv_has_one_row_per_control_step(tmp_path):
     assert len(rows) - 1 == 201
     t_col = header.index("time_s")
     assert float(rows[-1][t_col]) == 0.2
+
+
+# ---------------------------------------------------------------------------
+# refusals: exit code 2, one line, before any work
+# ---------------------------------------------------------------------------
+
+import pytest  # noqa: E402
+
+
+def _no_work(monkeypatch):
+    """Make any simulation or sweep fail the test: a refusal must come before them."""
+    import fri_mpc.build
+    import fri_mpc.ude_response
+
+    monkeypatch.setattr(fri_mpc.build.Run, "simulate", lambda *a, **k: pytest.fail("a run started"))
+    monkeypatch.setattr(fri_mpc.ude_response, "sweep", lambda *a, **k: pytest.fail("the sweep started"))
+
+
+def _refused(capsys, argv) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Traceback" not in err[0]
+    return err[0]
+
+
+@pytest.mark.parametrize("command", [
+    ["run", str(CONFIGS / "paper.toml")],
+    ["ude-response", "--filters", "first_order"],
+    ["bench", "--scenarios", "paper_unbounded", "--controllers", "sfc", "--no-capability", "--no-ude-sweep"],
+])
+def test_an_output_path_that_is_a_file_is_refused_before_any_work(tmp_path, capsys, monkeypatch, command):
+    """--out naming an existing file, or a folder below one: exit 2, one line naming --out; nothing ran."""
+    _no_work(monkeypatch)
+    f = tmp_path / "a_file"
+    f.write_text("x")
+    line = _refused(capsys, [*command, "--out", str(f)])
+    assert "--out" in line and "a_file" in line and "not an existing file" in line
+    line = _refused(capsys, [*command, "--out", str(f / "sub")])
+    assert "--out" in line and "can be created" in line
+    assert f.read_text() == "x"  # untouched
+
+
+def test_config_set_without_a_file_is_validated_against_the_defaults(capsys):
+    """`config --set` alone: a bad value or a misspelt key exits 2 naming it; a good one prints the full config."""
+    assert "plant.mass_kg" in _refused(capsys, ["config", "--set", "plant.mass_kg=1e9"])
+    assert "plant.mas_kg" in _refused(capsys, ["config", "--set", "plant.mas_kg=1"])
+    assert main(["config", "--set", "plant.mass_kg=10"]) == 0
+    out = capsys.readouterr().out
+    assert "mass_kg = 10.0" in out and "[simulation]" in out
+
+
+def test_any_bad_input_error_of_fri_mpc_is_one_line(capsys, monkeypatch):
+    """A ParameterError (a ValueError of fri_mpc, not a ConfigError) raised by a command: exit 2 and its message."""
+    import fri_mpc.config
+    from fri_mpc.errors import ParameterError
+
+    def refuse(*a, **k):
+        raise ParameterError("plant.com_height_m", -1.0, "a number > 0 [m]")
+
+    monkeypatch.setattr(fri_mpc.config, "load_config", refuse)
+    line = _refused(capsys, ["run", str(CONFIGS / "paper.toml")])
+    assert line == "fri-mpc: configuration refused: plant.com_height_m = -1.0: expected a number > 0 [m]"
+
+
+def test_run_shows_progress_as_plain_lines_off_a_terminal(tmp_path, capsys):
+    """stderr is not a terminal under pytest: the run's progress arrives as plain lines ending at 100 %."""
+    assert main(["run", str(CONFIGS / "paper.toml"), "--set", "simulation.duration_s=0.3",
+                 "--set", "simulation.transient_s=0.1", "--out", str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    assert "100 %" in err.splitlines()[-1] and "nan" not in err
+
+
+def test_ude_response_table_columns_align(tmp_path, capsys):
+    """Every row of the printed table has the same width, and each column's cells end at the same place."""
+    assert main(["ude-response", "--filters", "first_order,second_order", "--out", str(tmp_path), "--quiet"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    table = lines[1:lines.index(next(l for l in lines if l.startswith("written")))]
+    assert len({len(l) for l in table}) == 1   # right-justified columns: equal widths
+    ends = lambda l: [i for i in range(1, len(l) + 1) if l[i - 1] != " " and (i == len(l) or l[i] == " ")]  # noqa: E731
+    assert len({tuple(ends(l)) for l in table[2:]}) == 1  # column ends coincide on every data row
+    assert len(ends(table[2])) == 5  # om + 2 filters x (closed form, simulated)

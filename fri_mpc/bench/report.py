@@ -83,7 +83,7 @@ def fmt_value(v: Any, kind: str = "") -> str:
     res = RESOLUTION.get(kind)
     if res is not None and abs(v) < res / 2:
         return f"< {res:g}"
-    if res is None and (abs(v) >= 1e5 or abs(v) < 1e-3):
+    if res is None:
         return f"{v:.3g}"
     decimals = max(0, 2 - math.floor(math.log10(abs(v))))
     if res is not None:
@@ -392,7 +392,7 @@ def plot_ude_overlay(records: Sequence[dict], title: str, path: Path) -> None:
         ax.set_xlabel("time [s]")
         ax.grid(alpha=0.3)
     axs[0].legend(fontsize=8, loc="best")
-    fig.suptitle(f"{title}: disturbance and its estimates (scale: runs that did not fall; dotted: a fall)",
+    fig.suptitle(f"{title}: disturbance and its estimates (scale: true d and the runs that did not fall; dotted: a fall)",
                  fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
@@ -424,8 +424,10 @@ def plot_cop_grid(records: Sequence[dict], title: str, path: Path) -> None:
         com = _arr(r, "com_m")
         ax.plot(100 * com[:, 0], 100 * com[:, 1], lw=1.0, color="k", label="CoM", zorder=3)
         m = r["metrics"]
-        ax.set_title(f"{r['controller']}: outside max {fmt_value(1e3 * m['support']['cop_outside_max_m'], 'mm')} mm"
-                     + (f", fell at {m['fall_time_s']:.2f} s" if m["fell"] else ""), fontsize=9)
+        outside = (f": outside max {fmt_value(1e3 * m['support']['cop_outside_max_m'], 'mm')} mm"
+                   if r["plot"]["polygons_m"] else "")
+        ax.set_title(f"{r['controller']}{outside}" + (f", fell at {m['fall_time_s']:.2f} s" if m["fell"] else ""),
+                     fontsize=9)
         ax.grid(alpha=0.3)
         ax.set_xlabel("x [cm]")
         ax.set_ylabel("y [cm]")
@@ -439,7 +441,7 @@ def plot_cop_grid(records: Sequence[dict], title: str, path: Path) -> None:
             lo, hi = pts.min(axis=0) - 2.0, pts.max(axis=0) + 2.0
             ax.set_xlim(lo[0], hi[0])
             ax.set_ylim(lo[1], hi[1])
-        ax.set_aspect("equal", adjustable="box")
+        ax.set_aspect("equal", adjustable="datalim")  # widen the view to the panel, never shrink the panel
     for k in range(n, rows * cols):
         axs[k // cols, k % cols].axis("off")
     axs[0, 0].legend(fontsize=7, loc="best")
@@ -467,7 +469,7 @@ def plot_step_times(records: Sequence[dict], controllers: Sequence[str], path: P
     top = np.nanmax([*med, *p95, 0.0]) if len(controllers) else 0.0
     ax.set_ylim(0, 1.15 * top if top > 0 else 1.0)
     ax.set_ylabel("controller step [us]")
-    ax.set_title("controller step time in closed loop (median over scenarios; control period 1000 us)")
+    ax.set_title("controller step time in closed loop (median over scenarios)")
     ax.grid(alpha=0.3, axis="y")
     ax.legend(loc="upper left")
     fig.tight_layout()
