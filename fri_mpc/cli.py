@@ -64,7 +64,9 @@ def metrics_table(m: dict) -> str:
         rows.append((key, _fmt(m["axes"]["x"][key]), _fmt(m["axes"]["y"][key])))
     s = m["support"]
     rows.append(("cop_outside_fraction", _fmt(s["cop_outside_fraction"]), ""))
-    rows.append(("cop_outside_max_m", _fmt(s["cop_outside_max_m"]), ""))
+    # below the 1e-9 m at which the CoP counts as outside, a distance is round-off (9.9e-13 m), not a number
+    out_m = s["cop_outside_max_m"]
+    rows.append(("cop_outside_max_m", "< 1e-09" if out_m is not None and 0 < out_m < 1e-9 else _fmt(out_m), ""))
     rows.append(("fell", f"{m['fell']}" + (f" at {m['fall_time_s']:.3f} s" if m["fell"] else ""), ""))
     rows.append(("controller_step_us median/p95", f"{_fmt(m['controller_step_us']['median'])} / {_fmt(m['controller_step_us']['p95'])}", ""))
     if "mpc" in m:
@@ -74,6 +76,15 @@ def metrics_table(m: dict) -> str:
     lines = [f"{r[0]:<{w[0]}}  {r[1]:>{w[1]}}  {r[2]:>{w[2]}}" for r in rows]
     lines.insert(1, "-" * len(lines[0]))
     return "\n".join(lines)
+
+
+def fall_note(m: dict) -> str | None:
+    """One line that says why the tracking metrics are empty, when a fall came before the error window."""
+    transient_s = m["window_s"][0]
+    if m["fell"] and m["fall_time_s"] is not None and m["fall_time_s"] < transient_s:
+        return (f"note: the run fell at {m['fall_time_s']:.3f} s, before the error window opens at "
+                f"simulation.transient_s = {transient_s:g} s, so no tracking or estimation metric has a sample ('-')")
+    return None
 
 
 def cmd_run(args) -> int:
@@ -96,6 +107,9 @@ def cmd_run(args) -> int:
     plot_support(log, run.support, out / "support.png", title=f"{title}: demanded CoP and the support polygon")
     print(f"{label}: {metrics['simulated_time_s']:.2f} s simulated")
     print(metrics_table(metrics))
+    note = fall_note(metrics)
+    if note:
+        print(note)
     print(f"results in {out}/ (metrics.json, log.csv, config.toml, fig4_fri.png, fig5_ude.png, support.png)")
     return 0
 

@@ -130,12 +130,29 @@ def test_run_shows_progress_as_plain_lines_off_a_terminal(tmp_path, capsys):
     assert "100 %" in err.splitlines()[-1] and "nan" not in err
 
 
-def test_ude_response_table_columns_align(tmp_path, capsys):
+def test_ude_response_table_columns_align():
     """Every row of the printed table has the same width, and each column's cells end at the same place."""
-    assert main(["ude-response", "--filters", "first_order,second_order", "--out", str(tmp_path), "--quiet"]) == 0
-    lines = capsys.readouterr().out.splitlines()
-    table = lines[1:lines.index(next(l for l in lines if l.startswith("written")))]
+    import numpy as np
+
+    from fri_mpc.ude_response import SweepResult, sweep_table
+
+    om = np.array([0.1, 1.0, 50.0])
+    # values of very different widths (2.5e-05 next to 0.928): the case that misaligned
+    res = SweepResult(om, {"first_order": np.array([0.005, 0.05, 0.928]), "double_zero_error": np.array([2.5e-5, 0.0025, 0.86])},
+                      {"first_order": np.array([0.005, 0.0499, 0.929]), "double_zero_error": np.array([3.01e-5, 0.0025, 0.862])}, 20.0)
+    table = sweep_table(res).splitlines()
+    assert len(table) == 2 + len(om)
     assert len({len(l) for l in table}) == 1   # right-justified columns: equal widths
     ends = lambda l: [i for i in range(1, len(l) + 1) if l[i - 1] != " " and (i == len(l) or l[i] == " ")]  # noqa: E731
     assert len({tuple(ends(l)) for l in table[2:]}) == 1  # column ends coincide on every data row
     assert len(ends(table[2])) == 5  # om + 2 filters x (closed form, simulated)
+
+
+def test_a_fall_before_the_error_window_is_explained():
+    """Fell at 0.414 s with the window opening at 0.5 s: the note names both; a later fall gets no note."""
+    from fri_mpc.cli import fall_note
+
+    note = fall_note({"fell": True, "fall_time_s": 0.414, "window_s": [0.5, 0.414]})
+    assert "0.414 s" in note and "transient_s = 0.5 s" in note
+    assert fall_note({"fell": True, "fall_time_s": 4.4, "window_s": [0.5, 4.4]}) is None
+    assert fall_note({"fell": False, "fall_time_s": None, "window_s": [0.5, 10.0]}) is None
