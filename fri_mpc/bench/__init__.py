@@ -149,7 +149,11 @@ def run_bench(opts: BenchOptions) -> int:
     if opts.quick:
         overrides = (f"simulation.duration_s={QUICK_DURATION_S}",)
     cells = [Cell(s, c, overrides) for s in scenarios for c in ctrls]
-    check_cells(cells)  # every refusal before anything runs
+    checking = progress_bar(len(cells), "checking the configurations", enabled=opts.progress, unit="run")
+    try:
+        check_cells(cells, on_checked=lambda: checking.update(1))  # every refusal before anything runs
+    finally:
+        checking.close()
     out = prepare_output_dir(opts.out, "--out")
     header = {
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),

@@ -439,9 +439,13 @@ def plot_cop_grid(records: Sequence[dict], title: str, path: Path) -> None:
         pts = pts[np.all(np.isfinite(pts), axis=1)]
         if len(pts):
             lo, hi = pts.min(axis=0) - 2.0, pts.max(axis=0) + 2.0
-            ax.set_xlim(lo[0], hi[0])
-            ax.set_ylim(lo[1], hi[1])
-        ax.set_aspect("equal", adjustable="datalim")  # widen the view to the panel, never shrink the panel
+            # widen the shorter side to the panel's shape (about 1.15 wide per 1 high), so that
+            # with equal scales the panel is filled rather than shrunk to a strip
+            centre, span = (lo + hi) / 2, hi - lo
+            span = np.maximum(span, [1.15 * span[1], span[0] / 1.15])
+            ax.set_xlim(centre[0] - span[0] / 2, centre[0] + span[0] / 2)
+            ax.set_ylim(centre[1] - span[1] / 2, centre[1] + span[1] / 2)
+        ax.set_aspect("equal", adjustable="box")
     for k in range(n, rows * cols):
         axs[k // cols, k % cols].axis("off")
     axs[0, 0].legend(fontsize=7, loc="best")

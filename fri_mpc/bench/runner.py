@@ -141,13 +141,18 @@ class Cell:
         return [f"controller.name={self.controller}", *self.overrides]
 
 
-def check_cells(cells: Sequence[Cell]) -> None:
-    """Validate every cell's configuration before any runs (refusals name the file)."""
+def check_cells(cells: Sequence[Cell], on_checked: Callable[[], None] | None = None) -> None:
+    """Validate every cell's configuration before any runs (refusals name the file).
+
+    ``on_checked()`` is called after each cell (a progress bar's update).
+    """
     for cell in cells:
         try:
             build_run(load_config(cell.scenario.path, cell.config_overrides()))
         except ConfigError as exc:
             raise ConfigError(f"{cell.scenario.path.name}: {exc.name}", exc.value, exc.expected) from None
+        if on_checked is not None:
+            on_checked()
 
 
 def run_cell(cell: Cell) -> dict:
