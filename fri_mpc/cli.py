@@ -35,18 +35,15 @@ def _has_display() -> bool:
 def choose_matplotlib_backend() -> None:
     """The command only writes PNG files: without a display, matplotlib's Agg (no window toolkit).
 
-    A backend the user chose (``MPLBACKEND``) is kept. matplotlib is not
-    imported here when it has not been yet: the environment variable is what
-    it reads on import.
+    Chosen through ``MPLBACKEND``, the variable matplotlib reads when it is
+    imported, so this imports nothing. A backend the user chose is kept, and
+    so is any matplotlib a program embedding :func:`main` has already
+    imported and configured (a notebook's inline backend): writing PNG files
+    works under every backend.
     """
-    if os.environ.get("MPLBACKEND") or _has_display():
+    if os.environ.get("MPLBACKEND") or _has_display() or "matplotlib" in sys.modules:
         return
-    if "matplotlib" in sys.modules:
-        import matplotlib
-
-        matplotlib.use("Agg")
-    else:
-        os.environ["MPLBACKEND"] = "Agg"
+    os.environ["MPLBACKEND"] = "Agg"
 
 
 def _fmt(v) -> str:
