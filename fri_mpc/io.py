@@ -49,6 +49,26 @@ def current_umask() -> int:
     return old
 
 
+def check_output_dir(path: str | Path, key: str = "--out") -> Path:
+    """Refuse an output folder that cannot work, without creating anything.
+
+    ``path`` may not be an existing file; its nearest existing ancestor must
+    be a folder this process may write to. The ``ConfigError`` names ``key``.
+    :func:`prepare_output_dir` then creates the folder and proves it writable.
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ConfigError(key, str(path), "an output folder, not an existing file")
+    parent = p.absolute()
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ConfigError(key, str(path), f"a folder that can be created ({parent} is a file)")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(key, str(path), f"a folder where files can be written ({parent} is not writable)")
+    return p
+
+
 def prepare_output_dir(path: str | Path, key: str = "--out") -> Path:
     """Create the output folder ``path`` and check that a file can be written in it.
 
@@ -57,9 +77,7 @@ def prepare_output_dir(path: str | Path, key: str = "--out") -> Path:
     or is not writable. Call it after the configuration is validated and
     before any work.
     """
-    p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise ConfigError(key, str(path), "an output folder, not an existing file")
+    p = check_output_dir(path, key)
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

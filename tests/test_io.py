@@ -82,3 +82,14 @@ def test_prepare_output_dir_refuses_a_path_through_a_file(tmp_path):
     f.write_text("x")
     with pytest.raises(ValueError, match=r"^--out = .*can be created"):
         prepare_output_dir(f / "sub", "--out")
+
+
+def test_check_output_dir_creates_nothing(tmp_path):
+    """The early check accepts a missing folder under a writable one without creating it, and refuses a file."""
+    from fri_mpc.io import check_output_dir
+
+    assert check_output_dir(tmp_path / "new" / "deeper") == tmp_path / "new" / "deeper"
+    assert not (tmp_path / "new").exists()
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(ConfigError, match=r"^--out = .*f/sub.*is a file"):
+        check_output_dir(tmp_path / "f" / "sub")

@@ -31,7 +31,7 @@ from typing import Callable, Sequence
 
 from ..controllers import benchmark_controller_names, controller_names
 from ..errors import ConfigError, UnknownNameError
-from ..io import prepare_output_dir, write_json
+from ..io import check_output_dir, prepare_output_dir, write_json
 from ..progress import fraction_callback, progress_bar
 from . import report
 from .capability import bisect_capability, closed_form_bound_mps2, model_and_sole
@@ -138,6 +138,28 @@ def _speed_applies(opts: BenchOptions, ctrls: Sequence[str]) -> str | None:
     return None
 
 
+def _check_with_progress(cells: Sequence[Cell], enabled: bool | None, after_s: float = 2.0) -> None:
+    """:func:`check_cells`, with a progress bar that appears only once the check has taken ``after_s``.
+
+    A quick check (or a refusal within it) prints nothing but the refusal's
+    one line; a slow one (many MPC builds on a loaded machine) shows progress.
+    """
+    t0 = time.perf_counter()
+    state: dict = {"bar": None, "n": 0}
+
+    def checked() -> None:
+        state["n"] += 1
+        if state["bar"] is None and time.perf_counter() - t0 >= after_s and state["n"] < len(cells):
+            state["bar"] = progress_bar(len(cells), "checking the configurations", enabled=enabled, unit="run")
+            state["bar"].update(state["n"] - 1)
+        if state["bar"] is not None:
+            state["bar"].update(1)
+
+    check_cells(cells, on_checked=checked)
+    if state["bar"] is not None:
+        state["bar"].close()
+
+
 def run_bench(opts: BenchOptions) -> int:
     """Run the whole suite; returns the process exit code."""
     ctrls = list(opts.controllers) if opts.controllers else benchmark_controller_names()
@@ -149,11 +171,8 @@ def run_bench(opts: BenchOptions) -> int:
     if opts.quick:
         overrides = (f"simulation.duration_s={QUICK_DURATION_S}",)
     cells = [Cell(s, c, overrides) for s in scenarios for c in ctrls]
-    checking = progress_bar(len(cells), "checking the configurations", enabled=opts.progress, unit="run")
-    try:
-        check_cells(cells, on_checked=lambda: checking.update(1))  # every refusal before anything runs
-    finally:
-        checking.close()
+    check_output_dir(opts.out, "--out")  # an impossible --out is refused at once, before the checks below
+    _check_with_progress(cells, opts.progress)  # every refusal before anything runs
     out = prepare_output_dir(opts.out, "--out")
     header = {
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
@@ -318,6 +337,9 @@ def script_speed_stage(scenario_dir: Path | None = None) -> SpeedStage:
     bdir = benchmarks_dir(scenario_dir)
 
     def stage(out: Path, quick: bool, progress: StageProgress) -> tuple[str | None, str | None]:
+        if not (bdir / "mpc_step.py").exists():
+            return ("The MPC step-time table comes from `benchmarks/mpc_step.py`, which is in the repository "
+                    "but not in an installed package; run it from a checkout."), None
         speed = _script_table(bdir / "mpc_step.py", out, quick, progress)
         peers = _script_table(bdir / "peers.py", out, quick, progress, optional=True)
         return speed, peers

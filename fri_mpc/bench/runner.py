@@ -88,11 +88,15 @@ def benchmarks_dir(scenario_dir: Path | None = None) -> Path:
 
 
 def capability_file(scenario_dir: Path | None = None) -> Path:
-    """The capability sweep's configuration: beside a given scenario folder, else the packaged one."""
-    packaged = _packaged() if scenario_dir is None else None
+    """The capability sweep's configuration: ``capability/sinusoid.toml`` beside given scenarios, else the packaged one."""
+    if scenario_dir is not None:
+        mine = Path(scenario_dir) / "capability" / "sinusoid.toml"
+        if mine.exists():
+            return mine
+    packaged = _packaged()
     if packaged is not None:
         return packaged[1]
-    return benchmarks_dir(scenario_dir) / "capability.toml"
+    return default_scenario_dir() / "capability" / "sinusoid.toml"
 
 
 def discover_scenarios(directory: Path | None = None, names: Sequence[str] | None = None) -> list[Scenario]:
