@@ -234,7 +234,7 @@ def test_estimate_panels_scale_to_the_runs_that_stood(monkeypatch):
         assert lo == pytest.approx(-2.6, abs=0.01) and hi == pytest.approx(2.6, abs=0.01)
         # the fall is marked by a vertical line at 3.0 s
         assert any(len(line.get_xdata()) == 2 and np.allclose(line.get_xdata(), [3.0, 3.0]) for line in ax.get_lines())
-    assert "fell at 3.00 s" in " ".join(t.get_text() for t in figs[0].axes[0].get_legend().get_texts())
+    assert "fell at 3.00 s" in " ".join(t.get_text() for t in figs[0].legends[0].get_texts())
 
 
 def test_reference_is_drawn_over_the_whole_scenario(monkeypatch):
@@ -259,7 +259,7 @@ def test_identical_estimates_say_they_hide_each_other(monkeypatch):
     figs = _capture_figure(monkeypatch)
     recs = [_plot_record("a", 10.0, lambda t, d: d, fell=False), _plot_record("b", 10.0, lambda t, d: d, fell=False)]
     report.plot_ude_overlay(recs, "s", Path("unused.png"))
-    texts = [t.get_text() for t in figs[0].axes[0].get_legend().get_texts()]
+    texts = [t.get_text() for t in figs[0].legends[0].get_texts()]
     assert "b (same as a, hidden under it)" in texts and "a" in texts
 
 

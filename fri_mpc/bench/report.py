@@ -286,6 +286,19 @@ def _mark_fall(ax, r: dict, color: str) -> None:
         ax.axvline(r["metrics"]["fall_time_s"], color=color, ls=":", lw=1.0)
 
 
+def _in_window(r: dict, name: str) -> np.ndarray:
+    """A record's plot signal from the start of its error window (``metrics.window_s[0]``) on."""
+    start = (r["metrics"].get("window_s") or [0.0])[0]
+    return _arr(r, name)[_arr(r, "time_s") >= start]
+
+
+def _legend_on_top(fig, ax, ncol: int) -> None:
+    """One legend above the panels, where it cannot cover a curve."""
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=ncol, fontsize=8, frameon=False,
+               bbox_to_anchor=(0.5, 0.955))
+
+
 def signal_limits(curves: Sequence[np.ndarray], pad: float = 0.15) -> tuple[float, float] | None:
     """y-limits that show every finite sample of ``curves`` with ``pad`` of the span either side."""
     vals = [c[np.isfinite(c)] for c in curves if c.size]
@@ -313,7 +326,7 @@ def plot_fri_overlay(records: Sequence[dict], title: str, path: Path) -> None:
     for i, axis in enumerate("xy"):
         top, bot = axs[0, i], axs[1, i]
         top.plot(t_ref, 100 * ref[:, i], "k--", lw=1.8, label="desired", zorder=5)
-        floor, peak = np.inf, 0.0
+        floor, peak, peak_all = np.inf, 0.0, 0.0
         for k, r in enumerate(records):
             t = _arr(r, "time_s")
             top.plot(t, 100 * _arr(r, "fri_eq9_m")[:, i], color=f"C{k}", lw=0.9, label=_label(r))
@@ -323,6 +336,7 @@ def plot_fri_overlay(records: Sequence[dict], title: str, path: Path) -> None:
             bot.semilogy(t, shown, color=f"C{k}", lw=0.8)
             if np.any(np.isfinite(shown)):
                 floor = min(floor, float(np.nanmin(shown)))
+                peak_all = max(peak_all, float(np.nanmax(shown)))
                 if not r["metrics"]["fell"]:
                     peak = max(peak, float(np.nanmax(shown)))
             _mark_fall(top, r, f"C{k}")
@@ -332,16 +346,25 @@ def plot_fri_overlay(records: Sequence[dict], title: str, path: Path) -> None:
         bot.set_ylabel("|error| [mm]")
         bot.set_xlabel("time [s]")
         bot.grid(alpha=0.3, which="both")
-        lim = signal_limits([100 * ref[:, i]] + [100 * _arr(r, "fri_eq9_m")[:, i] for r in survivors])
+        # the scale: the desired FRI and the runs that stood, over the error window (the
+        # transient before it, not in the metrics, may leave the frame as a fall does)
+        if survivors:
+            lim = signal_limits([100 * ref[:, i]] + [100 * _in_window(r, "fri_eq9_m")[:, i] for r in survivors])
+        else:  # every run fell: their FRI up to the fall, less the run-away tails (2nd-98th percentile)
+            both = np.concatenate([100 * ref[:, i]] + [100 * _arr(r, "fri_eq9_m")[:, i] for r in records])
+            both = both[np.isfinite(both)]
+            lim = signal_limits([np.percentile(both, [2, 98])]) if both.size else None
         if lim is not None:
             top.set_ylim(*lim)
+        peak = peak or peak_all  # the runs that stood set the top; if none stood, all runs
         if np.isfinite(floor) and peak > 0:
-            # eight decades below the largest error of a run that stood: the decay stays visible,
-            # float round-off (1e-12 mm) does not set the scale
-            bot.set_ylim(max(floor, peak * 1e-8) / 2, peak * 3)
-    axs[0, 0].legend(fontsize=8, loc="best")
+            # at most eight decades below the largest error (the decay stays visible, float
+            # round-off at 1e-12 mm does not set the scale), at least two (labelled decades, not
+            # "3x10^1" minor ticks)
+            bot.set_ylim(min(max(floor, peak * 1e-8) / 2, peak * 3e-2), peak * 3)
+    _legend_on_top(fig, axs[0, 0], ncol=min(4, len(records) + 1))
     fig.suptitle(f"{title}: FRI tracking, all controllers (dotted: where a run fell)", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.955 - 0.028 * math.ceil((len(records) + 1) / 4)))
     save_figure(fig, path)
 
 
@@ -391,10 +414,10 @@ def plot_ude_overlay(records: Sequence[dict], title: str, path: Path) -> None:
         ax.set_ylabel(f"$d_{axis}$ [m/s$^2$]")
         ax.set_xlabel("time [s]")
         ax.grid(alpha=0.3)
-    axs[0].legend(fontsize=8, loc="best")
+    _legend_on_top(fig, axs[0], ncol=min(4, len(recs) + 1))
     fig.suptitle(f"{title}: disturbance and its estimates (scale: true d and the runs that did not fall; dotted: a fall)",
                  fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.955 - 0.045 * math.ceil((len(recs) + 1) / 4)))
     save_figure(fig, path)
 
 
@@ -411,7 +434,7 @@ def plot_cop_grid(records: Sequence[dict], title: str, path: Path) -> None:
     n = len(records)
     cols = min(n, 3)
     rows = int(math.ceil(n / cols))
-    fig, axs = pyplot().subplots(rows, cols, figsize=(4.2 * cols, 3.8 * rows), squeeze=False)
+    fig, axs = pyplot().subplots(rows, cols, figsize=(4.2 * cols, 4.1 * rows), squeeze=False)
     any_polygon = False
     for k, r in enumerate(records):
         ax = axs[k // cols, k % cols]
@@ -424,8 +447,9 @@ def plot_cop_grid(records: Sequence[dict], title: str, path: Path) -> None:
         com = _arr(r, "com_m")
         ax.plot(100 * com[:, 0], 100 * com[:, 1], lw=1.0, color="k", label="CoM", zorder=3)
         m = r["metrics"]
-        outside = (f": outside max {fmt_value(1e3 * m['support']['cop_outside_max_m'], 'mm')} mm"
-                   if r["plot"]["polygons_m"] else "")
+        out_text = fmt_value(1e3 * m["support"]["cop_outside_max_m"], "mm")
+        out_text += "" if out_text in ("-", "diverged") else " mm"
+        outside = f": outside max {out_text}" if r["plot"]["polygons_m"] else ""
         ax.set_title(f"{r['controller']}{outside}" + (f", fell at {m['fall_time_s']:.2f} s" if m["fell"] else ""),
                      fontsize=9)
         ax.grid(alpha=0.3)
