@@ -301,3 +301,12 @@ def test_bench_refuses_an_output_file_before_any_run(tmp_path, monkeypatch):
     with pytest.raises(ConfigError, match="^--out"):
         run_bench(BenchOptions(out=target, controllers=["sfc"], scenarios=["paper_unbounded"],
                                scenario_dir=_small_suite(tmp_path), progress=False))
+
+
+def test_a_column_where_all_tie_has_no_bold():
+    """Every run that stood has 0 mm outside the polygon: nobody is best there, so no bold in that column."""
+    recs = [{"controller": "a", "metrics": _metrics(fri_m=0.002)}, {"controller": "b", "metrics": _metrics(fri_m=0.001)}]
+    lines = report.scenario_table(recs)
+    col = [c[0] for c in report.COLUMNS].index("CoP outside max [mm]")
+    assert _row(lines, "a")[col].strip() == "0" and _row(lines, "b")[col].strip() == "0"
+    assert _row(lines, "b")[0].strip() == "**1.00**"  # the FRI column still has its best

@@ -4,8 +4,9 @@ Every number in a table is read from a record of the run; nothing is typed
 in. Formatting rules (written once here, stated in ``results.md``):
 
 - bold marks the best value of a column among the controllers that did not
-  fall, and only where at least two of them have a value (a lone survivor is
-  not "best" at anything, least of all speed);
+  fall, and only where at least two of them have a value and they differ (a
+  lone survivor is not "best" at anything, least of all speed; nor is anyone
+  when all read 0);
 - a number is printed to three significant digits but never finer than what
   the column resolves (:data:`RESOLUTION`): a smaller value reads ``< 0.001``
   (in mm), not ``9.43e-10``;
@@ -47,7 +48,8 @@ COLUMNS: tuple[tuple[str, Callable[[dict], Any], str], ...] = (
 LARGER_IS_BETTER = {"real-time factor"}
 
 BOLD_RULE = ("Bold: the best value of a column among the controllers that did not fall (where at least two did "
-             "not); '< 0.001' is below the table's resolution; 'diverged': the demand ran away after a fall.")
+             "not and their values differ); '< 0.001' is below the table's resolution; 'diverged': the demand ran "
+             "away after a fall.")
 
 
 def _maybe_max(a, b):
@@ -135,6 +137,11 @@ def scenario_table(records: Sequence[dict]) -> list[str]:
     """Markdown table of one scenario: controllers as rows, best value per column in bold."""
     heads = [c[0] for c in COLUMNS]
     best = best_values(records)
+    for j, (_, fn, kind) in enumerate(COLUMNS):
+        # a column in which every run that stood reads the same (all 0 mm outside) has no best
+        texts = {fmt_value(_metric(fn, r["metrics"]), kind) for r in records if not r["metrics"]["fell"]}
+        if len(texts) == 1:
+            best[j] = None
     lines = ["| controller | " + " | ".join(heads) + " | fell | MPC fallback / slack steps |"]
     lines.append("|---" * (len(heads) + 3) + "|")
     for r in records:
