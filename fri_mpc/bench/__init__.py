@@ -283,7 +283,7 @@ def _capability(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict:
     cap = {
         "description": (f"Largest A of d = A (sin t, cos t) survived with the foot flat (no fall, demanded CoP never "
                         f"outside the NAO left sole), rigid foot, from rest at the origin; bisection to {tol} m/s^2. "
-                        f"Closed-form bound A_max = y_edge (w2 + 1) = {bound:.4f} m/s^2 (formulation section 7); "
+                        f"Closed-form bound A_max = y_edge (w2 + 1) = {bound:.4f} m/s^2 (docs/formulation.md, section 9, Capture bounds); "
                         f"oracle_dcm knows d exactly and realises it."),
         "bound_mps2": bound,
         "tolerance_mps2": tol,
