@@ -87,9 +87,10 @@ class SimulationResult:
 
     def save(self, out_dir: str | Path, *, figures: bool = True) -> Path:
         """Write ``metrics.json``, ``log.csv``, ``config.toml`` and (with ``figures``) the three figures."""
-        from .results import check_out_dir, write_run
+        from .io import prepare_output_dir
+        from .results import write_run
 
-        out = check_out_dir(out_dir)
+        out = prepare_output_dir(out_dir, "out_dir")
         write_run(out, self.config, self.run, self.raw_log, self.metrics, figures=figures)
         return out
 

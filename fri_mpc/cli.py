@@ -86,28 +86,21 @@ def fall_note(m: dict) -> str | None:
 
 def cmd_run(args) -> int:
     from .build import build_run
-    from .config import load_config, to_toml
-    from .io import atomic_write_text, write_json, write_log_csv
-    from .plots import plot_fri, plot_support, plot_ude
+    from .config import load_config
+    from .results import RUN_FILES, write_run
 
     cfg = load_config(args.config, args.set or [])
     run = build_run(cfg)
     out = prepare_output_dir(Path(args.out) if args.out else Path("results") / cfg.name, "--out")
     label = f"{cfg.name} [{run.controller_name}]"
     log, metrics = run.simulate(fraction_callback(label, enabled=False if args.quiet else None))
-    write_json(out / "metrics.json", metrics)
-    write_log_csv(out / "log.csv", log)
-    atomic_write_text(out / "config.toml", to_toml(cfg))
-    title = f"{cfg.name}: {run.controller_name}"
-    plot_fri(log, out / "fig4_fri.png", title=f"{title}: FRI trajectory tracking (grey: transient, not in metrics)")
-    plot_ude(log, out / "fig5_ude.png", title=f"{title}: disturbance and its estimate")
-    plot_support(log, run.support, out / "support.png", title=f"{title}: demanded CoP and the support polygon")
+    write_run(out, cfg, run, log, metrics)
     print(f"{label}: {metrics['simulated_time_s']:.2f} s simulated")
     print(metrics_table(metrics))
     note = fall_note(metrics)
     if note:
         print(note)
-    print(f"results in {out}/ (metrics.json, log.csv, config.toml, fig4_fri.png, fig5_ude.png, support.png)")
+    print(f"results in {out}/ ({', '.join(RUN_FILES)})")
     return 0
 
 

@@ -12,6 +12,7 @@ Two shapes are offered: :func:`progress_bar` counts items (runs, tasks), and
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from typing import Callable, TextIO
@@ -82,6 +83,15 @@ class _Silent:
         pass
 
 
+def _has_size(stream: TextIO) -> bool:
+    """A terminal that reports 0 columns (some ``script``, ``docker -t`` or CI set-ups) gets plain lines."""
+    try:
+        size = os.get_terminal_size(stream.fileno())
+    except (OSError, ValueError, AttributeError):
+        return False
+    return size.columns > 0 and size.lines > 0
+
+
 def progress_bar(total: int, desc: str, *, enabled: bool | None = None, unit: str = "run",
                  stream: TextIO | None = None, plain_every_s: float = 10.0):
     """A progress counter of ``total`` items: a tqdm bar on a terminal, plain lines otherwise.
@@ -92,7 +102,7 @@ def progress_bar(total: int, desc: str, *, enabled: bool | None = None, unit: st
     stream = stream or sys.stderr
     if enabled is False:
         return _Silent()
-    if enabled is True or (enabled is None and stream.isatty()):
+    if enabled is True or (enabled is None and stream.isatty() and _has_size(stream)):
         # no "nan" in the first frame: tqdm shows "?" until it has a rate
         return tqdm(total=total, desc=desc, unit=unit, file=stream, dynamic_ncols=True, leave=True)
     return _PlainLines(total, desc, unit, stream, plain_every_s)

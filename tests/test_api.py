@@ -102,7 +102,7 @@ def test_save_writes_what_fri_mpc_run_writes(tmp_path):
 def test_save_refuses_a_file_as_the_folder(tmp_path):
     f = tmp_path / "afile"
     f.write_text("x")
-    with pytest.raises(ConfigError, match="a file of that name exists"):
+    with pytest.raises(ConfigError, match="an output folder, not an existing file"):
         fri_mpc.simulate("paper", SHORT).save(f)
 
 
