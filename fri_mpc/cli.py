@@ -169,6 +169,8 @@ def build_parser() -> argparse.ArgumentParser:
     from .bench import add_parser as add_bench_parser
 
     add_bench_parser(sub)
+    from .campaign.cli import add_parser as add_campaign_parser
+    add_campaign_parser(sub)
 
     k = sub.add_parser("controllers", help="list the registered controllers")
     k.set_defaults(func=cmd_controllers)

@@ -1,0 +1,225 @@
+"""A campaign's results: ``summary.json``, ``summary.md`` and three figures.
+
+- ``survival_vs_impulse.png``: per controller, the binned survival rates with
+  their Wilson 95 % intervals and the logistic fit with its pointwise band;
+- ``survival_vs_direction.png``: polar survival rate per direction sector;
+- ``ranking.png``: survival rates with intervals, best first.
+
+matplotlib is imported inside the plotting functions only, and only its
+:class:`~matplotlib.figure.Figure` (no pyplot), so no backend is ever selected.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shlex
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..io import atomic_write_text, write_json
+from .spec import CampaignSpec, toml_value
+from .stats import controller_summary, logistic_band
+
+#: number of impulse bins in the summary
+IMPULSE_BINS = 10
+#: number of direction sectors
+DIRECTION_SECTORS = 8
+
+
+def reproduce_command(spec: CampaignSpec, record: dict[str, Any]) -> str:
+    """The ``fri-mpc run BASE --set ...`` line that repeats one task."""
+    try:
+        base = os.path.relpath(spec.base_path)
+    except ValueError:
+        base = str(spec.base_path)
+    sets = {**dict(spec.fixed), "controller.name": record["controller"], **record["params"]}
+    parts = ["fri-mpc", "run", base]
+    for k, v in sets.items():
+        text = v if isinstance(v, str) and v.isidentifier() else toml_value(v)
+        parts += ["--set", f"{k}={text}"]
+    return " ".join(shlex.quote(p) for p in parts)
+
+
+def summarize(spec: CampaignSpec, records: Sequence[dict[str, Any]], *, complete: bool, engine: str) -> dict[str, Any]:
+    """The summary.json dictionary of the records of this campaign's tasks."""
+    ok = [r for r in records if r["error"] is None]
+    top = max([r["push_impulse_Ns"] for r in ok], default=0.0)
+    edges = np.linspace(0.0, top if top > 0 else 1.0, IMPULSE_BINS + 1)
+    per = {}
+    for c in spec.controllers:
+        mine = [r for r in records if r["controller"] == c]
+        per[c] = controller_summary(mine, edges, lambda r: reproduce_command(spec, r), DIRECTION_SECTORS)
+
+    def rank_key(c: str):
+        s = per[c]
+        x50 = s["logistic_impulse"]["x50"]
+        return (-(s["survival"]["rate"] or 0.0), -(x50 if x50 is not None else -math.inf))
+
+    return {
+        "campaign": spec.name,
+        "base": str(spec.base_path),
+        "seed": spec.seed,
+        "samples": spec.samples,
+        "controllers": list(spec.controllers),
+        "tasks_expected": spec.total_tasks,
+        "tasks_recorded": len(records),
+        "errors": sum(1 for r in records if r["error"] is not None),
+        "complete": complete,
+        "engine": engine,
+        "sampled": [{"key": d.label, "kind": d.kind, "args": list(d.args), "bounds": d.bounds} for d in spec.distributions],
+        "impulse_edges_Ns": edges.tolist(),
+        "ranking": sorted(spec.controllers, key=rank_key),
+        "per_controller": per,
+    }
+
+
+def _ci(r: dict[str, Any]) -> str:
+    if r["rate"] is None:
+        return "-"
+    lo, hi = r["ci95"]
+    return f"{100 * r['rate']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]"
+
+
+def summary_markdown(summary: dict[str, Any]) -> str:
+    """summary.md: the ranking table, the impulse bins and the smallest-impulse falls."""
+    lines = [
+        f"# Campaign {summary['campaign']}",
+        "",
+        f"Base `{Path(summary['base']).name}`, seed {summary['seed']}, {summary['samples']} samples x "
+        f"{len(summary['controllers'])} controllers; {summary['tasks_recorded']} of {summary['tasks_expected']} tasks "
+        f"recorded{'' if summary['complete'] else ' (incomplete: run again with --resume)'}, {summary['errors']} errors; "
+        f"engine {summary['engine']}.",
+        "",
+        "Survival: no fall in the run (Wilson 95 % interval). J50: push impulse survived with 50 % probability, "
+        "from a logistic fit of survival against impulse (Fieller 95 % interval).",
+        "",
+        "| rank | controller | tasks | errors | survival [95 % CI] | J50 [N s] [95 % CI] | smallest impulse that felled it [N s] |",
+        "|---:|---|---:|---:|---|---|---:|",
+    ]
+    for i, c in enumerate(summary["ranking"], 1):
+        s = summary["per_controller"][c]
+        fit = s["logistic_impulse"]
+        if fit["x50"] is not None:
+            ci = fit["x50_ci95"]
+            j50 = f"{fit['x50']:.2f}" + (f" [{ci[0]:.2f}, {ci[1]:.2f}]" if ci else " [unbounded]")
+        else:
+            j50 = fit["note"] or "-"
+        fall = s["smallest_impulse_fall"]
+        lines.append(f"| {i} | {c} | {s['tasks']} | {s['errors']} | {_ci(s['survival'])} | {j50} | "
+                     f"{fall['push_impulse_Ns']:.3g} |" if fall else
+                     f"| {i} | {c} | {s['tasks']} | {s['errors']} | {_ci(s['survival'])} | {j50} | none fell |")
+    lines += ["", "## Survival against push impulse", ""]
+    edges = summary["impulse_edges_Ns"]
+    lines.append("| impulse [N s] | " + " | ".join(summary["ranking"]) + " |")
+    lines.append("|---|" + "---|" * len(summary["ranking"]))
+    for j in range(len(edges) - 1):
+        cells = []
+        for c in summary["ranking"]:
+            b = summary["per_controller"][c]["vs_impulse"]
+            cells.append(f"{_ci(b[j])} (n={b[j]['n']})" if b else "-")
+        lines.append(f"| {edges[j]:.2f}-{edges[j + 1]:.2f} | " + " | ".join(cells) + " |")
+    lines += ["", "## Smallest-impulse fall, and the command that reproduces it", ""]
+    for c in summary["ranking"]:
+        fall = summary["per_controller"][c]["smallest_impulse_fall"]
+        if fall:
+            lines += [f"- {c}: sample {fall['sample']}, {fall['push_impulse_Ns']:.3g} N s "
+                      f"(peak {fall['peak_force_N']:.3g} N), fell at {fall['fall_time_s']} s:", "",
+                      f"  `{fall['command']}`", ""]
+        else:
+            lines.append(f"- {c}: no fall")
+    errs = [(c, e) for c in summary["ranking"] for e in summary["per_controller"][c]["error_examples"]]
+    if errs:
+        lines += ["", "## Errors (examples)", ""] + [f"- {c}: {e}" for c, e in errs]
+    return "\n".join(lines) + "\n"
+
+
+def plot_survival_vs_impulse(summary: dict[str, Any], path: Path) -> None:
+    """Binned survival with Wilson bars and the logistic fit with its band, per controller."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 5), layout="constrained")
+    ax = fig.add_subplot()
+    edges = np.asarray(summary["impulse_edges_Ns"])
+    xs = np.linspace(edges[0], edges[-1], 200)
+    for k, c in enumerate(summary["ranking"]):
+        s = summary["per_controller"][c]
+        color = f"C{k}"
+        bins = [b for b in s["vs_impulse"] if b["n"]]
+        if bins:
+            mid = np.array([(b["lo"] + b["hi"]) / 2 for b in bins])
+            r = np.array([b["rate"] for b in bins])
+            lo = np.array([b["ci95"][0] for b in bins])
+            hi = np.array([b["ci95"][1] for b in bins])
+            ax.errorbar(mid, r, yerr=[r - lo, hi - r], fmt="o", color=color, capsize=3, ms=4)
+        fit = s["logistic_impulse"]
+        label = c
+        if fit["a"] is not None:
+            p, plo, phi = logistic_band(fit, xs)
+            ax.plot(xs, p, color=color)
+            ax.fill_between(xs, plo, phi, color=color, alpha=0.2)
+            if fit["x50"] is not None:
+                label += f" (J50 {fit['x50']:.2f} N s)"
+        ax.plot([], [], color=color, label=label)
+    ax.set_xlabel("push impulse [N s]")
+    ax.set_ylabel("survival probability")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title(f"{summary['campaign']}: survival vs impulse (bins: Wilson 95 %; curves: logistic fit, 95 % band)")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.savefig(path, dpi=110)
+
+
+def plot_survival_vs_direction(summary: dict[str, Any], path: Path) -> None:
+    """Polar survival rate per push-direction sector."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6, 6), layout="constrained")
+    ax = fig.add_subplot(projection="polar")
+    for k, c in enumerate(summary["ranking"]):
+        sec = summary["per_controller"][c]["vs_direction"]
+        if not sec:
+            continue
+        th = np.array([(s["lo_rad"] + s["hi_rad"]) / 2 for s in sec])
+        r = np.array([s["rate"] if s["rate"] is not None else np.nan for s in sec])
+        ax.plot(np.append(th, th[0]), np.append(r, r[0]), "o-", color=f"C{k}", label=c)
+    ax.set_ylim(0, 1)
+    ax.set_title(f"{summary['campaign']}: survival rate by push direction (0 = +x)")
+    ax.legend(loc="lower left", bbox_to_anchor=(0.9, 0.9))
+    fig.savefig(path, dpi=110)
+
+
+def plot_ranking(summary: dict[str, Any], path: Path) -> None:
+    """Survival rate per controller with its Wilson 95 % interval, best first."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7, 4), layout="constrained")
+    ax = fig.add_subplot()
+    names = summary["ranking"]
+    rates = [summary["per_controller"][c]["survival"] for c in names]
+    r = np.array([x["rate"] if x["rate"] is not None else 0.0 for x in rates])
+    lo = np.array([x["ci95"][0] if x["ci95"] else 0.0 for x in rates])
+    hi = np.array([x["ci95"][1] if x["ci95"] else 0.0 for x in rates])
+    ax.bar(names, r, yerr=[r - lo, hi - r], capsize=4, color=[f"C{k}" for k in range(len(names))])
+    ax.set_ylim(0, 1)
+    ax.set_ylabel("survival rate")
+    ax.set_title(f"{summary['campaign']}: survival (Wilson 95 %)")
+    ax.grid(axis="y", alpha=0.3)
+    fig.savefig(path, dpi=110)
+
+
+def write_report(out: Path, summary: dict[str, Any], figures: bool = True) -> list[Path]:
+    """Write summary.json, summary.md and (with ``figures``) the three figures; returns the paths."""
+    out = Path(out)
+    write_json(out / "summary.json", summary)
+    atomic_write_text(out / "summary.md", summary_markdown(summary))
+    paths = [out / "summary.json", out / "summary.md"]
+    if figures and summary["tasks_recorded"]:
+        for name, fn in (("survival_vs_impulse.png", plot_survival_vs_impulse),
+                         ("survival_vs_direction.png", plot_survival_vs_direction),
+                         ("ranking.png", plot_ranking)):
+            fn(summary, out / name)
+            paths.append(out / name)
+    return paths
