@@ -188,6 +188,9 @@ class DaskEngine:
             dashboard_address=f"{LOOPBACK}:0" if self.dashboard else None,
             worker_dashboard_address=None,
             silence_logs=logging.ERROR,
+            # without a dashboard the scheduler still serves its health routes over HTTP, on port 8787 by
+            # default: bind them to a free loopback port
+            scheduler_kwargs={"dashboard_address": f"{LOOPBACK}:0", "dashboard": self.dashboard},
         )
         self.client = Client(self.cluster, **opts)
 
