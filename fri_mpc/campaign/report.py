@@ -149,7 +149,9 @@ def plot_survival_vs_impulse(summary: dict[str, Any], path: Path) -> None:
         color = f"C{k}"
         bins = [b for b in s["vs_impulse"] if b["n"]]
         if bins:
-            mid = np.array([(b["lo"] + b["hi"]) / 2 for b in bins])
+            # markers of the controllers side by side within a bin, so their intervals do not hide each other
+            dodge = (k - (len(summary["ranking"]) - 1) / 2) * 0.12 * (edges[1] - edges[0])
+            mid = np.array([(b["lo"] + b["hi"]) / 2 for b in bins]) + dodge
             r = np.array([b["rate"] for b in bins])
             lo = np.array([b["ci95"][0] for b in bins])
             hi = np.array([b["ci95"][1] for b in bins])
@@ -176,7 +178,7 @@ def plot_survival_vs_direction(summary: dict[str, Any], path: Path) -> None:
     """Polar survival rate per push-direction sector."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(6, 6), layout="constrained")
+    fig = Figure(figsize=(6, 6.6), layout="constrained")
     ax = fig.add_subplot(projection="polar")
     for k, c in enumerate(summary["ranking"]):
         sec = summary["per_controller"][c]["vs_direction"]
@@ -186,8 +188,8 @@ def plot_survival_vs_direction(summary: dict[str, Any], path: Path) -> None:
         r = np.array([s["rate"] if s["rate"] is not None else np.nan for s in sec])
         ax.plot(np.append(th, th[0]), np.append(r, r[0]), "o-", color=f"C{k}", label=c)
     ax.set_ylim(0, 1)
-    ax.set_title(f"{summary['campaign']}: survival rate by push direction (0 = +x)")
-    ax.legend(loc="lower left", bbox_to_anchor=(0.9, 0.9))
+    ax.set_title(f"{summary['campaign']}: survival rate by push direction (0 = +x)", pad=18)
+    fig.legend(loc="outside lower center", ncols=min(4, len(summary["ranking"])))
     fig.savefig(path, dpi=110)
 
 
