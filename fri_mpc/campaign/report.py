@@ -25,6 +25,8 @@ from .stats import controller_summary, logistic_band
 
 #: number of impulse bins in the summary
 IMPULSE_BINS = 10
+#: task count of the cost projection in summary.md
+PROJECTED_TASKS = 100_000
 #: number of direction sectors
 DIRECTION_SECTORS = 8
 
@@ -130,6 +132,17 @@ def summary_markdown(summary: dict[str, Any]) -> str:
                       f"  `{fall['command']}`", ""]
         else:
             lines.append(f"- {c}: no fall")
+    cpu = [summary["per_controller"][c]["mean_cpu_time_s"] for c in summary["ranking"]]
+    cpu = [v for v in cpu if v is not None]
+    if cpu:
+        per_task = sum(cpu) / len(cpu)
+        lines += ["", "## Cost", "",
+                  "Mean CPU time per task [s]: " + ", ".join(
+                      f"{c} {summary['per_controller'][c]['mean_cpu_time_s']:.3g}" for c in summary["ranking"]
+                      if summary["per_controller"][c]["mean_cpu_time_s"] is not None) + ".",
+                  "Projected time of 100 000 such tasks (this mix of controllers, one task per worker at a time, "
+                  "no scheduling overhead): " + ", ".join(
+                      f"{w} workers {PROJECTED_TASKS * per_task / w / 3600:.3g} h" for w in (1, 2, 8, 32)) + "."]
     errs = [(c, e) for c in summary["ranking"] for e in summary["per_controller"][c]["error_examples"]]
     if errs:
         lines += ["", "## Errors (examples)", ""] + [f"- {c}: {e}" for c, e in errs]

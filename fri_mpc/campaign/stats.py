@@ -194,6 +194,9 @@ def controller_summary(
             "peak_force_N": r["peak_force_N"], "fall_time_s": r["fall_time_s"], "params": r["params"],
             "command": command(r),
         }
+    for key in ("wall_time_s", "cpu_time_s"):
+        vals = [r[key] for r in records if r[key] is not None]
+        out["mean_" + key] = float(np.mean(vals)) if vals else None
     for key in ("fri_rms_m",):
         vals = {ax: [r[key][ax] for r in ok if r[key] and r[key][ax] is not None] for ax in ("x", "y")}
         out["median_" + key] = {ax: (float(np.median(v)) if v else None) for ax, v in vals.items()}

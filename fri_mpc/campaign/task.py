@@ -21,7 +21,9 @@ Record fields (units in the names):
   foot rotates), ``push_impulse_Ns`` and ``peak_force_N`` (of the
   ``disturbance.push_*`` push and the ``pulse_*`` pulse: force x duration and
   the force; the base's random pushes are not counted), ``push_direction_rad``;
-- ``simulated_time_s``, ``wall_time_s`` (the only timing field);
+- ``simulated_time_s``; ``wall_time_s`` and ``cpu_time_s`` (the task's wall and
+  process CPU time, the only fields that differ between two runs of a task; on a
+  loaded machine the CPU time is the better measure of a task's cost);
 - ``error``: ``None``, or the message of the exception that ended the task
   (then the metric fields are ``None``).
 """
@@ -44,7 +46,7 @@ ENGINE = "lipm"
 MAX_RECORD_CHARS = 100_000
 
 #: fields that differ between two runs of the same task
-TIMING_FIELDS = ("wall_time_s",)
+TIMING_FIELDS = ("wall_time_s", "cpu_time_s")
 
 _NUM = (int, float)
 #: field -> (types, may be None)
@@ -64,6 +66,7 @@ RECORD_FIELDS: dict[str, tuple[tuple[type, ...], bool]] = {
     "push_direction_rad": (_NUM, True),
     "simulated_time_s": (_NUM, True),
     "wall_time_s": (_NUM, True),
+    "cpu_time_s": (_NUM, True),
     "error": ((str,), True),
 }
 
@@ -136,7 +139,7 @@ def run_task(task: Mapping[str, Any]) -> str:
     rec: dict[str, Any] = {k: None for k in RECORD_FIELDS}
     rec.update(task_id=task["task_id"], controller=task["controller"], sample=task["sample"], engine=ENGINE,
                params=task["params"])
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         impulse, peak, direction = _push_figures(task["base"], task["base_name"], overrides)
         m = simulate(task["base"], task["base_name"], overrides)
@@ -158,6 +161,7 @@ def run_task(task: Mapping[str, Any]) -> str:
         where = f" ({last[0].filename.rsplit('/', 1)[-1]}:{last[0].lineno})" if last else ""
         rec["error"] = f"{type(exc).__name__}: {exc}{where}".replace("\n", " ")[:2000]
     rec["wall_time_s"] = time.perf_counter() - t0
+    rec["cpu_time_s"] = time.process_time() - c0
     return json.dumps(rec, allow_nan=False)
 
 
