@@ -95,14 +95,15 @@ def run_campaign(
     from ..progress import progress_bar
     from .report import summarize, write_report
 
-    spec = load_spec(path, samples=samples, controllers=controllers, tls=tls)
+    spec = load_spec(path, samples=samples, controllers=controllers)
     out = Path(out) if out is not None else default_out(path)
     check_out_dir(out, resume)
     if isinstance(engine, str):
-        files = tls or spec.tls
+        if tls is not None and not (engine == "dask" and scheduler):
+            raise ConfigError("--tls-ca-file", tls.ca_file, "TLS files only with --engine dask --scheduler tls://...")
+        # the campaign file's [campaign.tls] applies to a remote scheduler only; the command line's wins
+        files = tls or (spec.tls if engine == "dask" and scheduler else None)
         security = tls_security(files.ca_file, files.cert_file, files.key_file) if files else None
-        if security is not None and engine == "dask" and scheduler is None:
-            raise ConfigError("--scheduler", None, "a tls://host:port scheduler address when TLS files are given")
         eng = make_engine(engine, workers=workers, scheduler=scheduler, security=security, dashboard=dashboard,
                           connect_timeout_s=connect_timeout_s)
     else:

@@ -244,9 +244,10 @@ def make_engine(
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigError("--workers", workers, "an integer >= 1")
     if name == "local":
-        for flag, v in (("--scheduler", scheduler), ("--tls-*", security)):
-            if v:
-                raise ConfigError(flag, v, "only with --engine dask")
+        if scheduler:
+            raise ConfigError("--scheduler", scheduler, "only with --engine dask")
+        if security is not None:
+            raise ConfigError("--tls-ca-file", "given", "TLS files only with --engine dask --scheduler tls://...")
         if dashboard:
             raise ConfigError("--dashboard", True, "only with --engine dask")
         return LocalEngine(workers)

@@ -375,7 +375,6 @@ def load_spec(
     *,
     samples: int | None = None,
     controllers: Sequence[str] | None = None,
-    tls: TlsFiles | None = None,
 ) -> CampaignSpec:
     """Read and validate a campaign file; ``samples`` and ``controllers`` override the file's."""
     p = Path(path)
@@ -409,7 +408,7 @@ def load_spec(
         raise ConfigError("campaign.fresh_seeds", fresh, "true or false")
     fixed = _fixed(c.get("fixed", {}))
     dists = _sample_distributions(c.get("sample"))
-    tls_files = tls if tls is not None else _tls(c.get("tls"), here)
+    tls_files = _tls(c.get("tls"), here)
     base_raw = tomllib.loads(base_path.read_text())
     digest = hashlib.sha256(json.dumps(base_raw, sort_keys=True).encode()).hexdigest()[:16]
     spec = CampaignSpec(

@@ -121,3 +121,25 @@ def test_shipped_campaign_file_is_valid():
         "disturbance.push_force_N", "disturbance.push_direction_rad", "disturbance.push_start_s",
         "disturbance.push_duration_s", "model.mass_error_fraction", "sensor.noise_com_m"}
     assert dict(spec.fixed)["plant.contact"] == "rigid_foot"
+
+
+def test_tls_files_need_a_remote_scheduler(tmp_path, capsys, write_campaign):
+    """TLS files on the command line with the local engine (or an embedded cluster) are refused, naming the flag."""
+    path = write_campaign(tmp_path)
+    pem = str(path)  # any existing file passes the existence check
+    for engine in ("local", "dask"):
+        rc = main(["campaign", str(path), "--engine", engine, "--tls-ca-file", pem, "--tls-cert", pem, "--tls-key", pem,
+                   "--out", str(tmp_path / "out"), "--quiet"])
+        err = capsys.readouterr().err.strip()
+        assert rc == 2 and "--tls-ca-file" in err and len(err.splitlines()) == 1, err
+
+
+def test_campaign_file_tls_section(tmp_path, write_campaign):
+    """[campaign.tls] names three existing files; a missing one is refused naming its key."""
+    path = write_campaign(tmp_path)
+    text = path.read_text()
+    path.write_text(text + f'\n[campaign.tls]\nca_file = "{path}"\ncert_file = "{path}"\nkey_file = "{path}"\n')
+    assert load_spec(path).tls.ca_file == str(path.resolve())
+    path.write_text(text + f'\n[campaign.tls]\nca_file = "{path}"\ncert_file = "nope.pem"\nkey_file = "{path}"\n')
+    with pytest.raises(ConfigError, match="campaign.tls.cert_file"):
+        load_spec(path)
