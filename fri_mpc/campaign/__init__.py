@@ -42,12 +42,13 @@ class CampaignResult:
     spec: CampaignSpec
     total: int
     already_done: int
-    submitted_ids: list[str] = field(default_factory=list)
+    submitted_ids: list[str] = field(default_factory=list)  # the tasks handed to the engine, in order
     recorded: int = 0
     errors: int = 0
     refused_replies: int = 0
     duplicates: int = 0
     dropped_lines: int = 0
+    foreign_records: int = 0
     interrupted: bool = False
     summary: dict[str, Any] | None = None
     engine: str = ""
@@ -122,6 +123,7 @@ def run_campaign(
         if not (out / "campaign.toml").exists():  # the file the records came from, for provenance
             shutil.copyfile(spec.path, out / "campaign.toml")
         bar = progress_bar(len(pending), f"campaign {spec.name}", enabled=progress, unit="task")
+        result.submitted_ids = [t["task_id"] for t in pending]
         results = eng.map(run_task, pending)
         try:
             with store:
@@ -135,7 +137,6 @@ def run_campaign(
                             rec = error_record(task, f"reply refused: {exc}")
                     else:
                         rec = error_record(task, str(value))
-                    result.submitted_ids.append(task["task_id"])
                     if store.append(rec):
                         result.recorded += 1
                         result.errors += rec["error"] is not None
@@ -154,6 +155,7 @@ def run_campaign(
     result.duplicates = store.duplicates
     ids = [t["task_id"] for t in tasks]
     records = store.select(ids)
+    result.foreign_records = len(store.records) - len(records)  # in tasks.jsonl, but not tasks of this campaign
     result.summary = summarize(spec, records, complete=len(records) == len(tasks), engine=eng.name)
     write_report(out, result.summary, figures=figures)
     return result

@@ -61,7 +61,8 @@ def cmd_campaign(args) -> int:
           f"({res.already_done} from before, {res.recorded} now, {s['errors']} errors"
           f"{f', {res.duplicates} duplicates ignored' if res.duplicates else ''}"
           f"{f', {res.refused_replies} replies refused' if res.refused_replies else ''}"
-          f"{f', {res.dropped_lines} bad lines dropped from tasks.jsonl' if res.dropped_lines else ''})")
+          f"{f', {res.dropped_lines} bad lines dropped from tasks.jsonl' if res.dropped_lines else ''}"
+          f"{f', {res.foreign_records} records of other tasks ignored' if res.foreign_records else ''})")
     for c in s["ranking"]:
         pc = s["per_controller"][c]
         sv, fit = pc["survival"], pc["logistic_impulse"]

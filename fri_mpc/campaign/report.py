@@ -142,7 +142,7 @@ def summary_markdown(summary: dict[str, Any]) -> str:
                       if summary["per_controller"][c]["mean_cpu_time_s"] is not None) + ".",
                   "Projected time of 100 000 such tasks (this mix of controllers, one task per worker at a time, "
                   "no scheduling overhead): " + ", ".join(
-                      f"{w} workers {PROJECTED_TASKS * per_task / w / 3600:.3g} h" for w in (1, 2, 8, 32)) + "."]
+                      f"{w} worker{'s' if w > 1 else ''} {PROJECTED_TASKS * per_task / w / 3600:.3g} h" for w in (1, 2, 8, 32)) + "."]
     errs = [(c, e) for c in summary["ranking"] for e in summary["per_controller"][c]["error_examples"]]
     if errs:
         lines += ["", "## Errors (examples)", ""] + [f"- {c}: {e}" for c, e in errs]

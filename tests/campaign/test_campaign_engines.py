@@ -47,7 +47,8 @@ def test_interrupt_keeps_finished_and_resume_runs_only_the_rest(tmp_path, write_
 
     second = run_campaign(path, engine=dask_engine, out=out, resume=True, progress=False, figures=False)
     assert second.already_done == 3 and second.recorded == 5 and not second.interrupted
-    assert set(second.submitted_ids).isdisjoint(_ids(out / "tasks.jsonl")[:3])  # nothing finished was recomputed
+    finished_first = _ids(out / "tasks.jsonl")[:3]
+    assert len(second.submitted_ids) == 5 and set(second.submitted_ids).isdisjoint(finished_first)  # none recomputed
     assert (out / "tasks.jsonl").read_text().startswith(kept)  # the kept records are untouched
     all_ids = _ids(out / "tasks.jsonl")
     assert sorted(all_ids) == sorted(t["task_id"] for t in plan_tasks(load_spec(path)))  # every task exactly once
