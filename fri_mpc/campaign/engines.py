@@ -172,8 +172,9 @@ class DaskEngine:
         if self.scheduler:
             try:
                 self.client = Client(self.scheduler, timeout=self.connect_timeout_s, security=self.security, **opts)
-            except (OSError, TimeoutError, ValueError, TypeError) as exc:
-                first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            except Exception as exc:  # refused, timed out, or something that is no Dask scheduler answered
+                text = str(exc).splitlines()[0][:200] if str(exc) else ""
+                first = f"{type(exc).__name__}: {text}" if text else type(exc).__name__
                 raise ConfigError(
                     "--scheduler", self.scheduler,
                     f"a Dask scheduler that answers within {self.connect_timeout_s:g} s ({first})",

@@ -109,6 +109,30 @@ def test_scheduler_that_does_not_answer_exits_2_in_one_line(tmp_path, capsys, wr
     assert not (tmp_path / "out" / "tasks.jsonl").exists()
 
 
+def test_address_that_is_no_dask_scheduler_exits_2(tmp_path, capsys, write_campaign):
+    """A server that answers the handshake with garbage bytes (here: a length of about 3e18) is refused in one line."""
+    import socket
+    import threading
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(1)
+
+    def garbage():
+        conn, _ = srv.accept()
+        conn.sendall(b"HTTP/1.1 200 OK\r\n\r\n" + b"\xff" * 64)
+        time.sleep(3)
+        conn.close()
+
+    threading.Thread(target=garbage, daemon=True).start()
+    path = write_campaign(tmp_path)
+    rc = main(["campaign", str(path), "--engine", "dask", "--scheduler", f"tcp://127.0.0.1:{srv.getsockname()[1]}",
+               "--connect-timeout", "2", "--out", str(tmp_path / "out"), "--quiet"])
+    srv.close()
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and "--scheduler" in err, err
+
+
 def _listening(pids):
     addrs = []
     for pid in pids:
