@@ -7,6 +7,8 @@ which the main command turns into exit code 2 and one line.
 
 from __future__ import annotations
 
+import sys
+
 from ..errors import ConfigError
 
 
@@ -71,6 +73,7 @@ def cmd_campaign(args) -> int:
         print(f"  {c:<12} survival {surv}  J50 {j50}")
     print(f"results in {res.out}/ (tasks.jsonl, summary.json, summary.md{'' if args.no_figures else ', figures'})")
     if res.interrupted:
-        print(f"fri-mpc: interrupted; {s['tasks_recorded']} tasks kept, run again with --resume to complete the rest")
+        print(f"fri-mpc: interrupted; {s['tasks_recorded']} tasks kept, run again with --resume to complete the rest",
+              file=sys.stderr)
         return 130
     return 0
