@@ -165,7 +165,10 @@ class DaskEngine:
     def start(self) -> None:
         if self.client is not None:
             return
-        from distributed import Client, LocalCluster
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ConfigError("--engine", "dask", "the distributed package installed (pip install 'dask[distributed]')") from None
 
         # results come back as JSON text: msgpack suffices and pickle is never used to read them
         opts = dict(deserializers=["msgpack", "error"], serializers=["msgpack", "dask", "pickle"])
