@@ -25,7 +25,7 @@ from ..errors import ConfigError
 from .engines import DEFAULT_CONNECT_TIMEOUT_S, DaskEngine, LocalEngine, make_engine, map_tasks, tls_security
 from .sampling import draw_sample
 from .spec import CampaignSpec, TlsFiles, load_spec
-from .store import TASKS_FILE, TaskStore, check_out_dir
+from .store import TaskStore, check_out_dir
 from .task import RecordError, error_record, run_task, task_input, validate_record
 
 __all__ = [
