@@ -266,6 +266,9 @@ def _walk_samples(table: Mapping[str, Any], prefix: str = "") -> list[tuple[str,
             raise ConfigError(f"campaign.sample.{path}", v, "a distribution table such as { uniform = [lo, hi] }")
         if any(x in v for x in KINDS) or (v and set(v) <= set(_AXES) and path.count(".") == 1):
             out.append((path, v))
+        elif path.count(".") >= 1:  # section.key reached without a distribution: a misspelt kind
+            raise ConfigError(f"campaign.sample.{path}", v, "a distribution: one of " + ", ".join(KINDS)
+                              + " (or x / y tables for an [x, y] key)")
         else:
             out += _walk_samples(v, path)
     return out

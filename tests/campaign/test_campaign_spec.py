@@ -19,7 +19,8 @@ BAD = [
     ('"sensor.noise_com_m" = { loguniform = [0.0, 0.001] }', "campaign.sample.sensor.noise_com_m.loguniform"),
     ('"sensor.noise_com_m" = { choice = [] }', "campaign.sample.sensor.noise_com_m.choice"),
     ('"sensor.noise_com_m" = { uniform = [0.0, 1.0], choice = [0.1] }', "campaign.sample.sensor.noise_com_m"),
-    ('"sensor.noise_com_m" = { triangular = [0.0, 1.0] }', "campaign.sample.sensor.noise_com_m"),
+    ('"sensor.noise_com_m" = { triangular = [0.0, 1.0] }', "campaign.sample.sensor.noise_com_m = {'triangular'"),
+    ('"disturbance.step_time_s" = { unifrom = [0.0, 1.0] }', "campaign.sample.disturbance.step_time_s = {'unifrom'"),
     # the schema caps sensor.noise_com_m at 1 m and mass_error_fraction at -0.9: the upper/lower extremes are refused
     ('"sensor.noise_com_m" = { uniform = [0.0, 2.0] }', "campaign.sample.sensor.noise_com_m"),
     ('"model.mass_error_fraction" = { uniform = [-1.0, 0.0] }', "campaign.sample.model.mass_error_fraction"),
