@@ -49,6 +49,7 @@ class CampaignResult:
     duplicates: int = 0
     dropped_lines: int = 0
     foreign_records: int = 0
+    pool_restarts: int = 0  # local engine: pools restarted after a worker process died
     interrupted: bool = False
     summary: dict[str, Any] | None = None
     engine: str = ""
@@ -153,6 +154,7 @@ def run_campaign(
             if isinstance(engine, str):  # an engine passed in is the caller's to close
                 eng.close()
     result.duplicates = store.duplicates
+    result.pool_restarts = getattr(eng, "pool_restarts", 0)
     ids = [t["task_id"] for t in tasks]
     records = store.select(ids)
     result.foreign_records = len(store.records) - len(records)  # in tasks.jsonl, but not tasks of this campaign

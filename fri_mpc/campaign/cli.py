@@ -64,7 +64,8 @@ def cmd_campaign(args) -> int:
           f"{f', {res.duplicates} duplicates ignored' if res.duplicates else ''}"
           f"{f', {res.refused_replies} replies refused' if res.refused_replies else ''}"
           f"{f', {res.dropped_lines} bad lines dropped from tasks.jsonl' if res.dropped_lines else ''}"
-          f"{f', {res.foreign_records} records of other tasks ignored' if res.foreign_records else ''})")
+          f"{f', {res.foreign_records} records of other tasks ignored' if res.foreign_records else ''}"
+          f"{f', worker pool restarted {res.pool_restarts} times after a worker died' if res.pool_restarts else ''})")
     for c in s["ranking"]:
         pc = s["per_controller"][c]
         sv, fit = pc["survival"], pc["logistic_impulse"]

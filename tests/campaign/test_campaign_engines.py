@@ -91,7 +91,7 @@ def test_local_pool_worker_killed_is_restarted(tmp_path, write_campaign):
 
     res = run_campaign(path, engine=eng, out=tmp_path / "out", progress=False, figures=False, on_record=kill_one)
     ids = _ids(tmp_path / "out" / "tasks.jsonl")
-    assert killed and eng.pool_restarts == 1
+    assert killed and eng.pool_restarts == 1 == res.pool_restarts
     assert len(ids) == len(set(ids)) == 8 == res.recorded
     assert res.errors == 0
 
