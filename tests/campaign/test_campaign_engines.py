@@ -152,7 +152,7 @@ def test_embedded_cluster_listens_on_loopback_only(dashboard):
     with DaskEngine(workers=2, dashboard=dashboard) as eng:
         pids = [me.pid] + eng.worker_pids() + [p.pid for p in me.children(recursive=True)]
         opened = [a for a in _listening(set(pids)) if a not in before]
-        assert opened, "the cluster opened no listening socket?"
+        assert opened, ("the cluster opened no listening socket?", before, pids)
         assert all(ip == "127.0.0.1" for ip, _ in opened), opened
         link = eng.dashboard_link
         if dashboard:
