@@ -39,6 +39,9 @@ DEFAULT_CONNECT_TIMEOUT_S = 10.0
 
 LOOPBACK = "127.0.0.1"
 
+#: attempts at starting the embedded LocalCluster
+START_ATTEMPTS = 2
+
 ENGINES = ("local", "dask")
 
 
@@ -145,6 +148,7 @@ class DaskEngine:
         self.connect_timeout_s = connect_timeout_s
         self.cluster = None
         self.client = None
+        self.start_failures: list[str] = []  # start-up attempts of the embedded cluster that failed
 
     def describe(self) -> str:
         if self.scheduler:
@@ -183,7 +187,7 @@ class DaskEngine:
                     f"a Dask scheduler that answers within {self.connect_timeout_s:g} s ({first})",
                 ) from None
             return
-        self.cluster = LocalCluster(
+        options = dict(
             n_workers=self.workers,
             threads_per_worker=1,
             processes=True,
@@ -196,6 +200,16 @@ class DaskEngine:
             # default: bind them to a free loopback port
             scheduler_kwargs={"dashboard_address": f"{LOOPBACK}:0", "dashboard": self.dashboard},
         )
+        for attempt in range(1, START_ATTEMPTS + 1):
+            try:
+                self.cluster = LocalCluster(**options)
+                break
+            except Exception as exc:
+                # on a saturated machine Dask's event-loop thread can miss its 10 s start-up window
+                # (an AssertionError inside distributed.utils); a second attempt then succeeds
+                self.start_failures.append(f"{type(exc).__name__}: {exc}")
+                if attempt == START_ATTEMPTS:
+                    raise
         self.client = Client(self.cluster, **opts)
 
     def worker_pids(self) -> list[int]:
