@@ -188,6 +188,8 @@ def build_parser() -> argparse.ArgumentParser:
     u.set_defaults(func=cmd_ude_response)
 
     add_bench_parser(sub)
+    from .campaign.cli import add_parser as add_campaign_parser
+    add_campaign_parser(sub)
 
     k = sub.add_parser("controllers", help="list the registered controllers")
     k.set_defaults(func=cmd_controllers)
