@@ -217,6 +217,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("fri-mpc: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (``fri-mpc campaign ... | head``): stop quietly
+        try:
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115  (so the interpreter's final flush cannot fail)
+        except OSError:
+            pass
+        return 141
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -43,6 +43,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Mapping, Sequence
 
+from ..config import resolve_config
 from ..errors import ConfigError, UnknownNameError
 
 #: the distribution kinds of [campaign.sample]
@@ -135,7 +136,8 @@ class CampaignSpec:
 
         cfg = validate(_thaw(self.base_raw), override_lines(dict(self.fixed)))
         sec, name = key.split(".")
-        return cfg[sec][name]
+        value = getattr(cfg[sec], name)
+        return list(value) if isinstance(value, tuple) else value
 
 
 # ---------------------------------------------------------------------------
@@ -182,21 +184,16 @@ def _freeze(obj: Any) -> Any:
 
 
 def _resolve_base(name_or_path: str, relative_to: Path) -> Path:
-    """A config path, or a packaged name looked up in the repository's ``configs/`` and ``benchmarks/scenarios/``.
-
-    To be replaced by ``fri_mpc.config.resolve_config`` when it lands.
-    """
-    candidates = [Path(name_or_path)]
-    if not Path(name_or_path).is_absolute():
-        candidates.insert(0, relative_to / name_or_path)
-    stem = name_or_path if name_or_path.endswith(".toml") else name_or_path + ".toml"
-    repo = Path(__file__).resolve().parents[2]
-    for root in (Path.cwd(), repo):
-        candidates += [root / "configs" / stem, root / "benchmarks" / "scenarios" / stem]
-    for c in candidates:
-        if c.is_file():
-            return c
-    raise ConfigError("campaign.base", name_or_path, "a configuration file, or a name in configs/ or benchmarks/scenarios/")
+    """``campaign.base``: a path relative to the campaign file, any path, or a packaged configuration name."""
+    if not isinstance(name_or_path, str) or not name_or_path:
+        raise ConfigError("campaign.base", name_or_path, "a configuration file or a packaged name, e.g. 'push'")
+    beside = relative_to / name_or_path
+    if not Path(name_or_path).is_absolute() and beside.is_file():
+        return beside
+    try:
+        return resolve_config(name_or_path)
+    except ConfigError as exc:
+        raise ConfigError("campaign.base", name_or_path, exc.expected) from None
 
 
 # ---------------------------------------------------------------------------

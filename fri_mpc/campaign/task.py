@@ -102,12 +102,13 @@ def task_overrides(task: Mapping[str, Any]) -> dict[str, Any]:
 def simulate(base: Mapping[str, Any], source: str, overrides: Mapping[str, Any]) -> dict[str, Any]:
     """The one call into the simulator core: the metrics.json dict of the base with ``overrides``.
 
-    (To become ``fri_mpc.simulate(config, overrides).metrics``.)
+    The base travels as plain data (a worker on another machine needs no file);
+    ``source`` names it in the metrics.
     """
     from ..build import build_run
     from ..config import validate
 
-    cfg = validate(base, override_lines(overrides), source=source)
+    cfg = validate(base, overrides, source=source)
     _, metrics = build_run(cfg).simulate()
     return metrics
 
