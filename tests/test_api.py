@@ -14,7 +14,8 @@ import fri_mpc
 from fri_mpc.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = sorted((ROOT / "configs").glob("*.toml"))
+CONFIGS = sorted(p for p in (ROOT / "configs").glob("*.toml") if not p.stem.startswith("campaign_"))
+CAMPAIGNS = sorted((ROOT / "configs").glob("campaign_*.toml"))
 SHORT = {"simulation.duration_s": 0.3, "simulation.transient_s": 0.1}
 
 
@@ -124,6 +125,18 @@ def test_every_shipped_config_loads_and_runs_briefly(path):
     res = fri_mpc.simulate(path, SHORT)
     assert np.all(np.isfinite(res.log["com_m"]))
     assert res.metrics["config"] == path.name
+
+
+@pytest.mark.parametrize("path", CAMPAIGNS, ids=[p.stem for p in CAMPAIGNS])
+def test_every_shipped_campaign_file_loads_and_its_tasks_validate(path):
+    """A campaign file is not a run configuration (refused as one, saying what to do) but loads as a campaign."""
+    from fri_mpc.campaign import plan_tasks
+    from fri_mpc.campaign.spec import load_spec
+
+    with pytest.raises(ConfigError, match=r"^campaign = .*fri-mpc campaign FILE"):
+        fri_mpc.load_config(path)
+    spec = load_spec(path)
+    assert len(plan_tasks(spec)) == spec.samples * len(spec.controllers)
 
 
 def test_backend_names_match_the_backend_registry():

@@ -151,6 +151,9 @@ def validate(raw: Mapping[str, Any] | None = None, overrides: Mapping[str, Any] 
         raise ConfigError("config", type(raw).__name__, "a mapping of sections, e.g. {'plant': {'mass_kg': 5.18}}")
     merged: dict[str, dict[str, Any]] = {}
     for sec, body in raw.items():
+        if sec == "campaign":
+            raise ConfigError("campaign", "[section]", "a simulation configuration (this is a campaign file: "
+                              "run it with fri-mpc campaign FILE)")
         if sec not in SECTIONS:
             raise ConfigError(str(sec), "[section]", _sections_text())
         if not isinstance(body, Mapping):

@@ -70,7 +70,10 @@ def test_worker_killed_mid_campaign_every_task_exactly_once(tmp_path, write_camp
                 killed.append(before[0])
 
         res = run_campaign(path, engine=eng, out=tmp_path / "out", progress=False, figures=False, on_record=kill_one)
-        after = eng.worker_pids()
+        # the campaign may finish on the surviving worker before the nanny has restarted the killed one: wait for it
+        deadline = time.monotonic() + 30.0
+        while len(after := eng.worker_pids()) != 2 and time.monotonic() < deadline:
+            time.sleep(0.2)
     assert killed and before[0] not in after and len(after) == 2  # the nanny replaced the killed worker
     ids = _ids(tmp_path / "out" / "tasks.jsonl")
     assert len(ids) == len(set(ids)) == 8 == res.recorded
