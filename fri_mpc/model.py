@@ -186,3 +186,81 @@ def free_response(params: LIPMParameters, position0_m, velocity0_mps, time_s):
     w = params.omega
     t = np.asarray(time_s, dtype=float)
     return position0_m * np.cosh(w * t) + velocity0_mps / w * np.sinh(w * t)
+
+
+# --------------------------------------------------------------------------
+# Ankle above the sole: the ground CoP differs from -u / (m g)
+# --------------------------------------------------------------------------
+#
+# With the ankle axis at height h_a above the sole, moment balance of a
+# massless foot about the ankle gives the ground CoP. Forces on the foot: the
+# ground reaction G at (p, 0) and, at the ankle (0, h_a), the reaction -F of
+# the force F it exerts on the leg, and the reaction -u of the ankle torque u
+# it exerts on the leg. For a massless leg, F is the force on the point mass,
+# F = m (xdd - d, g) (the mass carries gravity and the disturbance force m d).
+# The massless foot has G = F; the y component of its moments about the
+# ankle (the x axis; the y axis is the same with signs mirrored) is, with the
+# ground point at (p, -h_a) relative to the ankle,
+#
+#     -h_a G_x - p G_z - u = 0,    G_x = m (xdd - d),  G_z = m g
+#
+# so ``p = -u / (m g) - h_a (xdd - d) / g``. With h_a = 0 this is the LIPM's
+# ``p = -u / (m g)``. Moment balance of the whole system about p gives the
+# other relation, ``xdd = w2 (x - p) + d`` with ``w2 = g / Zc`` (Zc the CoM
+# height above the ground): the CoP form of the LIPM does not change. The two
+# together eliminate xdd: ``xdd - d = w2 (x - p)``, hence
+#
+#     p = -(Zc u / (m g) + h_a x) / (Zc - h_a)
+#     u = -m g p - m w2 h_a (x - p)
+#
+# The disturbance cancels: the ground CoP a torque produces, and the torque a
+# desired ground CoP needs, depend on the CoM position only, not on d or its
+# estimate. In torque form the pendulum is shorter,
+# ``xdd = g x / (Zc - h_a) + u / (m (Zc - h_a)) + d``.
+
+
+def check_ankle_height(params: LIPMParameters, ankle_height_m, name: str = "plant.ankle_height_m") -> float:
+    """``ankle_height_m`` as a float if ``0 <= h_a < Zc`` (the CoM above the ankle), else ParameterError."""
+    from .errors import ParameterError
+
+    h = check_positive(name, ankle_height_m, "m", allow_zero=True)
+    if h >= params.com_height_m:
+        raise ParameterError(name, ankle_height_m, f"a height in [0, {params.com_height_m}) m (below the CoM height Zc)")
+    return h
+
+
+def ground_cop_from_acceleration(
+    params: LIPMParameters, torque_Nm, com_acceleration_mps2, disturbance_mps2=0.0, ankle_height_m: float = 0.0
+):
+    """Ground CoP of a massless foot, ``p = -u / (m g) - h_a (xdd - d) / g``, in [m].
+
+    The measured form: the torque, the CoM acceleration and the disturbance
+    as they acted. ``h_a`` is the ankle height above the sole, in [m].
+    """
+    g = params.gravity_mps2
+    xdd = np.asarray(com_acceleration_mps2, dtype=float)
+    return cop_from_torque(params, torque_Nm) - ankle_height_m * (xdd - np.asarray(disturbance_mps2, dtype=float)) / g
+
+
+def ground_cop_from_torque(params: LIPMParameters, torque_Nm, position_m, ankle_height_m: float = 0.0):
+    """Ground CoP the ankle torque produces, ``-(Zc u / (m g) + h_a x) / (Zc - h_a)``, in [m].
+
+    The model form of :func:`ground_cop_from_acceleration` (``xdd - d``
+    eliminated with ``xdd = w2 (x - p) + d``); independent of ``d``.
+    """
+    zc, h = params.com_height_m, float(ankle_height_m)
+    u = np.asarray(torque_Nm, dtype=float)
+    x = np.asarray(position_m, dtype=float)
+    return -(zc * u / params.weight_N + h * x) / (zc - h)
+
+
+def torque_from_ground_cop(params: LIPMParameters, cop_m, position_m, ankle_height_m: float = 0.0):
+    """Ankle torque that puts the ground CoP at ``p``: ``-m g p - m w2 h_a (x - p)``, in [N m].
+
+    Inverse of :func:`ground_cop_from_torque`. No disturbance estimate is
+    needed: ``d`` cancels between the foot's and the whole body's moment
+    balances. With ``h_a = 0`` it is :func:`torque_from_cop`.
+    """
+    p = np.asarray(cop_m, dtype=float)
+    x = np.asarray(position_m, dtype=float)
+    return -params.weight_N * p - params.mass_kg * params.omega2 * float(ankle_height_m) * (x - p)

@@ -1,0 +1,511 @@
+"""The LIPM realised as a MuJoCo multibody: a real foot that can tip.
+
+The model (Kajita's telescopic-leg construction of the 3D-LIPM) is generated
+from the configuration by :func:`build_model_xml`, never read from a file:
+
+- a **foot** body with a free joint on a ground plane. Its sole is the
+  support polygon (double support: one rigid body whose sole is the hull of
+  both). MuJoCo's plane-mesh collision returns at most four contacts (a
+  hexagonal prism keeps only four of its six corners), so the sole touches
+  the ground through one small sphere at each polygon vertex, whose contact
+  points span exactly the polygon; a prism mesh of the polygon carries the
+  foot's mass and inertia (uniform density) and is drawn, but does not
+  collide;
+- a two-axis **ankle** at ``(0, 0, h_a)`` in the foot frame: a pitch hinge
+  (about y) then a roll hinge (about the rotated x);
+- a prismatic **leg** from the ankle towards the CoM, ending in the point
+  mass ``m`` at the CoM.
+
+**Actuation.** The ankle motors and the leg actuator are driven so that,
+with the foot flat, the horizontal dynamics are exactly the LIPM's
+``xdd = w2 x + b u + d``. Writing ``c = (x, y, z)`` for the CoM relative to
+the ankle in the ankle frame (``z = L = Zc - h_a`` when held), the force the
+leg must exert on the mass is::
+
+    F = ((u_x + m g x) / L,  (u_y + m g y) / L,  m g + k (L - z) - c_z zdot)
+
+Its moment about the ankle is ``c x F = (-u_y, u_x, (x u_y - y u_x) / L)`` at
+``z = L``: the controller's torque ``u`` is the moment the ankle applies to
+the leg (``u_x`` about +y drives +x; ``u_y`` about -x drives +y, the
+project's one-formula convention). On the joints it becomes ``J^T F``: the
+pitch torque is exactly ``u_x``, the roll torque ``-u_y`` up to terms of
+order ``x^2 / L^2``, and the leg force along the leg is
+``f = m g r / z + (x u_x + y u_y) / (z r)`` (``r = |c|``): Kajita's
+``m g r / z`` plus the part of the torque's force that lies along the leg,
+and the stiff correction ``k (L - z) - c_z zdot`` (natural frequency
+``leg_natural_frequency_radps``, damping ratio ``leg_damping_ratio``). Every
+term is affine in the CoM position and velocity in the ankle frame, so it is
+expressed as three MuJoCo actuators with a site transmission (CoM site,
+ankle reference site, affine bias): MuJoCo applies ``J^T F`` itself at every
+physics step, with no Python in the inner loop. Horizontally ``m xdd = F_x +
+m d``, which is the LIPM exactly, whatever z does. The disturbance is the
+force ``m d(t)`` on the CoM body (``xfrc_applied``), evaluated at the middle
+of each physics step.
+
+**Ankle height.** With the ankle ``h_a`` above the sole, the ground CoP is
+``p = -u / (m g) - h_a (xdd - d) / g`` (derivation and the state-only form in
+:mod:`fri_mpc.model`, :func:`~fri_mpc.model.ground_cop_from_acceleration`):
+the plant applies the torque; what the ground sees follows from the physics.
+
+**Contact.** MuJoCo's soft contact with ``solref = (contact_timeconst_s,
+contact_dampratio)``; its steady penetration under an acceleration ``a`` is
+about ``a tau^2`` (with the impedance), so the rest tilt of a foot whose CoP
+is off its centre scales with ``tau^2``: 2 ms gives a penetration of a few
+hundredths of a millimetre and a rest tilt of the order of 0.01 degree,
+measured by the tests (the default 0.02 s gives about 0.5 degree). The
+impedance ``solimp`` starts at ``contact_impedance`` (0.99 rather than
+MuJoCo's 0.9): MuJoCo's friction constraint has no position term, so under
+a sustained tangential force a soft contact creeps at a speed proportional
+to ``(1 - d) / d``; 0.99 cuts that creep tenfold.
+
+Time-step rules: ``timestep_s <= contact_timeconst_s / 8`` and
+``leg_natural_frequency_radps * timestep_s <= 0.01``. MuJoCo itself stiffens
+nothing below two steps per time constant (it silently clamps the time
+constant to ``2 timestep``); at the default contact, coarser steps or a
+stiffer leg let the 0.1 kg foot under the 5 kg body rock on its contacts
+when the CoP nears an edge (measured: tilts of 0.1-0.5 degree, the foot
+creeping 0.5 mm). Halving the step from the default changes the reported
+figures by less than the tolerances of the convergence check
+(``benchmarks/mujoco_speed.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ..disturbance import Disturbance
+from ..errors import ParameterError, check_positive
+from ..model import LIPMParameters, check_ankle_height, ground_cop_from_torque
+from ..support import SupportPolygon
+from .base import PlantState, PlantStep
+
+#: fall thresholds: foot tilt from vertical [rad], CoM height as a fraction of Zc
+TILT_FALL_RAD = 0.3
+HEIGHT_FALL_FRACTION = 0.8
+#: physics steps per contact time constant, at least (the time-step rule)
+STEPS_PER_CONTACT_TIMECONST = 8
+#: largest leg-correction frequency times physics step (the leg rule)
+LEG_WN_STEP_MAX = 0.01
+#: settling before time 0, in contact time constants (the foot sinks to its rest penetration)
+SETTLE_TIMECONSTS = 25
+
+
+@dataclass(frozen=True)
+class MujocoSettings:
+    """Physics parameters of the MuJoCo plant (defaults justified below).
+
+    Attributes
+    ----------
+    timestep_s:
+        Physics step, in [s]. 0.25 ms: four steps per millisecond control
+        period and eight per contact time constant (rule:
+        ``timestep_s <= contact_timeconst_s / 8``).
+    foot_mass_kg:
+        Mass of the foot body, in [kg]. 0.1 kg: light against the 5 kg body
+        (NAO's sole plate); it shifts the ground CoP by
+        ``m_foot (x_foot - p) / (m + m_foot)`` (0.6 mm on the NAO sole).
+    sole_thickness_m:
+        Thickness of the sole prism, in [m]. 0.01 m; with the mass it sets
+        the foot's inertia (uniform density, computed by MuJoCo).
+    friction_coefficient:
+        Sliding friction of sole and ground, [-]. 1.0: the foot needs
+        ``|xdd - d| / g``, a few tenths at most, so it does not slip.
+    contact_timeconst_s, contact_dampratio:
+        MuJoCo ``solref``: contact time constant in [s] (2 ms, so a foot at
+        rest is flat to about 0.01 degree) and damping ratio [-] (2: at 1 the
+        light foot under the heavy body rocks at this step, measured).
+    contact_impedance:
+        MuJoCo ``solimp`` d0 = dwidth, [-] in (0, 1). 0.99 (MuJoCo: 0.9)
+        makes the contact ten times less compliant in friction (less creep).
+    contact_sphere_radius_m:
+        Radius of the contact sphere at each sole vertex, in [m]. 1 mm: the
+        contact point moves by ``r sin(tilt)`` when the foot tips, 0.3 mm at
+        the 0.3 rad fall tilt.
+    leg_natural_frequency_radps, leg_damping_ratio:
+        The stiff correction of the leg holding z = L: stiffness
+        ``m wn^2``, damping ``2 zeta m wn``. 40 rad/s (7 times the
+        pendulum's 5.5 rad/s) and 1. The horizontal dynamics do not depend on
+        z (see the module docstring), so the height loop need only be stable
+        and faster than the pendulum; stiffer, it rocks the light foot on its
+        soft contact unless the step shrinks (rule: ``wn timestep_s <= 0.01``).
+    ankle_height_m:
+        Height of the ankle axis above the sole, in [m]. 0 (the paper's
+        LIPM exactly); NAO's is about 0.045.
+    """
+
+    timestep_s: float = 0.00025
+    foot_mass_kg: float = 0.1
+    sole_thickness_m: float = 0.01
+    friction_coefficient: float = 1.0
+    contact_timeconst_s: float = 0.002
+    contact_dampratio: float = 2.0
+    contact_impedance: float = 0.99
+    contact_sphere_radius_m: float = 0.001
+    leg_natural_frequency_radps: float = 40.0
+    leg_damping_ratio: float = 1.0
+    ankle_height_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_positive("plant.timestep_s", self.timestep_s, "s")
+        check_positive("plant.foot_mass_kg", self.foot_mass_kg, "kg")
+        check_positive("plant.sole_thickness_m", self.sole_thickness_m, "m")
+        check_positive("plant.friction_coefficient", self.friction_coefficient, "-")
+        check_positive("plant.contact_timeconst_s", self.contact_timeconst_s, "s")
+        check_positive("plant.contact_dampratio", self.contact_dampratio, "-")
+        check_positive("plant.contact_sphere_radius_m", self.contact_sphere_radius_m, "m")
+        check_positive("plant.leg_natural_frequency_radps", self.leg_natural_frequency_radps, "rad/s")
+        check_positive("plant.leg_damping_ratio", self.leg_damping_ratio, "-")
+        check_positive("plant.ankle_height_m", self.ankle_height_m, "m", allow_zero=True)
+        imp = check_positive("plant.contact_impedance", self.contact_impedance, "-")
+        if imp >= 1.0:
+            raise ParameterError("plant.contact_impedance", self.contact_impedance, "a number in (0, 1)")
+        limit = self.contact_timeconst_s / STEPS_PER_CONTACT_TIMECONST
+        if self.timestep_s > limit * (1 + 1e-9):
+            raise ParameterError(
+                "plant.timestep_s",
+                self.timestep_s,
+                f"at most contact_timeconst_s / {STEPS_PER_CONTACT_TIMECONST} = {limit:g} s (contact too stiff for the step)",
+            )
+        # the leg correction couples the 5 kg body to the 0.1 kg foot on its soft contact: with the
+        # CoP near an edge the foot rocks (a numerical limit cycle) at wn h = 0.025, measured flat
+        # at wn h <= 0.0125 (40 rad/s at 0.25 ms, 100 rad/s at 0.125 ms)
+        if self.leg_natural_frequency_radps * self.timestep_s > LEG_WN_STEP_MAX * (1 + 1e-9):
+            raise ParameterError(
+                "plant.leg_natural_frequency_radps",
+                self.leg_natural_frequency_radps,
+                f"at most {LEG_WN_STEP_MAX} / timestep_s = {LEG_WN_STEP_MAX / self.timestep_s:g} rad/s",
+            )
+
+    def steps_per_period(self, control_period_s: float) -> int:
+        """Physics steps per control period; ParameterError unless the period is a multiple of the step."""
+        period = check_positive("simulation.control_period_s", control_period_s, "s")
+        n = round(period / self.timestep_s)
+        if n < 1 or abs(n * self.timestep_s - period) > 1e-9 * period:
+            raise ParameterError(
+                "plant.timestep_s", self.timestep_s, f"a divisor of the control period {period:g} s (period = n * timestep_s)"
+            )
+        return n
+
+
+def _sole_vertices(polygon_vertices_m) -> np.ndarray:
+    """Counter-clockwise vertices of a convex, non-degenerate sole (ParameterError otherwise)."""
+    if isinstance(polygon_vertices_m, SupportPolygon):
+        if not polygon_vertices_m.is_bounded:
+            raise ParameterError("support.kind", "unbounded", "a bounded support polygon (a foot has a sole)")
+        polygon_vertices_m = polygon_vertices_m.vertices_m
+    return SupportPolygon.from_vertices(polygon_vertices_m, name="support.vertices_m").vertices_m
+
+
+def _fmt(values) -> str:
+    return " ".join(f"{float(v):.12g}" for v in np.ravel(values))
+
+
+def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings: MujocoSettings) -> str:
+    """The MJCF of the telescopic-leg 3D-LIPM on a foot whose sole is the polygon.
+
+    ``polygon_vertices_m`` (an (n, 2) array or a :class:`SupportPolygon`) is
+    given in the frame whose origin is the ankle's ground point, as every
+    support polygon of the project is. Raises :class:`ParameterError` for a
+    non-convex or degenerate sole or an ankle height at or above the CoM.
+    """
+    verts = _sole_vertices(polygon_vertices_m)
+    h_a = check_ankle_height(params, settings.ankle_height_m)
+    m, g = params.mass_kg, params.gravity_mps2
+    leg = params.com_height_m - h_a  # L, ankle-to-CoM height
+    wn, zeta = settings.leg_natural_frequency_radps, settings.leg_damping_ratio
+    k_leg, c_leg = m * wn * wn, 2.0 * zeta * m * wn
+    t = settings.sole_thickness_m
+    rho = settings.contact_sphere_radius_m
+    prism = np.vstack([np.column_stack([verts, np.zeros(len(verts))]), np.column_stack([verts, np.full(len(verts), t)])])
+    imp = settings.contact_impedance
+    contact = (
+        f'friction="{settings.friction_coefficient:.12g} 0.005 0.0001" '
+        f'solref="{settings.contact_timeconst_s:.12g} {settings.contact_dampratio:.12g}" '
+        f'solimp="{imp:.12g} {imp:.12g} 0.001 0.5 2" condim="3"'
+    )
+    spheres = "\n".join(
+        f'      <geom name="contact_{i}" type="sphere" size="{rho:.12g}" pos="{x:.12g} {y:.12g} {rho:.12g}" '
+        f'mass="0" group="3" {contact}/>'
+        for i, (x, y) in enumerate(verts)
+    )
+    # MuJoCo requires every moving body to have mass and inertia: the point mass gets a
+    # negligible rotational inertia, the leg link between the hinges a negligible mass
+    tiny = 1e-9 * m
+    return f"""<mujoco model="fri_mpc_lipm_multibody">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{settings.timestep_s:.12g}" gravity="0 0 {-g:.12g}" integrator="implicitfast" cone="elliptic"/>
+  <asset>
+    <mesh name="sole" vertex="{_fmt(prism)}"/>
+  </asset>
+  <worldbody>
+    <geom name="ground" type="plane" size="0 0 1" {contact}/>
+    <body name="foot">
+      <freejoint name="foot"/>
+      <geom name="sole" type="mesh" mesh="sole" mass="{settings.foot_mass_kg:.12g}" contype="0" conaffinity="0"/>
+{spheres}
+      <site name="ankle" pos="0 0 {h_a:.12g}"/>
+      <body name="leg" pos="0 0 {h_a:.12g}">
+        <joint name="ankle_pitch" type="hinge" axis="0 1 0"/>
+        <joint name="ankle_roll" type="hinge" axis="1 0 0"/>
+        <inertial pos="0 0 0" mass="{tiny:.6g}" diaginertia="{tiny:.6g} {tiny:.6g} {tiny:.6g}"/>
+        <body name="com" pos="0 0 {leg:.12g}">
+          <joint name="leg" type="slide" axis="0 0 1"/>
+          <inertial pos="0 0 0" mass="{m:.12g}" diaginertia="{tiny:.6g} {tiny:.6g} {tiny:.6g}"/>
+          <site name="com"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <general name="leg_force_x" site="com" refsite="ankle" gear="1 0 0 0 0 0"
+             gainprm="{1.0 / leg:.12g}" biastype="affine" biasprm="0 {m * g / leg:.12g} 0"/>
+    <general name="leg_force_y" site="com" refsite="ankle" gear="0 1 0 0 0 0"
+             gainprm="{1.0 / leg:.12g}" biastype="affine" biasprm="0 {m * g / leg:.12g} 0"/>
+    <general name="leg_force_z" site="com" refsite="ankle" gear="0 0 1 0 0 0"
+             gainprm="0" biastype="affine" biasprm="{m * g + k_leg * leg:.12g} {-k_leg:.12g} {-c_leg:.12g}"/>
+  </actuator>
+  <sensor>
+    <framelinacc name="com_acc" objtype="site" objname="com"/>
+  </sensor>
+</mujoco>
+"""
+
+
+def _polygon_centroid(verts: np.ndarray) -> np.ndarray:
+    """Area centroid of a counter-clockwise polygon (shoelace), in [m]."""
+    x, y = verts[:, 0], verts[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    area = 0.5 * np.sum(cross)
+    return np.array([np.sum((x + xn) * cross), np.sum((y + yn) * cross)]) / (6.0 * area)
+
+
+class MujocoPlant:
+    """The MuJoCo multibody behind the :class:`~fri_mpc.plants.base.Plant` protocol.
+
+    Parameters
+    ----------
+    params:
+        The true robot (mass, CoM height, gravity).
+    polygon:
+        The support polygon, in the frame of the ankle's ground point: the sole.
+    disturbance:
+        ``d(t)``, applied as the force ``m d`` on the CoM.
+    control_period_s:
+        Period of :meth:`advance`, in [s]; a whole number of physics steps.
+    settings:
+        Physics parameters (:class:`MujocoSettings`).
+
+    Extra signals of each :class:`PlantStep`: ``cop_measured_m`` (ground CoP
+    from MuJoCo's contact forces, also the ``cop_applied_m``),
+    ``cop_demanded_m`` (the ground CoP the torque produces on a flat foot,
+    :func:`~fri_mpc.model.ground_cop_from_torque`), ``foot_tilt_rad`` (angle
+    of the foot's normal from vertical), ``leg_force_N`` (force of the leg
+    actuators along the leg, ``J^T F`` on the prismatic joint).
+    """
+
+    engine = "mujoco"
+
+    def __init__(
+        self,
+        params: LIPMParameters,
+        polygon: SupportPolygon,
+        disturbance: Disturbance,
+        control_period_s: float,
+        settings: MujocoSettings | None = None,
+    ) -> None:
+        self.settings = settings if settings is not None else MujocoSettings()
+        self.params = params
+        self.disturbance = disturbance
+        self._n_sub = self.settings.steps_per_period(control_period_s)
+        self.control_period_s = float(control_period_s)
+        self.sole_vertices_m = _sole_vertices(polygon)
+        self.xml = build_model_xml(params, self.sole_vertices_m, self.settings)
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._foot = m.body("foot").id
+        self._com = m.body("com").id
+        self._ground = m.geom("ground").id
+        self._leg_dofs = np.array([m.jnt_dofadr[m.joint(n).id] for n in ("ankle_pitch", "ankle_roll", "leg")])
+        self._leg_qpos = np.array([m.jnt_qposadr[m.joint(n).id] for n in ("ankle_pitch", "ankle_roll", "leg")])
+        self._foot_qpos = m.jnt_qposadr[m.joint("foot").id]
+        self._foot_dof = m.jnt_dofadr[m.joint("foot").id]
+        self._slide_dof = self._leg_dofs[2]
+        self._acc_adr = m.sensor("com_acc").adr[0]
+        self._h = self.settings.timestep_s
+        self._leg_length_m = params.com_height_m - self.settings.ankle_height_m
+        self._vel6 = np.zeros(6)
+        self._force6 = np.zeros(6)
+        #: horizontal position of the foot's centre of mass in the foot frame, in [m]
+        self.foot_com_m = np.array(m.body_ipos[self._foot][:2])
+        self._time_s = 0.0
+        self._chunk = None
+        self._chunk_t0 = 0.0
+        self.reset(np.zeros(2), np.zeros(2))
+
+    # -- placing the pendulum on the foot --------------------------------
+
+    def _place_com(self, com_m, com_velocity_mps) -> None:
+        """Leg joints that put the CoM at ``com_m`` (height held: z = L in the ankle frame) with that velocity."""
+        m, d = self.model, self.data
+        mujoco.mj_kinematics(m, d)
+        ankle = d.site("ankle")
+        R = ankle.xmat.reshape(3, 3)
+        # CoM target in the ankle frame: the horizontal world position, the leg height L
+        target_world = np.array([com_m[0], com_m[1], 0.0])
+        rel = R.T @ (target_world - ankle.xpos)
+        # solve for the ankle-frame point whose world x, y are com_m and whose ankle-frame z is L
+        A = R[:2, :2]
+        rhs = np.asarray(com_m, dtype=float) - ankle.xpos[:2] - R[:2, 2] * self._leg_length_m
+        rel[:2] = np.linalg.solve(A, rhs)
+        rel[2] = self._leg_length_m
+        r = float(np.linalg.norm(rel))
+        roll = -math.asin(rel[1] / r)
+        pitch = math.atan2(rel[0], rel[2])
+        d.qpos[self._leg_qpos] = (pitch, roll, r - self._leg_length_m)
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        jacp = np.zeros((3, m.nv))
+        mujoco.mj_jacBody(m, d, jacp, None, self._com)
+        J = jacp[:, self._leg_dofs]
+        foot_part = jacp[:, self._foot_dof : self._foot_dof + 6] @ d.qvel[self._foot_dof : self._foot_dof + 6]
+        v_target = np.array([com_velocity_mps[0], com_velocity_mps[1], 0.0]) - foot_part
+        d.qvel[self._leg_dofs] = np.linalg.solve(J, v_target)
+        self._update_kinematics()
+
+    def _update_kinematics(self) -> None:
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
+        mujoco.mj_comVel(self.model, self.data)
+
+    def reset(self, com_m, com_velocity_mps) -> None:
+        """Foot flat on the ground at its rest penetration, CoM at ``com_m`` moving at ``com_velocity_mps``.
+
+        Before time 0 the foot settles under the static load (CoM held still,
+        torque ``-m g x`` so the load acts below the CoM) for
+        ``SETTLE_TIMECONSTS`` contact time constants; then the CoM is placed
+        exactly and given its velocity, the foot at rest.
+        """
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        com = np.asarray(com_m, dtype=float)
+        self._place_com(com, np.zeros(2))
+        d.ctrl[:2] = -self.params.weight_N * com  # F_x = F_y = 0: the mass hangs on the leg
+        d.xfrc_applied[:] = 0.0
+        n_settle = int(math.ceil(SETTLE_TIMECONSTS * self.settings.contact_timeconst_s / self._h))
+        for _ in range(n_settle):
+            mujoco.mj_step(m, d)
+        d.qvel[:] = 0.0
+        self._place_com(com, np.asarray(com_velocity_mps, dtype=float))
+        d.time = 0.0
+        self._time_s = 0.0
+        self._diverged = False
+        self._bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+
+    # -- the Plant protocol ------------------------------------------------
+
+    def state(self) -> PlantState:
+        d = self.data
+        mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_BODY, self._com, self._vel6, 0)
+        return PlantState(d.xpos[self._com][:2].copy(), self._vel6[3:5].copy())
+
+    def foot_tilt_rad(self) -> float:
+        """Angle of the foot's normal from vertical now, in [rad]."""
+        zz = float(self.data.xmat[self._foot][8])
+        return math.acos(min(1.0, max(-1.0, zz)))
+
+    def ankle_position_m(self) -> np.ndarray:
+        """World position of the ankle point now, ``[x, y, z]`` in [m]."""
+        return self.data.site_xpos[self.model.site("ankle").id].copy()
+
+    def com_height_m(self) -> float:
+        """Height of the CoM above the ground now, in [m]."""
+        return float(self.data.xpos[self._com][2])
+
+    def measured_cop(self) -> np.ndarray:
+        """Ground CoP of the contact forces of the last physics step's start, in [m] (NaN without contact).
+
+        ``p = (sum x_i f_z,i - z_i f_x,i) / sum f_z,i`` (and mirrored for y):
+        the point of the ground plane about which the contact forces have no
+        horizontal moment. Every contact is sole-on-ground (nothing else
+        collides); with an elliptic cone each contact's forces are its
+        normal and two tangential components in its frame.
+        """
+        d = self.data
+        n = d.ncon
+        if n == 0:
+            return np.full(2, np.nan)
+        con = d.contact
+        active = con.efc_address[:n] >= 0  # a contact outside the margin has no constraint row
+        if not np.any(active):
+            return np.full(2, np.nan)
+        adr = con.efc_address[:n][active]
+        n = len(adr)
+        local = np.column_stack([d.efc_force[adr], d.efc_force[adr + 1], d.efc_force[adr + 2]])
+        frames = con.frame[: d.ncon][active].reshape(n, 3, 3)  # rows: normal (ground to foot), tangents
+        fw = np.einsum("ni,nij->nj", local, frames)
+        pos = con.pos[: d.ncon][active]
+        fz = float(np.sum(fw[:, 2]))
+        if fz <= 0.0:
+            return np.full(2, np.nan)
+        mx = float(np.sum(pos[:, 0] * fw[:, 2] - pos[:, 2] * fw[:, 0]))
+        my = float(np.sum(pos[:, 1] * fw[:, 2] - pos[:, 2] * fw[:, 1]))
+        return np.array([mx / fz, my / fz])
+
+    def _disturbance_forces(self, time_s: float) -> np.ndarray:
+        """``m d`` at the middle of each physics step of the period starting at ``time_s``, shape (n_sub, 2).
+
+        Evaluated for 256 periods at once while the calls follow one another
+        period by period (the simulator's order); recomputed otherwise.
+        """
+        T = self.control_period_s
+        k = round((time_s - self._chunk_t0) / T) if self._chunk is not None else -1
+        if not (0 <= k < len(self._chunk)) or abs(self._chunk_t0 + k * T - time_s) > 1e-9 * max(1.0, abs(time_s)):
+            self._chunk_t0 = float(time_s)
+            offsets = self._h * (np.arange(self._n_sub) + 0.5)
+            times = time_s + T * np.arange(256)[:, None] + offsets[None, :]
+            self._chunk = self.disturbance.value(times) * self.params.mass_kg
+            k = 0
+        return self._chunk[k]
+
+    def advance(self, time_s: float, torque_Nm) -> PlantStep:
+        m, d = self.model, self.data
+        u = np.asarray(torque_Nm, dtype=float)
+        com_before = d.xpos[self._com][:2].copy()
+        d.ctrl[:2] = u
+        dist = self._disturbance_forces(time_s)
+        xfrc = d.xfrc_applied[self._com]
+        xfrc[:2] = dist[0]
+        mujoco.mj_step(m, d)
+        # read at the start of the period: the first step's forward pass
+        acc = d.sensordata[self._acc_adr : self._acc_adr + 2].copy()
+        cop = self.measured_cop()
+        tilt = self.foot_tilt_rad()
+        leg_force = float(d.qfrc_actuator[self._slide_dof])
+        for k in range(1, self._n_sub):
+            xfrc[:2] = dist[k]
+            mujoco.mj_step(m, d)
+        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > self._bad_qacc:
+            # MuJoCo has reset the state after a non-finite acceleration: report a fall, keep the last pose
+            self._diverged = True
+        self._update_kinematics()
+        self._time_s = time_s + self.control_period_s
+        demanded = ground_cop_from_torque(self.params, u, com_before, self.settings.ankle_height_m)
+        extra = {"cop_measured_m": cop, "cop_demanded_m": demanded, "foot_tilt_rad": tilt, "leg_force_N": leg_force}
+        return PlantStep(u.copy(), cop, acc, extra)
+
+    def fall_reason(self) -> str | None:
+        if self._diverged:
+            return "physics diverged (MuJoCo: non-finite acceleration)"
+        tilt = self.foot_tilt_rad()
+        if not math.isfinite(tilt) or tilt > TILT_FALL_RAD:
+            return f"foot tilt {tilt:.3g} rad > {TILT_FALL_RAD} rad"
+        z = self.com_height_m()
+        if not math.isfinite(z) or z < HEIGHT_FALL_FRACTION * self.params.com_height_m:
+            return f"CoM height {z:.3g} m < {HEIGHT_FALL_FRACTION} Zc"
+        return None
