@@ -1,0 +1,175 @@
+"""Speed and time-step convergence of the MuJoCo plant (issue 13).
+
+Speed: 10 s at 1 kHz of the paper's double-support scenario (NAO soles,
+``d = 2 (sin t, cos t)`` m/s^2) under an SFC + UDE law written here
+(paper eqs. (15)-(16) with a first-order UDE on the velocity increment), on
+the MuJoCo plant and on the exact LIPM map, in the same run: real-time
+factors, their ratio and percentiles of the time per control period.
+
+Convergence: the figures of the cross-validation tests at the default step
+and at half of it, with the change against a tolerance of a tenth of each
+test's bound (CoM RMS vs LIPM: 10 um; measured CoP error: 0.05 mm; tip onset:
+0.4 mm of the 4 mm window).
+
+Run: ``PYTHONPATH=$PWD python benchmarks/mujoco_speed.py [--quick]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from fri_mpc.disturbance import Disturbance
+from fri_mpc.model import LIPMParameters, discretise, ground_cop_from_torque
+from fri_mpc.plants.mujoco import MujocoPlant, MujocoSettings
+from fri_mpc.support import nao_double_support, nao_sole
+
+PARAMS = LIPMParameters()
+T = 0.001
+KP, KD = 1600.0, 80.0
+UDE_TIME_CONSTANT_S = 0.01
+
+
+class InlineSfcUde:
+    """u = (-w2 x + v - dhat) / b; dhat first-order filtered from the velocity the exact map mispredicts."""
+
+    def __init__(self, params: LIPMParameters, period_s: float, ref_m) -> None:
+        self.p, self.T, self.ref = params, period_s, np.asarray(ref_m, dtype=float)
+        self.lipm = discretise(params, period_s)
+        self.dhat = np.zeros(2)
+        self.v_pred = None
+        self.alpha = period_s / (UDE_TIME_CONSTANT_S + period_s)
+
+    def step(self, x, v):
+        if self.v_pred is not None:
+            d_meas = (v - self.v_pred) / (self.lipm.Ed[1])  # Ed[1] ~ T: velocity gain of a held d
+            self.dhat += self.alpha * (d_meas - self.dhat)
+        w = KP * (self.ref - x) - KD * v
+        u = (-self.p.omega2 * x + w - self.dhat) / self.p.torque_gain
+        self.v_pred = self.lipm.Ad[1, 0] * x + self.lipm.Ad[1, 1] * v + self.lipm.Bd[1] * u
+        return u
+
+
+def speed(duration_s: float) -> None:
+    dist = Disturbance.paper(2.0)
+    polygon = nao_double_support()
+    n = int(round(duration_s / T))
+    plant = MujocoPlant(PARAMS, polygon, dist, T, MujocoSettings())
+    plant.reset(np.zeros(2), np.zeros(2))
+    law = InlineSfcUde(PARAMS, T, np.zeros(2))
+    per_step = np.empty(n)
+    tilt = 0.0
+    t_start = time.perf_counter()
+    for k in range(n):
+        t0 = time.perf_counter()
+        st = plant.state()
+        step = plant.advance(k * T, law.step(st.com_m, st.com_velocity_mps))
+        per_step[k] = time.perf_counter() - t0
+        tilt = max(tilt, step.extra["foot_tilt_rad"])
+    wall_mj = time.perf_counter() - t_start
+    fell = plant.fall_reason()
+
+    lipm = discretise(PARAMS, T)
+    law = InlineSfcUde(PARAMS, T, np.zeros(2))
+    s = np.zeros((2, 2))
+    per_step_l = np.empty(n)
+    t_start = time.perf_counter()
+    for k in range(n):
+        t0 = time.perf_counter()
+        u = law.step(s[0], s[1])
+        s = lipm.Ad @ s + np.outer(lipm.Bd, u) + np.outer(lipm.Ed, dist.value(k * T + T / 2))
+        per_step_l[k] = time.perf_counter() - t0
+    wall_l = time.perf_counter() - t_start
+    print(f"speed: {duration_s:g} s at 1 kHz, double support, paper disturbance, inline SFC+UDE")
+    print(f"  mujoco: real-time factor {duration_s / wall_mj:7.1f}x  per period p50 {np.percentile(per_step, 50) * 1e6:6.1f} us"
+          f"  p95 {np.percentile(per_step, 95) * 1e6:6.1f} us  max tilt {math.degrees(tilt):.4f} deg  fall: {fell}")
+    print(f"  lipm:   real-time factor {duration_s / wall_l:7.1f}x  per period p50 {np.percentile(per_step_l, 50) * 1e6:6.1f} us"
+          f"  p95 {np.percentile(per_step_l, 95) * 1e6:6.1f} us")
+    print(f"  ratio lipm / mujoco wall time: {wall_l / wall_mj:.3f} (mujoco is {wall_mj / wall_l:.1f}x slower)")
+
+
+def _sfc(x, v, ref, ref_v=0.0):
+    return (-PARAMS.omega2 * x + KP * (ref - x) + KD * (ref_v - v)) / PARAMS.torque_gain
+
+
+def figures(settings: MujocoSettings, duration_s: float) -> dict:
+    """The three cross-validation figures at these settings."""
+    out = {}
+    # (1) CoM RMS vs the exact LIPM, flat foot, paper disturbance at 0.5 m/s^2
+    dist = Disturbance.paper(0.5)
+    plant = MujocoPlant(PARAMS, nao_sole(), dist, T, settings)
+    lipm = discretise(PARAMS, T)
+    x0 = np.array([0.02, 0.0])
+    plant.reset(x0, np.zeros(2))
+    s = np.array([x0, np.zeros(2)])
+    err, cop_err, tilt = [], 0.0, 0.0
+    m, m_f = PARAMS.mass_kg, settings.foot_mass_kg
+    x_f = plant.foot_com_m
+    for k in range(int(round(duration_s / T))):
+        st = plant.state()
+        u = _sfc(st.com_m, st.com_velocity_mps, x0)
+        step = plant.advance(k * T, u)
+        s = lipm.Ad @ s + np.outer(lipm.Bd, _sfc(s[0], s[1], x0)) + np.outer(lipm.Ed, dist.value(k * T + T / 2))
+        err.append(plant.state().com_m - s[0])
+        p_d = ground_cop_from_torque(PARAMS, u, st.com_m, settings.ankle_height_m)
+        cop_err = max(cop_err, float(np.max(np.abs(step.extra["cop_measured_m"] - (m * p_d + m_f * x_f) / (m + m_f)))))
+        tilt = max(tilt, step.extra["foot_tilt_rad"])
+    out["com_rms_vs_lipm_m"] = float(np.sqrt(np.mean(np.sum(np.square(err), axis=1))))
+    out["cop_error_max_m"] = cop_err
+    out["tilt_max_flat_rad"] = tilt
+    # (3) tip onset: demanded CoP beyond the front edge when the tilt passes 0.5 deg
+    plant = MujocoPlant(PARAMS, nao_sole(), Disturbance(), T, settings)
+    edge, rate = 0.110, 0.005
+    start = np.array([0.104, 0.0])
+    plant.reset(start, np.zeros(2))
+    onset = float("nan")
+    for k in range(int(0.010 / rate / T)):
+        st = plant.state()
+        ref = start + np.array([rate * k * T, 0.0])
+        u = _sfc(st.com_m, st.com_velocity_mps, ref, np.array([rate, 0.0]))
+        step = plant.advance(k * T, u)
+        if step.extra["foot_tilt_rad"] > math.radians(0.5):
+            onset = float(ground_cop_from_torque(PARAMS, u, st.com_m)[0]) - edge
+            break
+    out["tip_onset_beyond_edge_m"] = onset
+    # rest tilt: CoM above the ankle, 31.5 mm behind the sole centroid, zero torque
+    plant = MujocoPlant(PARAMS, nao_sole(), Disturbance(), T, settings)
+    for k in range(200):
+        plant.advance(k * T, np.zeros(2))
+    out["rest_tilt_rad"] = plant.foot_tilt_rad()
+    return out
+
+
+TOLERANCES = {"com_rms_vs_lipm_m": 10e-6, "cop_error_max_m": 0.05e-3, "tip_onset_beyond_edge_m": 0.4e-3}
+
+
+def convergence(duration_s: float) -> None:
+    base = MujocoSettings()
+    half = dataclasses.replace(base, timestep_s=base.timestep_s / 2)
+    a, b = figures(base, duration_s), figures(half, duration_s)
+    print(f"convergence: timestep {base.timestep_s * 1e3:g} ms vs {half.timestep_s * 1e3:g} ms (flat-foot run {duration_s:g} s)")
+    print(f"  {'figure':28s} {'default':>12s} {'half step':>12s} {'change':>12s} {'tolerance':>12s}  ok")
+    for key in ("com_rms_vs_lipm_m", "cop_error_max_m", "tip_onset_beyond_edge_m", "tilt_max_flat_rad", "rest_tilt_rad"):
+        unit, scale = ("um", 1e6) if key.endswith("_m") else ("mdeg", 1e3 * 180 / math.pi)
+        change = abs(a[key] - b[key])
+        tol = TOLERANCES.get(key)
+        ok = "-" if tol is None else ("yes" if change <= tol else "NO")
+        tol_s = "-" if tol is None else f"{tol * scale:.2f}"
+        print(f"  {key + ' [' + unit + ']':28s} {a[key] * scale:12.3f} {b[key] * scale:12.3f} {change * scale:12.3f} {tol_s:>12s}  {ok}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="2 s runs instead of 10 s")
+    args = ap.parse_args()
+    duration = 2.0 if args.quick else 10.0
+    speed(duration)
+    convergence(duration)
+
+
+if __name__ == "__main__":
+    main()
