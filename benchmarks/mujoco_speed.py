@@ -1,7 +1,7 @@
 """Speed and time-step convergence of the MuJoCo plant (issue 13).
 
 Speed: 10 s at 1 kHz of the paper's double-support scenario (NAO soles,
-``d = 2 (sin t, cos t)`` m/s^2) under an SFC + UDE law written here
+``d = (sin t, cos t)`` m/s^2) under an SFC + UDE law written here
 (paper eqs. (15)-(16) with a first-order UDE on the velocity increment), on
 the MuJoCo plant and on the exact LIPM map, in the same run: real-time
 factors, their ratio and percentiles of the time per control period.
@@ -55,7 +55,9 @@ class InlineSfcUde:
 
 
 def speed(duration_s: float) -> None:
-    dist = Disturbance.paper(2.0)
+    # amplitude 1 m/s^2: the UDE-compensated CoP circles d / w2 = 33 mm about the ankle midpoint,
+    # inside the hull; at the paper's 2 m/s^2 it would pass the heel (x = -47 mm) and tip the foot
+    dist = Disturbance.paper(1.0)
     polygon = nao_double_support()
     n = int(round(duration_s / T))
     plant = MujocoPlant(PARAMS, polygon, dist, T, MujocoSettings())
@@ -84,7 +86,7 @@ def speed(duration_s: float) -> None:
         s = lipm.Ad @ s + np.outer(lipm.Bd, u) + np.outer(lipm.Ed, dist.value(k * T + T / 2))
         per_step_l[k] = time.perf_counter() - t0
     wall_l = time.perf_counter() - t_start
-    print(f"speed: {duration_s:g} s at 1 kHz, double support, paper disturbance, inline SFC+UDE")
+    print(f"speed: {duration_s:g} s at 1 kHz, double support, d = (sin t, cos t) m/s^2, inline SFC+UDE")
     print(f"  mujoco: real-time factor {duration_s / wall_mj:7.1f}x  per period p50 {np.percentile(per_step, 50) * 1e6:6.1f} us"
           f"  p95 {np.percentile(per_step, 95) * 1e6:6.1f} us  max tilt {math.degrees(tilt):.4f} deg  fall: {fell}")
     print(f"  lipm:   real-time factor {duration_s / wall_l:7.1f}x  per period p50 {np.percentile(per_step_l, 50) * 1e6:6.1f} us"
@@ -133,7 +135,7 @@ def figures(settings: MujocoSettings, duration_s: float) -> dict:
         u = _sfc(st.com_m, st.com_velocity_mps, ref, np.array([rate, 0.0]))
         step = plant.advance(k * T, u)
         if step.extra["foot_tilt_rad"] > math.radians(0.5):
-            onset = float(ground_cop_from_torque(PARAMS, u, st.com_m)[0]) - edge
+            onset = float(ground_cop_from_torque(PARAMS, u, st.com_m, settings.ankle_height_m)[0]) - edge
             break
     out["tip_onset_beyond_edge_m"] = onset
     # rest tilt: CoM above the ankle, 31.5 mm behind the sole centroid, zero torque
@@ -148,18 +150,20 @@ TOLERANCES = {"com_rms_vs_lipm_m": 10e-6, "cop_error_max_m": 0.05e-3, "tip_onset
 
 
 def convergence(duration_s: float) -> None:
-    base = MujocoSettings()
-    half = dataclasses.replace(base, timestep_s=base.timestep_s / 2)
-    a, b = figures(base, duration_s), figures(half, duration_s)
-    print(f"convergence: timestep {base.timestep_s * 1e3:g} ms vs {half.timestep_s * 1e3:g} ms (flat-foot run {duration_s:g} s)")
-    print(f"  {'figure':28s} {'default':>12s} {'half step':>12s} {'change':>12s} {'tolerance':>12s}  ok")
-    for key in ("com_rms_vs_lipm_m", "cop_error_max_m", "tip_onset_beyond_edge_m", "tilt_max_flat_rad", "rest_tilt_rad"):
-        unit, scale = ("um", 1e6) if key.endswith("_m") else ("mdeg", 1e3 * 180 / math.pi)
-        change = abs(a[key] - b[key])
-        tol = TOLERANCES.get(key)
-        ok = "-" if tol is None else ("yes" if change <= tol else "NO")
-        tol_s = "-" if tol is None else f"{tol * scale:.2f}"
-        print(f"  {key + ' [' + unit + ']':28s} {a[key] * scale:12.3f} {b[key] * scale:12.3f} {change * scale:12.3f} {tol_s:>12s}  {ok}")
+    for h_a in (0.0, 0.045):
+        base = MujocoSettings(ankle_height_m=h_a)
+        half = dataclasses.replace(base, timestep_s=base.timestep_s / 2)
+        a, b = figures(base, duration_s), figures(half, duration_s)
+        print(f"convergence, ankle height {h_a:g} m: timestep {base.timestep_s * 1e3:g} ms vs {half.timestep_s * 1e3:g} ms"
+              f" (flat-foot run {duration_s:g} s)")
+        print(f"  {'figure':32s} {'default':>10s} {'half step':>10s} {'change':>10s} {'tolerance':>10s}  ok")
+        for key in ("com_rms_vs_lipm_m", "cop_error_max_m", "tip_onset_beyond_edge_m", "tilt_max_flat_rad", "rest_tilt_rad"):
+            unit, scale = ("um", 1e6) if key.endswith("_m") else ("mdeg", 1e3 * 180 / math.pi)
+            change = abs(a[key] - b[key])
+            tol = TOLERANCES.get(key)
+            ok = "-" if tol is None else ("yes" if change <= tol else "NO")
+            tol_s = "-" if tol is None else f"{tol * scale:.2f}"
+            print(f"  {key + ' [' + unit + ']':32s} {a[key] * scale:10.3f} {b[key] * scale:10.3f} {change * scale:10.3f} {tol_s:>10s}  {ok}")
 
 
 def main() -> None:

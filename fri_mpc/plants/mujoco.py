@@ -79,7 +79,7 @@ import numpy as np
 
 from ..disturbance import Disturbance
 from ..errors import ParameterError, check_positive
-from ..model import LIPMParameters, check_ankle_height, ground_cop_from_torque
+from ..model import LIPMParameters, check_ankle_height
 from ..support import SupportPolygon
 from .base import PlantState, PlantStep
 
@@ -302,10 +302,12 @@ class MujocoPlant:
 
     Extra signals of each :class:`PlantStep`: ``cop_measured_m`` (ground CoP
     from MuJoCo's contact forces, also the ``cop_applied_m``),
-    ``cop_demanded_m`` (the ground CoP the torque produces on a flat foot,
-    :func:`~fri_mpc.model.ground_cop_from_torque`), ``foot_tilt_rad`` (angle
+``foot_tilt_rad`` (angle
     of the foot's normal from vertical), ``leg_force_N`` (force of the leg
-    actuators along the leg, ``J^T F`` on the prismatic joint).
+    actuators along the leg, ``J^T F`` on the prismatic joint),
+    ``ankle_joint_torque_Nm`` (the torques on the pitch and roll hinges).
+    All are read at the start of the period, from the first physics step's
+    forward pass.
     """
 
     engine = "mujoco"
@@ -428,34 +430,31 @@ class MujocoPlant:
         return float(self.data.xpos[self._com][2])
 
     def measured_cop(self) -> np.ndarray:
-        """Ground CoP of the contact forces of the last physics step's start, in [m] (NaN without contact).
+        """Ground CoP of the contact forces at the last physics step's start, in [m] (NaN without contact).
 
-        ``p = (sum x_i f_z,i - z_i f_x,i) / sum f_z,i`` (and mirrored for y):
-        the point of the ground plane about which the contact forces have no
-        horizontal moment. Every contact is sole-on-ground (nothing else
-        collides); with an elliptic cone each contact's forces are its
-        normal and two tangential components in its frame.
+        ``p = sum f_i r_i / sum f_i`` over the contacts, ``f_i`` the normal
+        force and ``r_i`` the contact point: on the flat ground every normal
+        is vertical and every contact point lies in the ground plane up to
+        half the penetration (micrometres), so the tangential forces add no
+        horizontal moment beyond ``penetration * f_t / f_n``, under 1 um.
+        Every contact is sole on ground (nothing else collides); with the
+        elliptic cone a contact's first constraint row is its normal force.
         """
         d = self.data
-        n = d.ncon
-        if n == 0:
+        if d.ncon == 0:
             return np.full(2, np.nan)
         con = d.contact
-        active = con.efc_address[:n] >= 0  # a contact outside the margin has no constraint row
-        if not np.any(active):
+        adr = con.efc_address
+        if adr.min() < 0:  # a contact outside the margin has no constraint row
+            keep = adr >= 0
+            adr, pos = adr[keep], con.pos[keep]
+        else:
+            pos = con.pos
+        fn = d.efc_force[adr]
+        total = fn.sum()
+        if not total > 0.0:
             return np.full(2, np.nan)
-        adr = con.efc_address[:n][active]
-        n = len(adr)
-        local = np.column_stack([d.efc_force[adr], d.efc_force[adr + 1], d.efc_force[adr + 2]])
-        frames = con.frame[: d.ncon][active].reshape(n, 3, 3)  # rows: normal (ground to foot), tangents
-        fw = np.einsum("ni,nij->nj", local, frames)
-        pos = con.pos[: d.ncon][active]
-        fz = float(np.sum(fw[:, 2]))
-        if fz <= 0.0:
-            return np.full(2, np.nan)
-        mx = float(np.sum(pos[:, 0] * fw[:, 2] - pos[:, 2] * fw[:, 0]))
-        my = float(np.sum(pos[:, 1] * fw[:, 2] - pos[:, 2] * fw[:, 1]))
-        return np.array([mx / fz, my / fz])
+        return fn @ pos[:, :2] / total
 
     def _disturbance_forces(self, time_s: float) -> np.ndarray:
         """``m d`` at the middle of each physics step of the period starting at ``time_s``, shape (n_sub, 2).
@@ -476,7 +475,6 @@ class MujocoPlant:
     def advance(self, time_s: float, torque_Nm) -> PlantStep:
         m, d = self.model, self.data
         u = np.asarray(torque_Nm, dtype=float)
-        com_before = d.xpos[self._com][:2].copy()
         d.ctrl[:2] = u
         dist = self._disturbance_forces(time_s)
         xfrc = d.xfrc_applied[self._com]
@@ -487,6 +485,7 @@ class MujocoPlant:
         cop = self.measured_cop()
         tilt = self.foot_tilt_rad()
         leg_force = float(d.qfrc_actuator[self._slide_dof])
+        hinge_torque = d.qfrc_actuator[self._leg_dofs[:2]].copy()
         for k in range(1, self._n_sub):
             xfrc[:2] = dist[k]
             mujoco.mj_step(m, d)
@@ -495,8 +494,7 @@ class MujocoPlant:
             self._diverged = True
         self._update_kinematics()
         self._time_s = time_s + self.control_period_s
-        demanded = ground_cop_from_torque(self.params, u, com_before, self.settings.ankle_height_m)
-        extra = {"cop_measured_m": cop, "cop_demanded_m": demanded, "foot_tilt_rad": tilt, "leg_force_N": leg_force}
+        extra = {"cop_measured_m": cop, "foot_tilt_rad": tilt, "leg_force_N": leg_force, "ankle_joint_torque_Nm": hinge_torque}
         return PlantStep(u.copy(), cop, acc, extra)
 
     def fall_reason(self) -> str | None:

@@ -120,7 +120,8 @@ def test_measured_cop_equals_demanded(ankle_height_m):
     assert float(np.max(shift)) > 0.3e-3
 
 
-def test_tipping_starts_at_the_edge():
+@pytest.mark.parametrize("ankle_height_m", [0.0, 0.045])
+def test_tipping_starts_at_the_edge(ankle_height_m):
     """(3) CoM (hence CoP) ramped slowly through the sole's front edge x = 0.110 m.
 
     A flat foot can hold the ground CoP up to the edge; with its own weight
@@ -128,7 +129,7 @@ def test_tipping_starts_at_the_edge():
     before the ground CoP reaches the edge. Required: the tilt exceeds
     0.5 deg within 3 mm beyond the edge, never more than 1 mm inside.
     """
-    plant = MujocoPlant(PARAMS, nao_sole(), Disturbance(), PERIOD_S, MujocoSettings())
+    plant = MujocoPlant(PARAMS, nao_sole(), Disturbance(), PERIOD_S, MujocoSettings(ankle_height_m=ankle_height_m))
     edge = 0.110
     rate_mps = 0.005  # slow: 1 mm of ramp per 0.2 s, against the 0.1 s settling of the law
     start = np.array([0.104, 0.0])
@@ -141,7 +142,7 @@ def test_tipping_starts_at_the_edge():
         st = plant.state()
         u = sfc_torque(PARAMS, st.com_m, st.com_velocity_mps, ref, np.array([rate_mps, 0.0]))
         step = plant.advance(t, u)
-        margin = float(ground_cop_from_torque(PARAMS, u, st.com_m)[0]) - edge
+        margin = float(ground_cop_from_torque(PARAMS, u, st.com_m, ankle_height_m)[0]) - edge
         if margin < -1e-3:
             tilt_inside = max(tilt_inside, step.extra["foot_tilt_rad"])
         if step.extra["foot_tilt_rad"] > TIP_THRESHOLD_RAD:
@@ -150,6 +151,37 @@ def test_tipping_starts_at_the_edge():
     assert onset_margin is not None, "the foot never tipped"
     assert -1e-3 < onset_margin <= 3e-3, onset_margin
     assert tilt_inside < TIP_THRESHOLD_RAD / 5, tilt_inside
+
+
+def test_joint_torques_are_the_ankle_moment_and_the_leg_force():
+    """The actuators realise the LIPM force F on the mass; on the joints that is J^T F.
+
+    Closed forms (module docstring), with c = (x, y, L) the CoM from the
+    ankle, r = |c|, pitch angle atan2(x, L): pitch torque u_x; roll torque
+    -u_y cos(pitch) - sin(pitch) (x u_y - y u_x) / L; leg force
+    m g r / L + (x u_x + y u_y) / (L r). Checked at a pose far off the
+    ankle with a torque well inside the sole, to 0.1 % (the leg height
+    error of the settled contact is micrometres).
+    """
+    plant = MujocoPlant(PARAMS, nao_sole(), Disturbance(), PERIOD_S, MujocoSettings())
+    com = np.array([0.04, -0.02])
+    plant.reset(com, np.zeros(2))
+    ankle = plant.ankle_position_m()[:2]  # the settled foot sits micrometres off the origin
+    u = -PARAMS.weight_N * com + np.array([0.8, -0.5])  # CoP 16 mm and 10 mm from the CoM
+    step = plant.advance(0.0, u)
+    x, y = com
+    L = PARAMS.com_height_m
+    r = math.sqrt(x * x + y * y + L * L)
+    pitch = math.atan2(x, L)
+    expected_roll = -u[1] * math.cos(pitch) - math.sin(pitch) * (x * u[1] - y * u[0]) / L
+    expected_leg = PARAMS.weight_N * r / L + (x * u[0] + y * u[1]) / (L * r)
+    pitch_t, roll_t = step.extra["ankle_joint_torque_Nm"]
+    assert pitch_t == pytest.approx(u[0], rel=1e-3)
+    assert roll_t == pytest.approx(expected_roll, rel=1e-3)
+    assert step.extra["leg_force_N"] == pytest.approx(expected_leg, rel=1e-3)
+    # and the CoM acceleration is the LIPM's w2 x + b u (d = 0) about the ankle's actual place, to 0.1 %
+    expected_acc = PARAMS.omega2 * (com - ankle) + PARAMS.torque_gain * u
+    assert step.com_acceleration_mps2 == pytest.approx(expected_acc, rel=1e-3)
 
 
 def test_bad_input_is_refused_naming_the_key():
