@@ -104,7 +104,8 @@ def figures(settings: MujocoSettings, duration_s: float) -> dict:
     # (1) CoM RMS vs the exact LIPM, flat foot, paper disturbance at 0.5 m/s^2
     dist = Disturbance.paper(0.5)
     plant = MujocoPlant(PARAMS, nao_sole(), dist, T, settings)
-    lipm = discretise(PARAMS, T)
+    # the exact map of the torque form: with the ankle h_a up, xdd = g x / L + u / (m L) + d, L = Zc - h_a
+    lipm = discretise(dataclasses.replace(PARAMS, com_height_m=PARAMS.com_height_m - settings.ankle_height_m), T)
     x0 = np.array([0.02, 0.0])
     plant.reset(x0, np.zeros(2))
     s = np.array([x0, np.zeros(2)])

@@ -22,23 +22,29 @@ with the foot flat, the horizontal dynamics are exactly the LIPM's
 the ankle in the ankle frame (``z = L = Zc - h_a`` when held), the force the
 leg must exert on the mass is::
 
-    F = ((u_x + m g x) / L,  (u_y + m g y) / L,  m g + k (L - z) - c_z zdot)
+    F = ((u_x + m g x) / L,  (u_y + m g y) / L,  m g + k (L - z) - c_l zdot)
 
 Its moment about the ankle is ``c x F = (-u_y, u_x, (x u_y - y u_x) / L)`` at
 ``z = L``: the controller's torque ``u`` is the moment the ankle applies to
 the leg (``u_x`` about +y drives +x; ``u_y`` about -x drives +y, the
 project's one-formula convention). On the joints it becomes ``J^T F``: the
 pitch torque is exactly ``u_x``, the roll torque ``-u_y`` up to terms of
-order ``x^2 / L^2``, and the leg force along the leg is
+order ``x^2 / L^2`` (exactly ``-u_y cos(q) - sin(q) (x u_y - y u_x) / L``,
+``q = atan2(x, L)`` the pitch angle), and the leg force along the leg is
 ``f = m g r / z + (x u_x + y u_y) / (z r)`` (``r = |c|``): Kajita's
 ``m g r / z`` plus the part of the torque's force that lies along the leg,
-and the stiff correction ``k (L - z) - c_z zdot`` (natural frequency
+and the height correction ``k (L - z) - c_l zdot`` (natural frequency
 ``leg_natural_frequency_radps``, damping ratio ``leg_damping_ratio``). Every
 term is affine in the CoM position and velocity in the ankle frame, so it is
 expressed as three MuJoCo actuators with a site transmission (CoM site,
 ankle reference site, affine bias): MuJoCo applies ``J^T F`` itself at every
 physics step, with no Python in the inner loop. Horizontally ``m xdd = F_x +
-m d``, which is the LIPM exactly, whatever z does. The disturbance is the
+m d``, which is the LIPM exactly, whatever z does. Setting the hinge motors
+to ``(u_x, -u_y)`` and the leg to ``m g r / z`` instead would give the LIPM
+only to first order in ``x / L``: the roll axis turns with the pitch angle,
+and part of the torque's force lies along the leg. The links between the
+joints carry a negligible mass (``1e-9 m``: MuJoCo wants every moving body
+to have some). The disturbance is the
 force ``m d(t)`` on the CoM body (``xfrc_applied``), evaluated at the middle
 of each physics step.
 
@@ -47,16 +53,18 @@ of each physics step.
 :mod:`fri_mpc.model`, :func:`~fri_mpc.model.ground_cop_from_acceleration`):
 the plant applies the torque; what the ground sees follows from the physics.
 
-**Contact.** MuJoCo's soft contact with ``solref = (contact_timeconst_s,
-contact_dampratio)``; its steady penetration under an acceleration ``a`` is
-about ``a tau^2`` (with the impedance), so the rest tilt of a foot whose CoP
-is off its centre scales with ``tau^2``: 2 ms gives a penetration of a few
-hundredths of a millimetre and a rest tilt of the order of 0.01 degree,
-measured by the tests (the default 0.02 s gives about 0.5 degree). The
-impedance ``solimp`` starts at ``contact_impedance`` (0.99 rather than
-MuJoCo's 0.9): MuJoCo's friction constraint has no position term, so under
-a sustained tangential force a soft contact creeps at a speed proportional
-to ``(1 - d) / d``; 0.99 cuts that creep tenfold.
+**Contact.** MuJoCo's soft contact, ``solref = (contact_timeconst_s,
+contact_dampratio)`` and ``solimp`` starting at ``contact_impedance``. Its
+steady penetration scales as ``(1 - d) / d * (tau zeta)^2`` times the
+acceleration the contact resists, and that acceleration is large: the
+contact sees the 0.1 kg foot, not the 5 kg body, because the body hangs on
+the leg actuator, which the constraint solver does not see. Measured, NAO
+sole, CoM above the ankle (31.5 mm behind the sole's centroid): MuJoCo's
+default contact (0.02 s, 1, 0.9) sinks the foot 6.1 mm and tilts it
+1.74 degree; the defaults here (2 ms, 2, 0.99) sink it 24 um and tilt it
+0.007 degree, 1/70 of the 0.5 degree rotation threshold. The impedance
+0.99 (MuJoCo: 0.9) also cuts tenfold the creep of a soft friction
+constraint under a sustained tangential force.
 
 Time-step rules: ``timestep_s <= contact_timeconst_s / 8`` and
 ``leg_natural_frequency_radps * timestep_s <= 0.01``. MuJoCo itself stiffens

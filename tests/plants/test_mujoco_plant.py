@@ -8,6 +8,7 @@ Kd = 80 1/s, paper Table I).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -52,8 +53,13 @@ def test_is_a_plant_and_rests_flat():
     assert plant.fall_reason() is None
 
 
-def test_flat_foot_com_matches_exact_lipm():
+@pytest.mark.parametrize("ankle_height_m", [0.0, 0.045])
+def test_flat_foot_com_matches_exact_lipm(ankle_height_m):
     """(1) 10 s under the paper's disturbance (amplitude 0.5 m/s^2), CoP well inside the sole.
+
+    With the ankle h_a above the sole the torque form of the LIPM has the
+    shorter pendulum ``L = Zc - h_a`` (:mod:`fri_mpc.model`):
+    ``xdd = g x / L + u / (m L) + d``; the exact map is built with it.
 
     Horizontally the plant is the LIPM exactly while the ankle frame stays
     put; the foot's compliance enters only through the ankle moving by s
@@ -65,8 +71,9 @@ def test_flat_foot_com_matches_exact_lipm():
     (``|d'| T / Kp``).
     """
     dist = Disturbance.paper(0.5)
-    plant = MujocoPlant(PARAMS, nao_sole(), dist, PERIOD_S, MujocoSettings())
-    lipm = discretise(PARAMS, PERIOD_S)
+    plant = MujocoPlant(PARAMS, nao_sole(), dist, PERIOD_S, MujocoSettings(ankle_height_m=ankle_height_m))
+    torque_form = dataclasses.replace(PARAMS, com_height_m=PARAMS.com_height_m - ankle_height_m)
+    lipm = discretise(torque_form, PERIOD_S)
     x0 = np.array([0.02, 0.0])
     plant.reset(x0, np.zeros(2))
     s = np.array([x0, np.zeros(2)])
