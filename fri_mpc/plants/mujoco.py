@@ -134,7 +134,7 @@ class MujocoSettings:
         contact point moves by ``r sin(tilt)`` when the foot tips, 0.3 mm at
         the 0.3 rad fall tilt.
     leg_natural_frequency_radps, leg_damping_ratio:
-        The stiff correction of the leg holding z = L: stiffness
+        The height correction of the leg holding z = L: stiffness
         ``m wn^2``, damping ``2 zeta m wn``. 40 rad/s (7 times the
         pendulum's 5.5 rad/s) and 1. The horizontal dynamics do not depend on
         z (see the module docstring), so the height loop need only be stable
@@ -179,8 +179,8 @@ class MujocoSettings:
                 f"at most contact_timeconst_s / {STEPS_PER_CONTACT_TIMECONST} = {limit:g} s (contact too stiff for the step)",
             )
         # the leg correction couples the 5 kg body to the 0.1 kg foot on its soft contact: with the
-        # CoP near an edge the foot rocks (a numerical limit cycle) at wn h = 0.025, measured flat
-        # at wn h <= 0.0125 (40 rad/s at 0.25 ms, 100 rad/s at 0.125 ms)
+        # CoP near an edge the foot rocks (a numerical limit cycle) at wn h = 0.025; measured flat
+        # at wn h = 0.01 (40 rad/s at 0.25 ms) and 0.0125 (100 rad/s at 0.125 ms); the rule keeps 0.01
         if self.leg_natural_frequency_radps * self.timestep_s > LEG_WN_STEP_MAX * (1 + 1e-9):
             raise ParameterError(
                 "plant.leg_natural_frequency_radps",
@@ -340,17 +340,14 @@ class MujocoPlant:
         m = self.model
         self._foot = m.body("foot").id
         self._com = m.body("com").id
-        self._ground = m.geom("ground").id
         self._leg_dofs = np.array([m.jnt_dofadr[m.joint(n).id] for n in ("ankle_pitch", "ankle_roll", "leg")])
         self._leg_qpos = np.array([m.jnt_qposadr[m.joint(n).id] for n in ("ankle_pitch", "ankle_roll", "leg")])
-        self._foot_qpos = m.jnt_qposadr[m.joint("foot").id]
         self._foot_dof = m.jnt_dofadr[m.joint("foot").id]
         self._slide_dof = self._leg_dofs[2]
         self._acc_adr = m.sensor("com_acc").adr[0]
         self._h = self.settings.timestep_s
         self._leg_length_m = params.com_height_m - self.settings.ankle_height_m
         self._vel6 = np.zeros(6)
-        self._force6 = np.zeros(6)
         #: horizontal position of the foot's centre of mass in the foot frame, in [m]
         self.foot_com_m = np.array(m.body_ipos[self._foot][:2])
         self._time_s = 0.0
@@ -366,13 +363,11 @@ class MujocoPlant:
         mujoco.mj_kinematics(m, d)
         ankle = d.site("ankle")
         R = ankle.xmat.reshape(3, 3)
-        # CoM target in the ankle frame: the horizontal world position, the leg height L
-        target_world = np.array([com_m[0], com_m[1], 0.0])
-        rel = R.T @ (target_world - ankle.xpos)
-        # solve for the ankle-frame point whose world x, y are com_m and whose ankle-frame z is L
-        A = R[:2, :2]
+        # the ankle-frame point rel whose world x, y are com_m and whose ankle-frame z is L:
+        # world = ankle + R rel, so R[:2, :2] rel[:2] = com_m - ankle[:2] - R[:2, 2] L
+        rel = np.empty(3)
         rhs = np.asarray(com_m, dtype=float) - ankle.xpos[:2] - R[:2, 2] * self._leg_length_m
-        rel[:2] = np.linalg.solve(A, rhs)
+        rel[:2] = np.linalg.solve(R[:2, :2], rhs)
         rel[2] = self._leg_length_m
         r = float(np.linalg.norm(rel))
         roll = -math.asin(rel[1] / r)
