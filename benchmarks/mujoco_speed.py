@@ -3,8 +3,10 @@
 Speed: 10 s at 1 kHz of the paper's double-support scenario (NAO soles,
 ``d = (sin t, cos t)`` m/s^2) under an SFC + UDE law written here
 (paper eqs. (15)-(16) with a first-order UDE on the velocity increment), on
-the MuJoCo plant and on the exact LIPM map, in the same run: real-time
-factors, their ratio and percentiles of the time per control period.
+the MuJoCo plant (default settings, and a coarser 0.5 ms setting that also
+passes every cross-validation tolerance) and on the exact LIPM map, in the
+same run: real-time factors, their ratios and percentiles of the time per
+control period (on a shared machine the median is the steadier figure).
 
 Convergence: the figures of the cross-validation tests at the default step
 and at half of it, with the change against a tolerance of a tenth of each
@@ -54,13 +56,13 @@ class InlineSfcUde:
         return u
 
 
-def speed(duration_s: float) -> None:
-    # amplitude 1 m/s^2: the UDE-compensated CoP circles d / w2 = 33 mm about the ankle midpoint,
-    # inside the hull; at the paper's 2 m/s^2 it would pass the heel (x = -47 mm) and tip the foot
-    dist = Disturbance.paper(1.0)
-    polygon = nao_double_support()
-    n = int(round(duration_s / T))
-    plant = MujocoPlant(PARAMS, polygon, dist, T, MujocoSettings())
+#: a coarser setting that still passes every cross-validation tolerance (measured; not the default,
+#: whose figures are the converged ones): 0.5 ms step, 4 ms contact, leg correction 20 rad/s
+COARSE = MujocoSettings(timestep_s=0.0005, contact_timeconst_s=0.004, leg_natural_frequency_radps=20.0)
+
+
+def _mujoco_loop(settings: MujocoSettings, dist, polygon, n: int):
+    plant = MujocoPlant(PARAMS, polygon, dist, T, settings)
     plant.reset(np.zeros(2), np.zeros(2))
     law = InlineSfcUde(PARAMS, T, np.zeros(2))
     per_step = np.empty(n)
@@ -72,8 +74,17 @@ def speed(duration_s: float) -> None:
         step = plant.advance(k * T, law.step(st.com_m, st.com_velocity_mps))
         per_step[k] = time.perf_counter() - t0
         tilt = max(tilt, step.extra["foot_tilt_rad"])
-    wall_mj = time.perf_counter() - t_start
-    fell = plant.fall_reason()
+    return time.perf_counter() - t_start, per_step, tilt, plant.fall_reason()
+
+
+def speed(duration_s: float) -> None:
+    # amplitude 1 m/s^2: the UDE-compensated CoP circles d / w2 = 33 mm about the ankle midpoint,
+    # inside the hull; at the paper's 2 m/s^2 it would pass the heel (x = -47 mm) and tip the foot
+    dist = Disturbance.paper(1.0)
+    polygon = nao_double_support()
+    n = int(round(duration_s / T))
+    wall_mj, per_step, tilt, fell = _mujoco_loop(MujocoSettings(), dist, polygon, n)
+    wall_c, per_step_c, tilt_c, fell_c = _mujoco_loop(COARSE, dist, polygon, n)
 
     lipm = discretise(PARAMS, T)
     law = InlineSfcUde(PARAMS, T, np.zeros(2))
@@ -89,9 +100,13 @@ def speed(duration_s: float) -> None:
     print(f"speed: {duration_s:g} s at 1 kHz, double support, d = (sin t, cos t) m/s^2, inline SFC+UDE")
     print(f"  mujoco: real-time factor {duration_s / wall_mj:7.1f}x  per period p50 {np.percentile(per_step, 50) * 1e6:6.1f} us"
           f"  p95 {np.percentile(per_step, 95) * 1e6:6.1f} us  max tilt {math.degrees(tilt):.4f} deg  fall: {fell}")
+    print(f"  mujoco at 0.5 ms (coarse): real-time factor {duration_s / wall_c:7.1f}x  per period p50 {np.percentile(per_step_c, 50) * 1e6:6.1f} us"
+          f"  p95 {np.percentile(per_step_c, 95) * 1e6:6.1f} us  max tilt {math.degrees(tilt_c):.4f} deg  fall: {fell_c}")
     print(f"  lipm:   real-time factor {duration_s / wall_l:7.1f}x  per period p50 {np.percentile(per_step_l, 50) * 1e6:6.1f} us"
           f"  p95 {np.percentile(per_step_l, 95) * 1e6:6.1f} us")
-    print(f"  ratio lipm / mujoco wall time: {wall_l / wall_mj:.3f} (mujoco is {wall_mj / wall_l:.1f}x slower)")
+    print(f"  ratio lipm / mujoco wall time: {wall_l / wall_mj:.3f} (mujoco is {wall_mj / wall_l:.1f}x slower);"
+          f" coarse: {wall_l / wall_c:.3f}; medians per period: {np.median(per_step_l) / np.median(per_step):.3f},"
+          f" coarse {np.median(per_step_l) / np.median(per_step_c):.3f}")
 
 
 def _sfc(x, v, ref, ref_v=0.0):
