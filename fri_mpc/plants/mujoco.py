@@ -64,7 +64,9 @@ default contact (0.02 s, 1, 0.9) sinks the foot 6.1 mm and tilts it
 1.74 degree; the defaults here (2 ms, 2, 0.99) sink it 24 um and tilt it
 0.007 degree, 1/70 of the 0.5 degree rotation threshold. The impedance
 0.99 (MuJoCo: 0.9) also cuts tenfold the creep of a soft friction
-constraint under a sustained tangential force.
+constraint under a sustained tangential force, and MuJoCo's no-slip
+post-solver (``noslip_iterations``) removes what is left: the foot slid
+0.13 mm without it in the flat-foot test, 0.01 um with it.
 
 Time-step rules: ``timestep_s <= contact_timeconst_s / 8`` and
 ``leg_natural_frequency_radps * timestep_s <= 0.01``. MuJoCo itself stiffens
@@ -140,6 +142,11 @@ class MujocoSettings:
         z (see the module docstring), so the height loop need only be stable
         and faster than the pendulum; stiffer, it rocks the light foot on its
         soft contact unless the step shrinks (rule: ``wn timestep_s <= 0.01``).
+    noslip_iterations:
+        Iterations of MuJoCo's no-slip post-solver, [-]. 2: without it the
+        soft friction lets the foot slide 0.13 mm within the first seconds
+        of the flat-foot test (d = 0.5 m/s^2), with it 0.01 um (measured);
+        it costs about a tenth of the run time. 0 turns it off.
     ankle_height_m:
         Height of the ankle axis above the sole, in [m]. 0 (the paper's
         LIPM exactly); NAO's is about 0.045.
@@ -155,6 +162,7 @@ class MujocoSettings:
     contact_sphere_radius_m: float = 0.001
     leg_natural_frequency_radps: float = 40.0
     leg_damping_ratio: float = 1.0
+    noslip_iterations: int = 2
     ankle_height_m: float = 0.0
 
     def __post_init__(self) -> None:
@@ -168,6 +176,8 @@ class MujocoSettings:
         check_positive("plant.leg_natural_frequency_radps", self.leg_natural_frequency_radps, "rad/s")
         check_positive("plant.leg_damping_ratio", self.leg_damping_ratio, "-")
         check_positive("plant.ankle_height_m", self.ankle_height_m, "m", allow_zero=True)
+        if isinstance(self.noslip_iterations, bool) or not isinstance(self.noslip_iterations, int) or self.noslip_iterations < 0:
+            raise ParameterError("plant.noslip_iterations", self.noslip_iterations, "a whole number >= 0")
         imp = check_positive("plant.contact_impedance", self.contact_impedance, "-")
         if imp >= 1.0:
             raise ParameterError("plant.contact_impedance", self.contact_impedance, "a number in (0, 1)")
@@ -245,7 +255,8 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings: Mujoco
     tiny = 1e-9 * m
     return f"""<mujoco model="fri_mpc_lipm_multibody">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{settings.timestep_s:.12g}" gravity="0 0 {-g:.12g}" integrator="implicitfast" cone="elliptic"/>
+  <option timestep="{settings.timestep_s:.12g}" gravity="0 0 {-g:.12g}" integrator="implicitfast" cone="elliptic"
+          noslip_iterations="{settings.noslip_iterations:d}"/>
   <asset>
     <mesh name="sole" vertex="{_fmt(prism)}"/>
   </asset>

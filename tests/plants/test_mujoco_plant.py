@@ -66,9 +66,10 @@ def test_flat_foot_com_matches_exact_lipm(ankle_height_m):
     (the pendulum term becomes w2 (x - s)) and tilting by theta (second
     order). Both loops share the law, so the difference obeys
     ``e'' + Kd e' + Kp e = w2 s``: |e| <= w2 max|s| / Kp for slow s. The
-    bound is computed from the foot's measured motion (set by the foot mass
-    and the contact compliance) plus the ZOH-vs-midpoint sampling of d
-    (``|d'| T / Kp``).
+    bound is computed from the ankle's measured excursion from the origin
+    (set by the contact compliance: the settled sink and tilt, h_a times the
+    tilt with the ankle up, any slip) plus the midpoint sampling of d in
+    the exact map (``|d'| T / Kp``, ``|d'| <= 0.5 m/s^3``).
     """
     dist = Disturbance.paper(0.5)
     plant = MujocoPlant(PARAMS, nao_sole(), dist, PERIOD_S, MujocoSettings(ankle_height_m=ankle_height_m))
@@ -77,7 +78,6 @@ def test_flat_foot_com_matches_exact_lipm(ankle_height_m):
     x0 = np.array([0.02, 0.0])
     plant.reset(x0, np.zeros(2))
     s = np.array([x0, np.zeros(2)])
-    ankle0 = plant.ankle_position_m()[:2]
     err, drift, tilt = [], 0.0, 0.0
     for k in range(10000):
         t = k * PERIOD_S
@@ -86,10 +86,10 @@ def test_flat_foot_com_matches_exact_lipm(ankle_height_m):
         u_l = sfc_torque(PARAMS, s[0], s[1], x0)
         s = lipm.Ad @ s + np.outer(lipm.Bd, u_l) + np.outer(lipm.Ed, dist.value(t + PERIOD_S / 2))
         err.append(plant.state().com_m - s[0])
-        drift = max(drift, float(np.max(np.abs(plant.ankle_position_m()[:2] - ankle0))))
+        drift = max(drift, float(np.max(np.abs(plant.ankle_position_m()[:2]))))  # the LIPM pivots at 0
         tilt = max(tilt, plant.foot_tilt_rad())
     rms = float(np.sqrt(np.mean(np.sum(np.square(err), axis=1))))
-    bound = (PARAMS.omega2 * drift + 0.5 * PERIOD_S) / KP + 1e-6  # + 1 um for the reset placement
+    bound = (PARAMS.omega2 * drift + 0.5 * PERIOD_S) / KP  # |d'| <= 0.5 m/s^3
     assert rms < bound, (rms, bound, drift, tilt)
     assert rms < 1e-4  # "well under 1 mm"
     assert tilt < TIP_THRESHOLD_RAD / 10
