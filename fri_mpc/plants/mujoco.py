@@ -359,6 +359,13 @@ class MujocoPlant:
         self._h = self.settings.timestep_s
         self._leg_length_m = params.com_height_m - self.settings.ankle_height_m
         self._vel6 = np.zeros(6)
+        # views into MjData (fixed-size arrays: they stay valid for the life of self.data)
+        d = self.data
+        self._ctrl, self._sensordata = d.ctrl, d.sensordata
+        self._xfrc = d.xfrc_applied[self._com]
+        self._qfrc_act, self._qfrc_con = d.qfrc_actuator, d.qfrc_constraint
+        self._foot_xmat, self._foot_xpos = d.xmat[self._foot], d.xpos[self._foot]
+        self._com_xpos = d.xpos[self._com]
         #: horizontal position of the foot's centre of mass in the foot frame, in [m]
         self.foot_com_m = np.array(m.body_ipos[self._foot][:2])
         self._time_s = 0.0
@@ -421,18 +428,17 @@ class MujocoPlant:
         d.time = 0.0
         self._time_s = 0.0
         self._diverged = False
-        self._bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        self._physics_steps = 0
 
     # -- the Plant protocol ------------------------------------------------
 
     def state(self) -> PlantState:
-        d = self.data
-        mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_BODY, self._com, self._vel6, 0)
-        return PlantState(d.xpos[self._com][:2].copy(), self._vel6[3:5].copy())
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self._com, self._vel6, 0)
+        return PlantState(self._com_xpos[:2].copy(), self._vel6[3:5].copy())
 
     def foot_tilt_rad(self) -> float:
         """Angle of the foot's normal from vertical now, in [rad]."""
-        zz = float(self.data.xmat[self._foot][8])
+        zz = float(self._foot_xmat[8])
         return math.acos(min(1.0, max(-1.0, zz)))
 
     def ankle_position_m(self) -> np.ndarray:
@@ -441,34 +447,31 @@ class MujocoPlant:
 
     def com_height_m(self) -> float:
         """Height of the CoM above the ground now, in [m]."""
-        return float(self.data.xpos[self._com][2])
+        return float(self._com_xpos[2])
 
     def measured_cop(self) -> np.ndarray:
         """Ground CoP of the contact forces at the last physics step's start, in [m] (NaN without contact).
 
-        ``p = sum f_i r_i / sum f_i`` over the contacts, ``f_i`` the normal
-        force and ``r_i`` the contact point: on the flat ground every normal
-        is vertical and every contact point lies in the ground plane up to
-        half the penetration (micrometres), so the tangential forces add no
-        horizontal moment beyond ``penetration * f_t / f_n``, under 1 um.
-        Every contact is sole on ground (nothing else collides); with the
-        elliptic cone a contact's first constraint row is its normal force.
+        Only the sole touches anything, and the foot is the root of its
+        tree, so the constraint force on the foot's free joint is the
+        resultant wrench of all its contacts: force ``F`` (world frame) and
+        moment ``tau`` about the foot's origin ``o`` (foot frame, rotated to
+        world here). The CoP is the ground point ``q`` about which the
+        horizontal moment vanishes, ``tau + (o - q) x F = 0`` in x and y:
+        ``q_x = o_x - (tau_y + o_z F_x) / F_z``,
+        ``q_y = o_y + (tau_x - o_z F_y) / F_z``.
         """
-        d = self.data
-        if d.ncon == 0:
+        q = self._qfrc_con
+        i = self._foot_dof
+        fx, fy, fz = q[i], q[i + 1], q[i + 2]
+        if not fz > 0.0:
             return np.full(2, np.nan)
-        con = d.contact
-        adr = con.efc_address
-        if adr.min() < 0:  # a contact outside the margin has no constraint row
-            keep = adr >= 0
-            adr, pos = adr[keep], con.pos[keep]
-        else:
-            pos = con.pos
-        fn = d.efc_force[adr]
-        total = fn.sum()
-        if not total > 0.0:
-            return np.full(2, np.nan)
-        return fn @ pos[:, :2] / total
+        R = self._foot_xmat
+        a, b, c = q[i + 3], q[i + 4], q[i + 5]
+        tau_x = R[0] * a + R[1] * b + R[2] * c
+        tau_y = R[3] * a + R[4] * b + R[5] * c
+        o = self._foot_xpos
+        return np.array([o[0] - (tau_y + o[2] * fx) / fz, o[1] + (tau_x - o[2] * fy) / fz])
 
     def _disturbance_forces(self, time_s: float) -> np.ndarray:
         """``m d`` at the middle of each physics step of the period starting at ``time_s``, shape (n_sub, 2).
@@ -488,23 +491,25 @@ class MujocoPlant:
 
     def advance(self, time_s: float, torque_Nm) -> PlantStep:
         m, d = self.model, self.data
-        u = np.asarray(torque_Nm, dtype=float)
-        d.ctrl[:2] = u
+        u = np.array(torque_Nm, dtype=float)
+        self._ctrl[:2] = u
         dist = self._disturbance_forces(time_s)
-        xfrc = d.xfrc_applied[self._com]
+        xfrc = self._xfrc
         xfrc[:2] = dist[0]
         mujoco.mj_step(m, d)
         # read at the start of the period: the first step's forward pass
-        acc = d.sensordata[self._acc_adr : self._acc_adr + 2].copy()
+        acc = self._sensordata[self._acc_adr : self._acc_adr + 2].copy()
         cop = self.measured_cop()
         tilt = self.foot_tilt_rad()
-        leg_force = float(d.qfrc_actuator[self._slide_dof])
-        hinge_torque = d.qfrc_actuator[self._leg_dofs[:2]].copy()
+        act = self._qfrc_act
+        leg_force = float(act[self._slide_dof])
+        hinge_torque = np.array([act[self._leg_dofs[0]], act[self._leg_dofs[1]]])
         for k in range(1, self._n_sub):
             xfrc[:2] = dist[k]
             mujoco.mj_step(m, d)
-        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > self._bad_qacc:
-            # MuJoCo has reset the state after a non-finite acceleration: report a fall, keep the last pose
+        self._physics_steps += self._n_sub
+        if abs(d.time - self._physics_steps * self._h) > 0.5 * self._h:
+            # MuJoCo resets the state (and its clock) after a non-finite acceleration: report a fall
             self._diverged = True
         self._update_kinematics()
         self._time_s = time_s + self.control_period_s
