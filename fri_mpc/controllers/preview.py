@@ -55,8 +55,7 @@ from scipy.linalg import solve_discrete_are
 from ..errors import ParameterError, check_positive
 from ..model import LIPMParameters, torque_from_cop
 from ..mpc.window import HorizonWindow
-from .base import ControlCommand, Controller, ControllerContext, Measurement, register
-from .estimation import LIPMDisturbanceEstimator
+from .base import Controller, ControllerContext, Measurement, register
 
 
 def cart_table(params: LIPMParameters, period_s: float):
@@ -158,8 +157,8 @@ class _Preview(Controller):
         super().__init__(context)
         s = context.settings
         dt = context.control_period_s
-        horizon = s.get("horizon", 100)
-        period = s.get("mpc_period_s", 0.01)
+        horizon = s.horizon
+        period = s.mpc_period_s
         if isinstance(horizon, bool) or not isinstance(horizon, int) or horizon < 1:
             raise ParameterError("controller.horizon", horizon, "an integer >= 1 (samples)")
         period = check_positive("controller.mpc_period_s", period, "s")
@@ -169,29 +168,23 @@ class _Preview(Controller):
             context.model,
             dt,
             n_preview,
-            s.get("preview_zmp_weight", 1.0),
-            s.get("preview_jerk_weight", 1e-6),
-            s.get("preview_state_weight", 0.0),
+            s.preview_zmp_weight,
+            s.preview_jerk_weight,
+            s.preview_state_weight,
         )
         # the reference at t, t + dt, ..., t + NL dt (the support is not used)
         self.window = HorizonWindow(
             context.reference, context.support, context.model.omega, n_preview + 1, dt, dt, rows=0, polygons=False
         )
         self._gp = self.gains.preview
-        self._estimator = (
-            LIPMDisturbanceEstimator(context.model, dt, context.estimator) if self.uses_estimator else None
-        )
 
     def _reset(self, measurement: Measurement) -> None:
-        if self._estimator is not None:
-            self._estimator.reset(measurement.com_velocity_mps)
         self._error_sum = np.zeros(2)
         self._cop_prev = np.array(measurement.com_m, dtype=float)  # at rest: CoP under the CoM
 
-    def _step(self, measurement: Measurement) -> ControlCommand:
+    def _control(self, measurement: Measurement, dhat: np.ndarray) -> np.ndarray:
         m, g = self.model, self.gains
         x, xd = np.asarray(measurement.com_m, float), np.asarray(measurement.com_velocity_mps, float)
-        dhat = self._estimator.update(xd) if self._estimator is not None else np.zeros(2)
         acc = m.omega2 * (x - self._cop_prev) + dhat  # model acceleration under the held CoP
         X = np.vstack([x, xd, acc])  # (3, axes)
         ref = self.window.at(measurement.time_s).fri_ref_m  # (NL + 1, 2): z_ref[k..k+NL]
@@ -200,16 +193,11 @@ class _Preview(Controller):
         X_next = g.A @ X + np.outer(g.B, jerk)
         zmp_planned = g.C @ X_next  # planned ZMP (= eq.-(9) FRI) at the next sample
         cop = zmp_planned + dhat / m.omega2
-        torque = torque_from_cop(m, cop)
-        if self._estimator is not None:
-            self._estimator.hold(x, xd, torque)
         self._cop_prev = cop
-        return ControlCommand(torque, dhat if self._estimator is not None else None)
+        return torque_from_cop(m, cop)
 
     def report(self) -> dict[str, Any]:
         out = super().report()
-        if self._estimator is not None:
-            out["faults"]["estimate_clipped_steps"] = self._estimator.clip_count
         g = self.gains
         out["preview"] = {
             "preview_time_s": self.preview_time_s,
