@@ -191,24 +191,45 @@ def check_initial_state(cfg: Config, params: LIPMParameters, support: SupportSch
 
 
 def build_plant(cfg: Config, params: LIPMParameters, disturbance: Disturbance, support: SupportSchedule) -> Plant:
-    """The plant of ``[plant]``: the exact LIPM with its contact model."""
+    """The plant of ``[plant]``: the exact LIPM with its contact model, or the MuJoCo multibody.
+
+    MuJoCo: one foot body whose sole is the (constant) support polygon; in
+    double support the hull of both soles as one rigid body. A moving
+    support (a walk) needs swing legs, which that model does not have: it is
+    refused here, before anything runs.
+    """
     sim = cfg.simulation
-    if cfg.plant.engine != "lipm":
-        raise ConfigError("plant.engine", cfg.plant.engine, "'lipm' (the MuJoCo engine is not built into this version)")
-    if cfg.plant.ankle_height_m != 0.0:
-        raise ConfigError("plant.ankle_height_m", cfg.plant.ankle_height_m, "0 (the ankle on the sole plane) in this version")
+    if cfg.plant.engine == "mujoco":
+        if cfg.support.kind == "footsteps" or not support.is_constant:
+            raise ConfigError("plant.engine", "mujoco",
+                              f"'lipm' for a moving support (support.kind = '{cfg.support.kind}'): the MuJoCo model "
+                              "has one foot body and no swing legs, so it cannot walk")
+        from .plants.mujoco import MujocoPlant  # MuJoCo is loaded only when asked for
+
+        return MujocoPlant(params, support.polygon_at(0.0), disturbance, sim.control_period_s, cfg.mujoco,
+                           cfg.plant.ankle_height_m)
     return LIPMPlant(params, disturbance, support, sim.control_period_s, sim.plant_step_s, make_contact(cfg.plant.contact))
 
 
+def check_engine(cfg: Config) -> None:
+    """Refuse, before anything is built, a walking config on the MuJoCo engine (no swing legs)."""
+    if cfg.plant.engine == "mujoco" and cfg.support.kind == "footsteps":
+        raise ConfigError("plant.engine", "mujoco",
+                          "'lipm' for a walk (support.kind = 'footsteps'): the MuJoCo model has one foot body and "
+                          "no swing legs")
+
+
 def _build(cfg: Config) -> Run:
+    check_engine(cfg)
     p = cfg.plant
-    params = LIPMParameters(p.mass_kg, p.com_height_m, p.gravity_mps2)
+    params = LIPMParameters(p.mass_kg, p.com_height_m, p.gravity_mps2, p.ankle_height_m)
     sim = cfg.simulation
     mm = cfg.model
-    model = LIPMParameters(  # what the controller believes; the plant may differ
+    model = LIPMParameters(  # what the controller believes; the plant may differ (the ankle height is known)
         p.mass_kg * (1.0 + mm.mass_error_fraction),
         p.com_height_m * (1.0 + mm.com_height_error_fraction),
         p.gravity_mps2,
+        p.ankle_height_m,
     )
     reference = build_reference(cfg, model)
     start = np.zeros(2)

@@ -64,7 +64,7 @@ def write_json(path: str | Path, obj: Any) -> None:
 def log_columns(log: SimulationLog) -> tuple[list[str], np.ndarray]:
     """Column names (with units) and the data matrix of a log."""
     names, cols = [], []
-    for name in SIGNALS:
+    for name in (*SIGNALS, *log.extra_signals):  # the engine's own signals (MuJoCo: foot tilt, ...) last
         data = log.signals[name]
         if data.ndim == 1:
             names.append(name)

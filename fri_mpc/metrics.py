@@ -15,6 +15,29 @@ from .simulation import SimulationLog
 #: a demanded CoP counts as outside the polygon beyond this distance, in [m]
 COP_OUTSIDE_TOL_M = 1e-9
 
+# --- engine figures (MuJoCo plant) -----------------------------------------------------------
+#: a foot whose normal is tilted more than this from vertical counts as rotating, in [rad] (0.5 degree)
+FOOT_ROTATION_TILT_RAD = 0.5 * 3.141592653589793 / 180.0
+
+
+def _foot_figures(log: SimulationLog, outside: np.ndarray, T: float) -> dict[str, Any]:
+    """``support.foot_rotation_time_s`` and, where the engine measures a foot, ``foot_tilt_max_rad``.
+
+    On an engine that logs ``foot_tilt_rad`` (MuJoCo) the rotation time is the
+    time with the tilt above :data:`FOOT_ROTATION_TILT_RAD`; on the LIPM the
+    time with the demanded ground CoP outside the sole (a flat foot rotates
+    whenever the CoP it must carry lies outside it).
+    """
+    tilt = log.signals.get("foot_tilt_rad")
+    if tilt is None:
+        return {"foot_rotation_time_s": float(np.sum(outside) * T)}
+    finite = tilt[np.isfinite(tilt)]
+    return {
+        "foot_rotation_time_s": float(np.sum(finite > FOOT_ROTATION_TILT_RAD) * T),
+        "foot_tilt_max_rad": float(np.max(finite)) if finite.size else 0.0,
+    }
+# --- end engine figures ------------------------------------------------------------------------
+
 
 #: centred moving-average length (samples) that separates an estimate's noise
 #: from its signal: 51 samples at 1 kHz pass everything below about 20 Hz
@@ -82,6 +105,7 @@ def compute_metrics(log: SimulationLog, controller: str, config: str) -> dict[st
     outside = sig["cop_outside_m"] > COP_OUTSIDE_TOL_M
     step_us = percentiles_us(sig["controller_step_us"], which=(50, 95))
     out: dict[str, Any] = {
+        "engine": log.engine,
         "controller": controller,
         "config": config,
         "window_s": [float(start), end],
@@ -90,12 +114,12 @@ def compute_metrics(log: SimulationLog, controller: str, config: str) -> dict[st
             "cop_outside_fraction": float(np.mean(outside)) if outside.size else 0.0,
             "cop_outside_time_s": float(np.sum(outside) * T),
             "cop_outside_max_m": float(np.max(sig["cop_outside_m"])) if outside.size else 0.0,
-            # a flat foot rotates whenever the CoP it must carry lies outside the sole
-            "foot_rotation_time_s": float(np.sum(outside) * T),
+            **_foot_figures(log, outside, T),
             "contact": log.contact,
         },
         "fell": bool(log.fell),
         "fall_time_s": log.fall_time_s,
+        "fall_reason": log.fall_reason,
         "controller_step_us": {"median": step_us["median"], "p95": step_us["p95"], "max": step_us["max"]},
         "simulated_time_s": end,
     }

@@ -47,34 +47,61 @@ class LIPMParameters:
     mass_kg:
         Total mass m, in [kg].
     com_height_m:
-        Constant CoM height Zc, in [m].
+        Constant CoM height Zc above the ground, in [m].
     gravity_mps2:
         Gravitational acceleration g, in [m/s^2].
+    ankle_height_m:
+        Height h_a of the ankle axis above the sole, in [m], ``0 <= h_a < Zc``.
+        0 (default) is the paper's LIPM. With ``h_a > 0`` the model has two
+        forms (see "Ankle above the sole" below): the **CoP form**
+        ``xdd = w2 (x - p) + d`` in the ground CoP ``p`` (:attr:`omega2`,
+        ``g / Zc``: the FRI, the DCM, the support-polygon constraint) and the
+        **torque form** ``xdd = w2_u x + b u + d`` in the ankle torque ``u``
+        (:attr:`torque_form_omega2` ``g / (Zc - h_a)`` and :attr:`torque_gain`
+        ``1 / (m (Zc - h_a))``: the plant's integration, the SFC law, the
+        estimator's mean acceleration). With ``h_a = 0`` the two coincide.
     """
 
     mass_kg: float = 5.18
     com_height_m: float = 0.32
     gravity_mps2: float = 9.81
+    ankle_height_m: float = 0.0
 
     def __post_init__(self) -> None:
         check_positive("mass_kg", self.mass_kg, "kg")
         check_positive("com_height_m", self.com_height_m, "m")
         check_positive("gravity_mps2", self.gravity_mps2, "m/s^2")
+        h = check_positive("ankle_height_m", self.ankle_height_m, "m", allow_zero=True)
+        if h >= self.com_height_m:
+            from .errors import ParameterError
+
+            raise ParameterError("ankle_height_m", self.ankle_height_m,
+                                 f"a height in [0, {self.com_height_m:g}) m (the CoM above the ankle: below Zc)")
 
     @property
     def omega2(self) -> float:
-        """Squared natural frequency w2 = g / Zc, in [1/s^2]."""
+        """CoP form: squared natural frequency w2 = g / Zc, in [1/s^2] (``xdd = w2 (x - p) + d``)."""
         return self.gravity_mps2 / self.com_height_m
 
     @property
     def omega(self) -> float:
-        """Natural frequency w = sqrt(g / Zc), in [1/s]."""
+        """CoP form: natural frequency w = sqrt(g / Zc), in [1/s] (the DCM's)."""
         return math.sqrt(self.omega2)
 
     @property
+    def leg_length_m(self) -> float:
+        """Ankle-to-CoM height L = Zc - h_a, in [m]: the pendulum the ankle torque acts on."""
+        return self.com_height_m - self.ankle_height_m
+
+    @property
+    def torque_form_omega2(self) -> float:
+        """Torque form: g / (Zc - h_a), in [1/s^2] (``xdd = this * x + b u + d``); = :attr:`omega2` at h_a = 0."""
+        return self.gravity_mps2 / self.leg_length_m
+
+    @property
     def torque_gain(self) -> float:
-        """Input gain b = 1 / (m Zc), in [1/(kg m^2)] (acceleration per torque)."""
-        return 1.0 / (self.mass_kg * self.com_height_m)
+        """Torque form: input gain b = 1 / (m (Zc - h_a)), in [1/(kg m^2)] (acceleration per torque)."""
+        return 1.0 / (self.mass_kg * self.leg_length_m)
 
     @property
     def weight_N(self) -> float:
@@ -88,19 +115,26 @@ class LIPMParameters:
 
 
 def cop_from_torque(params: LIPMParameters, torque_Nm):
-    """Demanded CoP ``p = -u / (m g)``, in [m]."""
+    """CoP ``p = -u / (m g)`` of an ankle on the sole plane, in [m].
+
+    The ground CoP when ``ankle_height_m = 0``; with the ankle above the sole
+    use :func:`ground_cop_from_torque`.
+    """
     return -np.asarray(torque_Nm, dtype=float) / params.weight_N
 
 
 def torque_from_cop(params: LIPMParameters, cop_m):
-    """Ankle torque ``u = -m g p`` that places the CoP at ``p``, in [N m]."""
+    """Ankle torque ``u = -m g p`` that places the CoP at ``p`` with the ankle on the sole plane, in [N m].
+
+    With the ankle above the sole use :func:`torque_from_ground_cop`.
+    """
     return -params.weight_N * np.asarray(cop_m, dtype=float)
 
 
 def acceleration(params: LIPMParameters, position_m, torque_Nm, disturbance_mps2=0.0):
-    """CoM acceleration ``w2 x + b u + d`` (paper eq. (14)), in [m/s^2]."""
+    """CoM acceleration of the torque form ``w2_u x + b u + d`` (paper eq. (14) at h_a = 0), in [m/s^2]."""
     return (
-        params.omega2 * np.asarray(position_m, dtype=float)
+        params.torque_form_omega2 * np.asarray(position_m, dtype=float)
         + params.torque_gain * np.asarray(torque_Nm, dtype=float)
         + np.asarray(disturbance_mps2, dtype=float)
     )
@@ -112,12 +146,14 @@ def fri_eq9(params: LIPMParameters, position_m, acceleration_mps2):
 
 
 def fri_eq7(params: LIPMParameters, position_m, acceleration_mps2, torque_Nm):
-    """FRI of paper eq. (7), ``x - xdd / w2 + u / (m g)``, in [m].
+    """FRI of paper eq. (7), ``x - xdd / w2 - p``, in [m], ``p`` the ground CoP of the torque.
 
+    ``p = -u / (m g)`` with the ankle on the sole (the paper's
+    ``x - xdd / w2 + u / (m g)``); :func:`ground_cop_from_torque` otherwise.
     Under the plant this equals ``-d / w2`` exactly, whatever the torque: it
     reads out the disturbance and must not be used as a tracking output.
     """
-    return fri_eq9(params, position_m, acceleration_mps2) - cop_from_torque(params, torque_Nm)
+    return fri_eq9(params, position_m, acceleration_mps2) - ground_cop_from_torque(params, torque_Nm, position_m)
 
 
 def dcm(params: LIPMParameters, position_m, velocity_mps):
@@ -133,17 +169,35 @@ def dcm(params: LIPMParameters, position_m, velocity_mps):
 # --------------------------------------------------------------------------
 
 
-def continuous_matrices(params: LIPMParameters):
+#: the two input forms of the model (see :class:`LIPMParameters`)
+FORMS = ("torque", "cop")
+
+
+def continuous_matrices(params: LIPMParameters, form: str = "torque"):
     """Continuous-time matrices of one axis, ``s' = A s + B u + E d``.
+
+    ``form = "torque"``: the input is the ankle torque in [N m]
+    (``A[1, 0] = g / (Zc - h_a)``, ``B[1] = 1 / (m (Zc - h_a))``);
+    ``form = "cop"``: the input is the ground CoP in [m]
+    (``A[1, 0] = g / Zc``, ``B[1] = -g / Zc``). Identical dynamics; the
+    forms differ in their matrices only when ``ankle_height_m > 0``.
 
     Returns
     -------
     A : (2, 2) array
-    B : (2,) array, input gain of the ankle torque in [N m]
+    B : (2,) array, input gain
     E : (2,) array, input gain of the disturbance in [m/s^2]
     """
-    A = np.array([[0.0, 1.0], [params.omega2, 0.0]])
-    B = np.array([0.0, params.torque_gain])
+    if form == "torque":
+        A = np.array([[0.0, 1.0], [params.torque_form_omega2, 0.0]])
+        B = np.array([0.0, params.torque_gain])
+    elif form == "cop":
+        A = np.array([[0.0, 1.0], [params.omega2, 0.0]])
+        B = np.array([0.0, -params.omega2])
+    else:
+        from .errors import UnknownNameError
+
+        raise UnknownNameError("form", form, list(FORMS))
     E = np.array([0.0, 1.0])
     return A, B, E
 
@@ -154,7 +208,7 @@ class DiscreteLIPM:
 
     ``s[k+1] = Ad s[k] + Bd u[k] + Ed d[k]`` holds exactly when ``u`` and ``d``
     are constant over each period (computed with a matrix exponential, not
-    Euler). ``Bcop = -m g Bd`` is the gain of a held CoP in [m].
+    Euler); ``u`` is the torque or the ground CoP as ``form`` says.
     """
 
     params: LIPMParameters
@@ -162,10 +216,23 @@ class DiscreteLIPM:
     Ad: np.ndarray
     Bd: np.ndarray
     Ed: np.ndarray
+    form: str = "torque"
 
     @property
     def Bcop(self) -> np.ndarray:
-        """Input gain of a held CoP, in [m] -> state."""
+        """Input gain of a held ground CoP, in [m] -> state.
+
+        The CoP form's ``Bd``; from the torque form ``-m g Bd``, which is
+        a held CoP only with the ankle on the sole (with ``h_a > 0`` a held
+        torque is not a held ground CoP: discretise with ``form = "cop"``).
+        """
+        if self.form == "cop":
+            return self.Bd
+        if self.params.ankle_height_m != 0.0:
+            from .errors import ParameterError
+
+            raise ParameterError("plant.ankle_height_m", self.params.ankle_height_m,
+                                 "0 for a CoP gain of the torque-form model (use discretise(..., form='cop'))")
         return -self.params.weight_N * self.Bd
 
 
@@ -185,16 +252,16 @@ def zoh(A: np.ndarray, inputs: list[np.ndarray], period_s: float) -> tuple[np.nd
     return Phi[:n, :n].copy(), [Phi[:n, n + j].copy() for j in range(m)]
 
 
-def discretise(params: LIPMParameters, period_s: float) -> DiscreteLIPM:
-    """Exact ZOH discretisation of one LIPM axis (see :func:`zoh`)."""
+def discretise(params: LIPMParameters, period_s: float, form: str = "torque") -> DiscreteLIPM:
+    """Exact ZOH discretisation of one LIPM axis in the given input form (see :func:`zoh`)."""
     check_positive("period_s", period_s, "s")
-    A, B, E = continuous_matrices(params)
+    A, B, E = continuous_matrices(params, form)
     Ad, (Bd, Ed) = zoh(A, [B, E], period_s)
-    return DiscreteLIPM(params, float(period_s), Ad, Bd, Ed)
+    return DiscreteLIPM(params, float(period_s), Ad, Bd, Ed, form)
 
 
 def free_response(params: LIPMParameters, position0_m, velocity0_mps, time_s):
-    """Closed-form unforced motion ``x0 cosh(w t) + (v0 / w) sinh(w t)``, in [m]."""
+    """Closed-form motion ``x0 cosh(w t) + (v0 / w) sinh(w t)`` with the ground CoP at 0, in [m]."""
     w = params.omega
     t = np.asarray(time_s, dtype=float)
     return position0_m * np.cosh(w * t) + velocity0_mps / w * np.sinh(w * t)
@@ -237,42 +304,48 @@ def check_ankle_height(params: LIPMParameters, ankle_height_m, name: str = "plan
 
     h = check_positive(name, ankle_height_m, "m", allow_zero=True)
     if h >= params.com_height_m:
-        raise ParameterError(name, ankle_height_m, f"a height in [0, {params.com_height_m}) m (below the CoM height Zc)")
+        raise ParameterError(name, ankle_height_m, f"a height in [0, {params.com_height_m:g}) m (below the CoM height Zc)")
     return h
 
 
-def ground_cop_from_acceleration(
-    params: LIPMParameters, torque_Nm, com_acceleration_mps2, disturbance_mps2=0.0, ankle_height_m: float = 0.0
-):
+def ground_cop_from_acceleration(params: LIPMParameters, torque_Nm, com_acceleration_mps2, disturbance_mps2=0.0):
     """Ground CoP of a massless foot, ``p = -u / (m g) - h_a (xdd - d) / g``, in [m].
 
     The measured form: the torque, the CoM acceleration and the disturbance
-    as they acted. ``h_a`` is the ankle height above the sole, in [m].
+    as they acted; ``h_a`` is ``params.ankle_height_m``.
     """
     g = params.gravity_mps2
     xdd = np.asarray(com_acceleration_mps2, dtype=float)
-    return cop_from_torque(params, torque_Nm) - ankle_height_m * (xdd - np.asarray(disturbance_mps2, dtype=float)) / g
+    h = params.ankle_height_m
+    return cop_from_torque(params, torque_Nm) - h * (xdd - np.asarray(disturbance_mps2, dtype=float)) / g
 
 
-def ground_cop_from_torque(params: LIPMParameters, torque_Nm, position_m, ankle_height_m: float = 0.0):
-    """Ground CoP the ankle torque produces, ``-(Zc u / (m g) + h_a x) / (Zc - h_a)``, in [m].
+def ground_cop_from_torque(params: LIPMParameters, torque_Nm, position_m):
+    """Ground CoP the ankle torque produces at CoM position ``x``: ``-(Zc u / (m g) + h_a x) / (Zc - h_a)``, in [m].
 
     The model form of :func:`ground_cop_from_acceleration` (``xdd - d``
-    eliminated with ``xdd = w2 (x - p) + d``); independent of ``d``.
+    eliminated with ``xdd = w2 (x - p) + d``); independent of ``d``. With
+    ``h_a = 0`` it is :func:`cop_from_torque` (computed as that, bit for bit).
     """
-    zc, h = params.com_height_m, float(ankle_height_m)
+    h = params.ankle_height_m
+    if h == 0.0:
+        return cop_from_torque(params, torque_Nm)
+    zc = params.com_height_m
     u = np.asarray(torque_Nm, dtype=float)
     x = np.asarray(position_m, dtype=float)
     return -(zc * u / params.weight_N + h * x) / (zc - h)
 
 
-def torque_from_ground_cop(params: LIPMParameters, cop_m, position_m, ankle_height_m: float = 0.0):
-    """Ankle torque that puts the ground CoP at ``p``: ``-m g p - m w2 h_a (x - p)``, in [N m].
+def torque_from_ground_cop(params: LIPMParameters, cop_m, position_m):
+    """Ankle torque that puts the ground CoP at ``p`` at CoM position ``x``: ``-m g p - m w2 h_a (x - p)``, in [N m].
 
     Inverse of :func:`ground_cop_from_torque`. No disturbance estimate is
     needed: ``d`` cancels between the foot's and the whole body's moment
-    balances. With ``h_a = 0`` it is :func:`torque_from_cop`.
+    balances. With ``h_a = 0`` it is :func:`torque_from_cop` (bit for bit).
     """
+    h = params.ankle_height_m
+    if h == 0.0:
+        return torque_from_cop(params, cop_m)
     p = np.asarray(cop_m, dtype=float)
     x = np.asarray(position_m, dtype=float)
-    return -params.weight_N * p - params.mass_kg * params.omega2 * float(ankle_height_m) * (x - p)
+    return -params.weight_N * p - params.mass_kg * params.omega2 * h * (x - p)

@@ -33,7 +33,7 @@ from .controllers.base import Controller
 from .disturbance import Disturbance
 from .errors import FriMpcError
 from .falls import DCMFallTest
-from .model import LIPMParameters, cop_from_torque, dcm, fri_eq7, fri_eq9
+from .model import LIPMParameters, dcm, fri_eq7, fri_eq9, ground_cop_from_torque
 from .plants.base import Plant
 from .reference import Reference
 from .sensing import Sensor
@@ -48,8 +48,8 @@ SIGNALS = {
     "com_acceleration_mps2": "CoM acceleration (plant, with applied torque and d)",
     "torque_demanded_Nm": "ankle torque demanded by the controller (index 0 drives x)",
     "torque_applied_Nm": "ankle torque reaching the body",
-    "cop_demanded_m": "demanded CoP -u/(m g)",
-    "cop_applied_m": "applied CoP (= demanded for ideal contact)",
+    "cop_demanded_m": "demanded ground CoP of the torque at the true CoM (-u/(m g) with the ankle on the sole)",
+    "cop_applied_m": "applied ground CoP (= demanded for ideal contact; MuJoCo: measured from the contact forces)",
     "fri_eq9_m": "FRI of eq. (9), x - xdd/w2: the tracking output",
     "fri_eq7_m": "FRI of eq. (7), identically -d/w2: disturbance read-out",
     "dcm_m": "divergent component of motion x + xdot/w",
@@ -57,7 +57,7 @@ SIGNALS = {
     "disturbance_estimate_mps2": "controller's estimate dhat (NaN without estimator)",
     "reference_com_m": "desired CoM",
     "reference_fri_m": "desired FRI (eq. (9) of the desired CoM)",
-    "cop_outside_m": "distance of the demanded CoP outside the support polygon",
+    "cop_outside_m": "distance of the demanded ground CoP outside the support polygon",
     "controller_step_us": "wall time of the controller step",
 }
 
@@ -216,7 +216,7 @@ class Simulator:
         keep = len(sig["com_m"])
         sig["time_s"] = t_grid[:keep]
         sig["disturbance_mps2"] = d_true[:keep]
-        sig["cop_demanded_m"] = cop_from_torque(p, sig["torque_demanded_Nm"])
+        sig["cop_demanded_m"] = ground_cop_from_torque(p, sig["torque_demanded_Nm"], sig["com_m"])
         sig["cop_outside_m"] = self._cop_outside(sig["time_s"], sig["cop_demanded_m"])
         sig["fri_eq9_m"] = fri_eq9(p, sig["com_m"], sig["com_acceleration_mps2"])
         sig["fri_eq7_m"] = fri_eq7(p, sig["com_m"], sig["com_acceleration_mps2"], sig["torque_applied_Nm"])
@@ -226,7 +226,14 @@ class Simulator:
         report = self.controller.report()
         for name, count in self._faults.items():
             report.setdefault("faults", {})[name] = count
-        contact = getattr(getattr(self.plant, "contact", None), "name", "ideal")
+        plant_report = getattr(self.plant, "report", None)  # optional: an engine's own figures (MuJoCo warnings)
+        if plant_report is not None:
+            for key, value in plant_report().items():
+                if key == "faults":
+                    report.setdefault("faults", {}).update(value)
+                else:
+                    report.setdefault(key, value)
+        contact = getattr(self.plant, "contact_name", None) or getattr(getattr(self.plant, "contact", None), "name", "ideal")
         return SimulationLog(sig, fell, fall_time, report, self.settings, getattr(self.plant, "engine", "lipm"),
                              contact, reason, tuple(rec.extra))
 

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
-from ..model import LIPMParameters, torque_from_cop
+from ..model import LIPMParameters, torque_from_ground_cop
 from ..reference import Reference
 from ..support import SupportSchedule
 from .estimation import LIPMDisturbanceEstimator
@@ -127,6 +127,7 @@ class Controller(ABC):
         if self.uses_estimator:
             self.estimator = LIPMDisturbanceEstimator(context.model, context.control_period_s, context.estimator)
         self._zero_estimate = np.zeros(2)
+        self._com_now_m = np.zeros(2)  # the CoM of the measurement being acted on (for _torque_from_cop)
 
     def reset(self, measurement: Measurement) -> None:
         """Start a run from ``measurement`` (clears all internal state)."""
@@ -141,6 +142,7 @@ class Controller(ABC):
         if not measurement.is_finite:
             self.bad_measurement_steps += 1
             return self._last
+        self._com_now_m = measurement.com_m
         est = self.estimator
         if est is None:
             torque = np.asarray(self._control(measurement, self._zero_estimate), dtype=float)
@@ -177,6 +179,12 @@ class Controller(ABC):
         without an estimator).
         """
 
-    # convenience for controllers whose decision is a CoP
-    def _torque_from_cop(self, cop_m) -> np.ndarray:
-        return torque_from_cop(self.model, cop_m)
+    # the one conversion for controllers whose decision is a CoP
+    def _torque_from_cop(self, cop_m, com_m=None) -> np.ndarray:
+        """Ankle torque that puts the ground CoP at ``cop_m`` [m] at the CoM ``com_m`` [m], in [N m].
+
+        ``-m g p - m w2 h_a (x - p)`` (:func:`~fri_mpc.model.torque_from_ground_cop`
+        with the model's ankle height; ``-m g p`` on the sole plane). ``com_m``
+        defaults to the measured CoM of the current :meth:`step`.
+        """
+        return torque_from_ground_cop(self.model, cop_m, self._com_now_m if com_m is None else com_m)

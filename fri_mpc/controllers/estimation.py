@@ -6,7 +6,10 @@ pendulum: the measured CoM velocity at each sample and the model's *mean*
 acceleration over the coming control period. The mean is exact for the LIPM:
 with the torque held (zero-order hold) and ``d = 0``, the exact discrete model
 predicts ``v[k+1]``, and ``(v[k+1] - v[k]) / T`` is the mean of
-``w2 x(t) + b u`` over the period. The estimator then recovers the interval
+``w2_u x(t) + b u`` over the period. That is the torque form of the model
+(``w2_u = g / (Zc - h_a)``, ``b = 1 / (m (Zc - h_a))``,
+:func:`fri_mpc.model.discretise` with ``form = "torque"``): the estimator
+sees the torque the controller holds, not a CoP. The estimator then recovers the interval
 mean of ``d`` from the measured velocity increment alone: no acceleration is
 measured or differentiated (paper eq. (21)).
 """
@@ -60,7 +63,7 @@ class LIPMDisturbanceEstimator:
 
     def __init__(self, model: LIPMParameters, period_s: float, settings: Any) -> None:
         """``settings``: the ``[estimator]`` settings (:class:`fri_mpc.config.EstimatorSettings`)."""
-        d = discretise(model, period_s)
+        d = discretise(model, period_s, form="torque")
         self._period_s = float(period_s)
         # mean acceleration over the period, (v[k+1] - v[k]) / T, with v[k+1] from the exact model
         self._ax = float(d.Ad[1, 0]) / self._period_s

@@ -3,13 +3,17 @@
 Control law (paper eqs. (11)-(13) and (15)-(16)), per axis::
 
     u   = (1 / b) (u_a + v + u_d)
-    u_a = -w2 x                      (cancels the pendulum's unstable term)
+    u_a = -w2_u x                    (cancels the pendulum's unstable term)
     v   = xdd_des + Kd edot + Kp e,  e = x_des - x   (CoM error)
     u_d = -dhat                      (0 for plain SFC)
 
 so that ``edd + Kd edot + Kp e = dhat - d``: the error poles are the roots of
-``s^2 + Kd s + Kp``. The paper leaves ``u_a`` undefined; ``-w2 x`` is the
-reading under which its eq. (21) estimator is exact.
+``s^2 + Kd s + Kp``. The paper leaves ``u_a`` undefined; ``-w2_u x`` is the
+reading under which its eq. (21) estimator is exact. ``w2_u`` and ``b`` are
+the torque form of the model (``g / (Zc - h_a)``, ``1 / (m (Zc - h_a))``;
+the paper's ``g / Zc`` and ``1 / (m Zc)`` with the ankle on the sole): the
+law is in the ankle torque, so the pendulum it cancels is the one from the
+ankle to the CoM.
 
 *Which error.* The paper writes the PD on the FRI error. That loop is unstable
 for every positive gain: substituting ``x_FRI = x - xdd / w2`` gives the
@@ -123,7 +127,7 @@ class _StateFeedback(Controller):
         self._kp = np.array([g.kp for g in self.gains])
         self._kd = np.array([g.kd for g in self.gains])
         self._kp_list, self._kd_list = self._kp.tolist(), self._kd.tolist()
-        self._omega2, self._b = self.model.omega2, self.model.torque_gain
+        self._omega2, self._b = self.model.torque_form_omega2, self.model.torque_gain  # torque form
         self._reference = context.reference
         # the reference's part of v depends on time alone: on a sampled reference, once for the run
         grid = getattr(context.reference, "grid", None)

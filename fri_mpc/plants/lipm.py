@@ -1,4 +1,8 @@
-"""The exact LIPM plant: each horizontal axis ``xdd = w2 x + b u + d``, sampled exactly.
+"""The exact LIPM plant: each horizontal axis ``xdd = w2_u x + b u + d``, sampled exactly.
+
+This is the torque form of the model (:class:`~fri_mpc.model.LIPMParameters`:
+``w2_u = g / (Zc - h_a)``, ``b = 1 / (m (Zc - h_a))``, the paper's
+``g / Zc`` and ``1 / (m Zc)`` with the ankle on the sole, ``h_a = 0``).
 
 Timing. The controller's torque is held over the control period ``T``
 (zero-order hold); the plant is integrated at its own step ``h = T / M``
@@ -15,8 +19,12 @@ arithmetic as stepping ``M`` times, done once. The disturbance term depends on
 time alone, so it is computed ahead in blocks of :data:`BLOCK` periods.
 
 Contact. A :mod:`contact model <fri_mpc.plants.contact>` turns the demanded
-CoP into the applied one (``ideal``: unchanged; ``rigid_foot``: projected onto
-the sole of the moment).
+ground CoP into the applied one (``ideal``: unchanged; ``rigid_foot``:
+projected onto the sole of the moment). Both are ground CoPs at the start of
+the period, :func:`~fri_mpc.model.ground_cop_from_torque` of the torque at
+the true CoM position (``-u / (m g)`` when ``h_a = 0``); a projected CoP is
+turned back into the torque that produces it there
+(:func:`~fri_mpc.model.torque_from_ground_cop`), held over the period.
 """
 
 from __future__ import annotations
@@ -25,7 +33,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from ..disturbance import Disturbance
-from ..model import LIPMParameters, continuous_matrices, zoh
+from ..model import LIPMParameters, continuous_matrices, ground_cop_from_torque, torque_from_ground_cop, zoh
 from ..support import SupportSchedule
 from .base import PlantState, PlantStep
 from .contact import Contact, IdealContact
@@ -86,7 +94,8 @@ class LIPMPlant:
         (self._p00, self._p01), (self._p10, self._p11) = Phi.tolist()
         self._g0, self._g1 = Gamma.tolist()
         self._half_times = np.arange(2 * substeps + 1) * (plant_step_s / 2)
-        self._w2, self._b, self._weight = params.omega2, params.torque_gain, params.weight_N
+        self._w2, self._b, self._weight = params.torque_form_omega2, params.torque_gain, params.weight_N
+        self._h_a = params.ankle_height_m
         self.reset(np.zeros(2), np.zeros(2))
 
     def reset(self, com_m, com_velocity_mps) -> None:
@@ -111,13 +120,18 @@ class LIPMPlant:
     def advance(self, time_s: float, torque_Nm) -> PlantStep:
         k = int(round(time_s / self.period_s))
         d, w = self._inputs(k)
-        cop_dem = np.array([-float(torque_Nm[0]) / self._weight, -float(torque_Nm[1]) / self._weight])
+        x, v = self._x, self._v
+        if self._h_a == 0.0:
+            cop_dem = np.array([-float(torque_Nm[0]) / self._weight, -float(torque_Nm[1]) / self._weight])
+        else:
+            cop_dem = ground_cop_from_torque(self.params, np.array(torque_Nm, dtype=float), np.array(x))
         cop_app = self.contact.applied_cop(cop_dem, self.support.polygon_at(time_s))
         if cop_app is cop_dem:
             u = (float(torque_Nm[0]), float(torque_Nm[1]))
-        else:
+        elif self._h_a == 0.0:
             u = (-self._weight * float(cop_app[0]), -self._weight * float(cop_app[1]))
-        x, v = self._x, self._v
+        else:
+            u = tuple(torque_from_ground_cop(self.params, cop_app, np.array(x)).tolist())
         acc = [self._w2 * x[a] + self._b * u[a] + d[a] for a in (0, 1)]
         for a in (0, 1):
             xa, va = x[a], v[a]

@@ -82,8 +82,6 @@ figures by less than the tolerances of the convergence check
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
 
@@ -96,117 +94,50 @@ from .base import PlantState, PlantStep
 #: fall thresholds: foot tilt from vertical [rad], CoM height as a fraction of Zc
 TILT_FALL_RAD = 0.3
 HEIGHT_FALL_FRACTION = 0.8
-#: physics steps per contact time constant, at least (the time-step rule)
-STEPS_PER_CONTACT_TIMECONST = 8
-#: largest leg-correction frequency times physics step (the leg rule)
-LEG_WN_STEP_MAX = 0.01
 #: settling before time 0, in contact time constants (the foot sinks to its rest penetration)
 SETTLE_TIMECONSTS = 25
 
 
-@dataclass(frozen=True)
-class MujocoSettings:
-    """Physics parameters of the MuJoCo plant (defaults justified below).
+#: MuJoCo's no-slip post-solver iterations when the settings carry none (see the module docstring:
+#: without it the soft friction lets the foot slide 0.13 mm in the flat-foot test, with 2 it slides 0.01 um)
+NOSLIP_ITERATIONS = 2
 
-    Attributes
-    ----------
-    timestep_s:
-        Physics step, in [s]. 0.25 ms: four steps per millisecond control
-        period and eight per contact time constant (rule:
-        ``timestep_s <= contact_timeconst_s / 8``).
-    foot_mass_kg:
-        Mass of the foot body, in [kg]. 0.1 kg: light against the 5 kg body
-        (NAO's sole plate); it shifts the ground CoP by
-        ``m_foot (x_foot - p) / (m + m_foot)`` (0.6 mm on the NAO sole).
-    sole_thickness_m:
-        Thickness of the sole prism, in [m]. 0.01 m; with the mass it sets
-        the foot's inertia (uniform density, computed by MuJoCo).
-    friction_coefficient:
-        Sliding friction of sole and ground, [-]. 1.0: the foot needs
-        ``|xdd - d| / g``, a few tenths at most, so it does not slip.
-    contact_timeconst_s, contact_dampratio:
-        MuJoCo ``solref``: contact time constant in [s] (2 ms, so a foot at
-        rest is flat to about 0.01 degree) and damping ratio [-] (2: at 1 the
-        light foot under the heavy body rocks at this step, measured).
-    contact_impedance:
-        MuJoCo ``solimp`` d0 = dwidth, [-] in (0, 1). 0.99 (MuJoCo: 0.9)
-        makes the contact ten times less compliant in friction (less creep).
-    contact_sphere_radius_m:
-        Radius of the contact sphere at each sole vertex, in [m]. 1 mm: the
-        contact point moves by ``r sin(tilt)`` when the foot tips, 0.3 mm at
-        the 0.3 rad fall tilt.
-    leg_natural_frequency_radps, leg_damping_ratio:
-        The height correction of the leg holding z = L: stiffness
-        ``m wn^2``, damping ``2 zeta m wn``. 40 rad/s (7 times the
-        pendulum's 5.5 rad/s) and 1. The horizontal dynamics do not depend on
-        z (see the module docstring), so the height loop need only be stable
-        and faster than the pendulum; stiffer, it rocks the light foot on its
-        soft contact unless the step shrinks (rule: ``wn timestep_s <= 0.01``).
-    noslip_iterations:
-        Iterations of MuJoCo's no-slip post-solver, [-]. 2: without it the
-        soft friction lets the foot slide 0.13 mm within the first seconds
-        of the flat-foot test (d = 0.5 m/s^2), with it 0.01 um (measured);
-        it costs about a tenth of the run time. 0 turns it off.
-    ankle_height_m:
-        Height of the ankle axis above the sole, in [m]. 0 (the paper's
-        LIPM exactly); NAO's is about 0.045.
+
+def _noslip_iterations(settings) -> int:
+    return int(getattr(settings, "noslip_iterations", NOSLIP_ITERATIONS))
+
+
+def steps_per_period(settings, control_period_s: float) -> int:
+    """Physics steps per control period; ParameterError unless the period is a multiple of ``settings.timestep_s``."""
+    period = check_positive("simulation.control_period_s", control_period_s, "s")
+    step = check_positive("mujoco.timestep_s", settings.timestep_s, "s")
+    n = round(period / step)
+    if n < 1 or abs(n * step - period) > 1e-9 * period:
+        raise ParameterError("mujoco.timestep_s", settings.timestep_s,
+                             f"a divisor of the control period {period:g} s (period = n * timestep_s)")
+    return n
+
+
+# -- MuJoCo's warnings: counted, never written to MUJOCO_LOG.TXT in the user's directory ------------
+
+#: the last warning texts MuJoCo reported in this process (at most 20 kept)
+WARNINGS: list[str] = []
+
+
+def _on_mujoco_warning(message: str) -> None:
+    WARNINGS.append(str(message))
+    del WARNINGS[:-20]
+
+
+def install_warning_handler() -> None:
+    """Route MuJoCo's warnings to :data:`WARNINGS` (its default handler writes MUJOCO_LOG.TXT in the cwd).
+
+    Process-wide; a handler someone else installed is left in place. Each
+    plant counts its own warnings from ``MjData.warning`` (see
+    :meth:`MujocoPlant.report`).
     """
-
-    timestep_s: float = 0.00025
-    foot_mass_kg: float = 0.1
-    sole_thickness_m: float = 0.01
-    friction_coefficient: float = 1.0
-    contact_timeconst_s: float = 0.002
-    contact_dampratio: float = 2.0
-    contact_impedance: float = 0.99
-    contact_sphere_radius_m: float = 0.001
-    leg_natural_frequency_radps: float = 40.0
-    leg_damping_ratio: float = 1.0
-    noslip_iterations: int = 2
-    ankle_height_m: float = 0.0
-
-    def __post_init__(self) -> None:
-        check_positive("plant.timestep_s", self.timestep_s, "s")
-        check_positive("plant.foot_mass_kg", self.foot_mass_kg, "kg")
-        check_positive("plant.sole_thickness_m", self.sole_thickness_m, "m")
-        check_positive("plant.friction_coefficient", self.friction_coefficient, "-")
-        check_positive("plant.contact_timeconst_s", self.contact_timeconst_s, "s")
-        check_positive("plant.contact_dampratio", self.contact_dampratio, "-")
-        check_positive("plant.contact_sphere_radius_m", self.contact_sphere_radius_m, "m")
-        check_positive("plant.leg_natural_frequency_radps", self.leg_natural_frequency_radps, "rad/s")
-        check_positive("plant.leg_damping_ratio", self.leg_damping_ratio, "-")
-        check_positive("plant.ankle_height_m", self.ankle_height_m, "m", allow_zero=True)
-        if isinstance(self.noslip_iterations, bool) or not isinstance(self.noslip_iterations, int) or self.noslip_iterations < 0:
-            raise ParameterError("plant.noslip_iterations", self.noslip_iterations, "a whole number >= 0")
-        imp = check_positive("plant.contact_impedance", self.contact_impedance, "-")
-        if imp >= 1.0:
-            raise ParameterError("plant.contact_impedance", self.contact_impedance, "a number in (0, 1)")
-        limit = self.contact_timeconst_s / STEPS_PER_CONTACT_TIMECONST
-        if self.timestep_s > limit * (1 + 1e-9):
-            raise ParameterError(
-                "plant.timestep_s",
-                self.timestep_s,
-                f"at most contact_timeconst_s / {STEPS_PER_CONTACT_TIMECONST} = {limit:g} s (contact too stiff for the step)",
-            )
-        # the leg correction couples the 5 kg body to the 0.1 kg foot on its soft contact: with the
-        # CoP near an edge the foot rocks (a numerical limit cycle) at wn h = 0.025; measured flat
-        # at wn h = 0.01 (40 rad/s at 0.25 ms) and 0.0125 (100 rad/s at 0.125 ms); the rule keeps 0.01
-        if self.leg_natural_frequency_radps * self.timestep_s > LEG_WN_STEP_MAX * (1 + 1e-9):
-            raise ParameterError(
-                "plant.leg_natural_frequency_radps",
-                self.leg_natural_frequency_radps,
-                f"at most {LEG_WN_STEP_MAX} / timestep_s = {LEG_WN_STEP_MAX / self.timestep_s:g} rad/s",
-            )
-
-    def steps_per_period(self, control_period_s: float) -> int:
-        """Physics steps per control period; ParameterError unless the period is a multiple of the step."""
-        period = check_positive("simulation.control_period_s", control_period_s, "s")
-        n = round(period / self.timestep_s)
-        if n < 1 or abs(n * self.timestep_s - period) > 1e-9 * period:
-            raise ParameterError(
-                "plant.timestep_s", self.timestep_s, f"a divisor of the control period {period:g} s (period = n * timestep_s)"
-            )
-        return n
+    if mujoco.get_mju_user_warning() is None:
+        mujoco.set_mju_user_warning(_on_mujoco_warning)
 
 
 def _sole_vertices(polygon_vertices_m) -> np.ndarray:
@@ -222,16 +153,19 @@ def _fmt(values) -> str:
     return " ".join(f"{float(v):.12g}" for v in np.ravel(values))
 
 
-def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings: MujocoSettings) -> str:
+def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings, ankle_height_m: float | None = None) -> str:
     """The MJCF of the telescopic-leg 3D-LIPM on a foot whose sole is the polygon.
 
     ``polygon_vertices_m`` (an (n, 2) array or a :class:`SupportPolygon`) is
     given in the frame whose origin is the ankle's ground point, as every
-    support polygon of the project is. Raises :class:`ParameterError` for a
-    non-convex or degenerate sole or an ankle height at or above the CoM.
+    support polygon of the project is. ``settings``: the ``[mujoco]``
+    settings (read by attribute: ``timestep_s``, ``foot_mass_kg``, ...).
+    ``ankle_height_m`` (default ``params.ankle_height_m``): the ankle above
+    the sole, in [m]. Raises :class:`ParameterError` for a non-convex or
+    degenerate sole or an ankle height at or above the CoM.
     """
     verts = _sole_vertices(polygon_vertices_m)
-    h_a = check_ankle_height(params, settings.ankle_height_m)
+    h_a = check_ankle_height(params, params.ankle_height_m if ankle_height_m is None else ankle_height_m)
     m, g = params.mass_kg, params.gravity_mps2
     leg = params.com_height_m - h_a  # L, ankle-to-CoM height
     wn, zeta = settings.leg_natural_frequency_radps, settings.leg_damping_ratio
@@ -256,7 +190,7 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings: Mujoco
     return f"""<mujoco model="fri_mpc_lipm_multibody">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{settings.timestep_s:.12g}" gravity="0 0 {-g:.12g}" integrator="implicitfast" cone="elliptic"
-          noslip_iterations="{settings.noslip_iterations:d}"/>
+          noslip_iterations="{_noslip_iterations(settings):d}"/>
   <asset>
     <mesh name="sole" vertex="{_fmt(prism)}"/>
   </asset>
@@ -317,7 +251,11 @@ class MujocoPlant:
     control_period_s:
         Period of :meth:`advance`, in [s]; a whole number of physics steps.
     settings:
-        Physics parameters (:class:`MujocoSettings`).
+        Physics parameters: the ``[mujoco]`` settings object
+        (:class:`fri_mpc.config.MujocoSettings`, read by attribute).
+    ankle_height_m:
+        Ankle axis above the sole, in [m] (``plant.ankle_height_m``); default
+        ``params.ankle_height_m``.
 
     Extra signals of each :class:`PlantStep`: ``cop_measured_m`` (ground CoP
     from MuJoCo's contact forces, also the ``cop_applied_m``),
@@ -330,6 +268,8 @@ class MujocoPlant:
     """
 
     engine = "mujoco"
+    #: the ``support.contact`` of metrics.json: the foot's own contact, whatever ``plant.contact`` says
+    contact_name = "mujoco_multibody"
 
     def __init__(
         self,
@@ -337,15 +277,18 @@ class MujocoPlant:
         polygon: SupportPolygon,
         disturbance: Disturbance,
         control_period_s: float,
-        settings: MujocoSettings | None = None,
+        settings,
+        ankle_height_m: float | None = None,
     ) -> None:
-        self.settings = settings if settings is not None else MujocoSettings()
+        self.settings = settings
         self.params = params
         self.disturbance = disturbance
-        self._n_sub = self.settings.steps_per_period(control_period_s)
+        self.ankle_height_m = check_ankle_height(params, params.ankle_height_m if ankle_height_m is None else ankle_height_m)
+        self._n_sub = steps_per_period(settings, control_period_s)
         self.control_period_s = float(control_period_s)
         self.sole_vertices_m = _sole_vertices(polygon)
-        self.xml = build_model_xml(params, self.sole_vertices_m, self.settings)
+        self.xml = build_model_xml(params, self.sole_vertices_m, settings, self.ankle_height_m)
+        install_warning_handler()
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -357,7 +300,7 @@ class MujocoPlant:
         self._slide_dof = self._leg_dofs[2]
         self._acc_adr = m.sensor("com_acc").adr[0]
         self._h = self.settings.timestep_s
-        self._leg_length_m = params.com_height_m - self.settings.ankle_height_m
+        self._leg_length_m = params.com_height_m - self.ankle_height_m
         self._vel6 = np.zeros(6)
         # views into MjData (fixed-size arrays: they stay valid for the life of self.data)
         d = self.data
@@ -515,6 +458,14 @@ class MujocoPlant:
         self._time_s = time_s + self.control_period_s
         extra = {"cop_measured_m": cop, "foot_tilt_rad": tilt, "leg_force_N": leg_force, "ankle_joint_torque_Nm": hinge_torque}
         return PlantStep(u.copy(), cop, acc, extra)
+
+    def report(self) -> dict:
+        """Plant figures for ``metrics.json``: MuJoCo's warnings of this run under ``faults``."""
+        n = int(sum(int(w.number) for w in self.data.warning))
+        out = {"faults": {"mujoco_warnings": n}}
+        if n and WARNINGS:
+            out["mujoco_last_warning"] = WARNINGS[-1]
+        return out
 
     def fall_reason(self) -> str | None:
         if self._diverged:

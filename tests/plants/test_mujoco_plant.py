@@ -14,14 +14,21 @@ import math
 import numpy as np
 import pytest
 
+from fri_mpc.config.settings import MujocoSettings
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.errors import ParameterError
 from fri_mpc.model import LIPMParameters, discretise, ground_cop_from_torque
 from fri_mpc.plants.base import Plant
-from fri_mpc.plants.mujoco import MujocoPlant, MujocoSettings, build_model_xml
+from fri_mpc.plants.mujoco import MujocoPlant, build_model_xml
 from fri_mpc.support import SupportPolygon, nao_sole
 
 PARAMS = LIPMParameters()
+SETTINGS = MujocoSettings()  # the [mujoco] defaults
+
+
+def with_ankle(h_m):
+    """The NAO of Table I with its ankle h_m above the sole."""
+    return dataclasses.replace(PARAMS, ankle_height_m=h_m)
 PERIOD_S = 0.001
 KP, KD = 1600.0, 80.0
 TIP_THRESHOLD_RAD = math.radians(0.5)
@@ -42,7 +49,7 @@ def centroid(vertices_m):
 
 
 def test_is_a_plant_and_rests_flat():
-    plant = MujocoPlant(PARAMS, nao_sole(), Disturbance(), PERIOD_S, MujocoSettings())
+    plant = MujocoPlant(PARAMS, nao_sole(), Disturbance(), PERIOD_S, SETTINGS)
     assert isinstance(plant, Plant) and plant.engine == "mujoco"
     # CoM above the ankle, 31.5 mm behind the sole's centroid: the load is off-centre and the
     # soft contact tilts the foot; the design requirement is "well under" the 0.5 deg threshold
@@ -72,9 +79,8 @@ def test_flat_foot_com_matches_exact_lipm(ankle_height_m):
     the exact map (``|d'| T / Kp``, ``|d'| <= 0.5 m/s^3``).
     """
     dist = Disturbance.paper(0.5)
-    plant = MujocoPlant(PARAMS, nao_sole(), dist, PERIOD_S, MujocoSettings(ankle_height_m=ankle_height_m))
-    torque_form = dataclasses.replace(PARAMS, com_height_m=PARAMS.com_height_m - ankle_height_m)
-    lipm = discretise(torque_form, PERIOD_S)
+    plant = MujocoPlant(with_ankle(ankle_height_m), nao_sole(), dist, PERIOD_S, SETTINGS)
+    lipm = discretise(with_ankle(ankle_height_m), PERIOD_S, form="torque")  # pendulum of length Zc - h_a
     x0 = np.array([0.02, 0.0])
     plant.reset(x0, np.zeros(2))
     s = np.array([x0, np.zeros(2)])
@@ -104,9 +110,9 @@ def test_measured_cop_equals_demanded(ankle_height_m):
     centre x_f (the sole's centroid, uniform density), which gives the
     weighted mean. Tolerance: the issue's 0.5 mm.
     """
-    settings = MujocoSettings(ankle_height_m=ankle_height_m)
+    settings = SETTINGS
     dist = Disturbance.paper(0.5)  # the CoP moves by d / w2 = 16 mm: inside the sole
-    plant = MujocoPlant(PARAMS, nao_sole(), dist, PERIOD_S, settings)
+    plant = MujocoPlant(with_ankle(ankle_height_m), nao_sole(), dist, PERIOD_S, settings)
     x_f = centroid(nao_sole().vertices_m)
     m, m_f = PARAMS.mass_kg, settings.foot_mass_kg
     ref = np.array([0.03, 0.005])
@@ -117,7 +123,7 @@ def test_measured_cop_equals_demanded(ankle_height_m):
         st = plant.state()
         u = sfc_torque(PARAMS, st.com_m, st.com_velocity_mps, ref)
         step = plant.advance(k * PERIOD_S, u)
-        p_d = ground_cop_from_torque(PARAMS, u, st.com_m, ankle_height_m)
+        p_d = ground_cop_from_torque(with_ankle(ankle_height_m), u, st.com_m)
         expected = (m * p_d + m_f * x_f) / (m + m_f)
         worst = max(worst, float(np.max(np.abs(step.extra["cop_measured_m"] - expected))))
         shift.append(np.abs(expected - p_d))
@@ -136,7 +142,7 @@ def test_tipping_starts_at_the_edge(ankle_height_m):
     before the ground CoP reaches the edge. Required: the tilt exceeds
     0.5 deg within 3 mm beyond the edge, never more than 1 mm inside.
     """
-    plant = MujocoPlant(PARAMS, nao_sole(), Disturbance(), PERIOD_S, MujocoSettings(ankle_height_m=ankle_height_m))
+    plant = MujocoPlant(with_ankle(ankle_height_m), nao_sole(), Disturbance(), PERIOD_S, SETTINGS)
     edge = 0.110
     rate_mps = 0.005  # slow: 1 mm of ramp per 0.2 s, against the 0.1 s settling of the law
     start = np.array([0.104, 0.0])
@@ -149,7 +155,7 @@ def test_tipping_starts_at_the_edge(ankle_height_m):
         st = plant.state()
         u = sfc_torque(PARAMS, st.com_m, st.com_velocity_mps, ref, np.array([rate_mps, 0.0]))
         step = plant.advance(t, u)
-        margin = float(ground_cop_from_torque(PARAMS, u, st.com_m, ankle_height_m)[0]) - edge
+        margin = float(ground_cop_from_torque(with_ankle(ankle_height_m), u, st.com_m)[0]) - edge
         if margin < -1e-3:
             tilt_inside = max(tilt_inside, step.extra["foot_tilt_rad"])
         if step.extra["foot_tilt_rad"] > TIP_THRESHOLD_RAD:
@@ -170,7 +176,7 @@ def test_joint_torques_are_the_ankle_moment_and_the_leg_force():
     ankle with a torque well inside the sole, to 0.1 % (the leg height
     error of the settled contact is micrometres).
     """
-    plant = MujocoPlant(PARAMS, nao_sole(), Disturbance(), PERIOD_S, MujocoSettings())
+    plant = MujocoPlant(PARAMS, nao_sole(), Disturbance(), PERIOD_S, SETTINGS)
     com = np.array([0.04, -0.02])
     plant.reset(com, np.zeros(2))
     ankle = plant.ankle_position_m()[:2]  # the settled foot sits micrometres off the origin
@@ -199,23 +205,26 @@ def test_bad_input_is_refused_naming_the_key():
 
     with pytest.raises(ParameterError) as e:
         MujocoSettings(friction_coefficient=0.0)
-    assert key(e) == "plant.friction_coefficient"
+    assert key(e) == "mujoco.friction_coefficient"
     with pytest.raises(ParameterError) as e:  # rule: timestep_s <= contact_timeconst_s / 8
         MujocoSettings(timestep_s=0.0005)
-    assert key(e) == "plant.timestep_s"
+    assert key(e) == "mujoco.timestep_s"
     with pytest.raises(ParameterError) as e:
-        build_model_xml(PARAMS, nao_sole(), MujocoSettings(ankle_height_m=PARAMS.com_height_m))
+        build_model_xml(PARAMS, nao_sole(), SETTINGS, ankle_height_m=PARAMS.com_height_m)
     assert key(e) == "plant.ankle_height_m"
+    with pytest.raises(ParameterError) as e:  # the CoM at or below the ankle
+        LIPMParameters(ankle_height_m=PARAMS.com_height_m)
+    assert key(e) == "ankle_height_m"
     non_convex = [[0.0, 0.0], [0.1, 0.0], [0.02, 0.02], [0.1, 0.1], [0.0, 0.1]]
     with pytest.raises(ParameterError) as e:
-        build_model_xml(PARAMS, non_convex, MujocoSettings())
+        build_model_xml(PARAMS, non_convex, SETTINGS)
     assert key(e) == "support.vertices_m"
     with pytest.raises(ParameterError) as e:
-        build_model_xml(PARAMS, [[0.0, 0.0], [0.05, 0.0], [0.1, 0.0]], MujocoSettings())
+        build_model_xml(PARAMS, [[0.0, 0.0], [0.05, 0.0], [0.1, 0.0]], SETTINGS)
     assert key(e) == "support.vertices_m"
     with pytest.raises(ParameterError) as e:
-        MujocoPlant(PARAMS, SupportPolygon.unbounded(), Disturbance(), PERIOD_S, MujocoSettings())
+        MujocoPlant(PARAMS, SupportPolygon.unbounded(), Disturbance(), PERIOD_S, SETTINGS)
     assert key(e) == "support.kind"
     with pytest.raises(ParameterError) as e:  # 1.1 ms is not a whole number of 0.25 ms steps
-        MujocoPlant(PARAMS, nao_sole(), Disturbance(), 0.0011, MujocoSettings())
-    assert key(e) == "plant.timestep_s"
+        MujocoPlant(PARAMS, nao_sole(), Disturbance(), 0.0011, SETTINGS)
+    assert key(e) == "mujoco.timestep_s"
