@@ -102,3 +102,56 @@ def test_dcm_is_the_unstable_mode():
     row = np.array([1.0, 1.0 / NAO.omega])
     np.testing.assert_allclose(row @ A, NAO.omega * row, rtol=1e-14)
     assert dcm(NAO, 0.01, NAO.omega * 0.01) == pytest.approx(0.02)
+
+
+# --------------------------------------------------------------------------
+# Ankle above the sole: the CoP form and the torque form of one model
+# --------------------------------------------------------------------------
+
+from fri_mpc.model import ground_cop_from_acceleration, ground_cop_from_torque, torque_from_ground_cop  # noqa: E402
+
+NAO_ANKLE = LIPMParameters(ankle_height_m=0.045)  # NAO's ankle is about 45 mm above its sole
+
+
+def test_two_forms_of_the_ankle_height_model_agree():
+    """Torque form (pendulum Zc - h_a) and CoP form (g / Zc, ground CoP) are one dynamics.
+
+    Identity: ``acceleration(x, u) = g x / (Zc - h_a) + u / (m (Zc - h_a)) + d`` must equal
+    ``(g / Zc) (x - p) + d`` with ``p = ground_cop_from_torque(u, x)`` (both derived from the
+    foot's and the whole body's moment balances, model.py); and the massless foot's measured form
+    ``-u / (m g) - h_a (xdd - d) / g`` must give the same p.
+    """
+    rng = np.random.default_rng(3)
+    x, u, d = rng.normal(0, 0.05, 50), rng.normal(0, 3.0, 50), rng.normal(0, 1.0, 50)
+    p = ground_cop_from_torque(NAO_ANKLE, u, x)
+    xdd = acceleration(NAO_ANKLE, x, u, d)
+    np.testing.assert_allclose(xdd, NAO_ANKLE.omega2 * (x - p) + d, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(ground_cop_from_acceleration(NAO_ANKLE, u, xdd, d), p, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(torque_from_ground_cop(NAO_ANKLE, p, x), u, rtol=1e-12, atol=1e-12)
+    # the forms' matrices: torque form of (Zc, h_a) = the paper's model of a pendulum Zc - h_a long
+    A_t, B_t, _ = continuous_matrices(NAO_ANKLE, "torque")
+    A_s, B_s, _ = continuous_matrices(LIPMParameters(com_height_m=0.32 - 0.045), "torque")
+    np.testing.assert_allclose(A_t, A_s, rtol=1e-15)
+    np.testing.assert_allclose(B_t, B_s, rtol=1e-15)
+    A_c, B_c, _ = continuous_matrices(NAO_ANKLE, "cop")
+    assert A_c[1, 0] == NAO.omega2 and B_c[1] == -NAO.omega2  # CoP form: g / Zc whatever h_a
+    with pytest.raises(ParameterError):  # a held torque is not a held ground CoP when h_a > 0
+        _ = discretise(NAO_ANKLE, 0.001).Bcop
+    np.testing.assert_allclose(discretise(NAO_ANKLE, 0.001, "cop").Bcop, discretise(NAO, 0.001).Bcop, rtol=1e-12)
+
+
+def test_ankle_on_the_sole_is_the_paper_model_bit_for_bit():
+    """h_a = 0: the ground-CoP conversions are exactly -u / (m g) and -m g p (the paper's LIPM)."""
+    rng = np.random.default_rng(4)
+    u, x = rng.normal(0, 3.0, 20), rng.normal(0, 0.05, 20)
+    assert np.array_equal(ground_cop_from_torque(NAO, u, x), cop_from_torque(NAO, u))
+    assert np.array_equal(torque_from_ground_cop(NAO, x, u), torque_from_cop(NAO, x))
+    assert NAO.torque_form_omega2 == NAO.omega2 and NAO.torque_gain == 1.0 / (NAO.mass_kg * NAO.com_height_m)
+
+
+def test_ankle_at_or_above_the_com_is_refused():
+    with pytest.raises(ParameterError) as e:
+        LIPMParameters(ankle_height_m=0.32)
+    assert e.value.name == "ankle_height_m" and "\n" not in str(e.value)
+    with pytest.raises(ParameterError):
+        LIPMParameters(ankle_height_m=-0.01)

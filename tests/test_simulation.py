@@ -147,3 +147,68 @@ def test_settings_are_validated(cls, kw, key):
     with pytest.raises(ParameterError) as info:
         cls(**kw)
     assert str(info.value).startswith(f"{key} = ")
+
+
+# --------------------------------------------------------------------------
+# Ankle above the sole (plant.ankle_height_m), LIPM engine
+# --------------------------------------------------------------------------
+
+
+def _ankle_run(com_height_m, ankle_height_m, controller="sfc_ude", contact="ideal", push_N=0.0):
+    import fri_mpc
+
+    return fri_mpc.simulate({
+        "plant": {"com_height_m": com_height_m, "ankle_height_m": ankle_height_m, "contact": contact,
+                  "initial_com_m": [0.01, -0.005]},
+        "simulation": {"duration_s": 1.0, "transient_s": 0.0},
+        "reference": {"c1_m": [0.0, 0.0], "c2_m": [0.0, 0.0]},
+        "disturbance": {"sine_amplitude_mps2": [0.5, 0.5], "push_force_N": push_N, "push_start_s": 0.3,
+                        "push_duration_s": 0.3},
+        "support": {"kind": "nao_double"},
+        "controller": {"name": controller},
+    })
+
+
+def test_torque_form_uses_the_ankle_to_com_pendulum():
+    """With h_a > 0 the torque loop (plant, SFC, UDE) is the paper's model of a pendulum Zc - h_a long.
+
+    The plant integrates, the SFC cancels and the estimator predicts with ``g / (Zc - h_a)`` and
+    ``1 / (m (Zc - h_a))`` (the torque form, model.py): a run at (Zc, h_a) = (0.32, 0.045) must
+    give the same CoM, torque and estimate as one at (0.275, 0) whose reference is 0 too (the
+    matrices agree to rounding). Had any of the three used g / Zc, the loops would differ by
+    (g / 0.275 - g / 0.32) x = 5 1/s^2 times x, micrometres after 1 s. What differs is the
+    ground CoP: it obeys the CoP form ``xdd = (g / Zc) (x - p) + d`` at the true Zc.
+    """
+    a = _ankle_run(0.32, 0.045)
+    b = _ankle_run(0.275, 0.0)
+    for name in ("com_m", "torque_demanded_Nm", "disturbance_estimate_mps2"):
+        np.testing.assert_allclose(a.raw_log[name], b.raw_log[name], rtol=1e-9, atol=1e-12)
+    s = a.raw_log.signals
+    w2 = 9.81 / 0.32
+    p_from_motion = s["com_m"] - (s["com_acceleration_mps2"] - s["disturbance_mps2"]) / w2
+    np.testing.assert_allclose(s["cop_demanded_m"], p_from_motion, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(s["cop_applied_m"], p_from_motion, rtol=0, atol=1e-12)
+    # eq.-(7) FRI is still -d / w2 with the ground CoP in it
+    np.testing.assert_allclose(s["fri_eq7_m"], -s["disturbance_mps2"] / w2, rtol=0, atol=1e-12)
+    # and the ground CoP is not -u / (m g): the difference is h_a (xdd - d) / g, here up to ~0.1 mm
+    gap = np.max(np.abs(s["cop_demanded_m"] + s["torque_demanded_Nm"] / (5.18 * 9.81)))
+    assert gap > 1e-5
+
+
+def test_rigid_foot_with_the_ankle_up_keeps_the_ground_cop_on_the_sole():
+    """rigid_foot projects the ground CoP (not -u / (m g)): what acts stays on the sole, and obeys the CoP form.
+
+    A 25 N push (beyond the sole's reach for the plain SFC, whose demand leaves the polygon)
+    on the double-support hull; at every sample the applied ground CoP is inside the polygon
+    (to rounding) and ``xdd = (g / Zc)(x - p_applied) + d``.
+    """
+    from fri_mpc.support import nao_double_support
+
+    r = _ankle_run(0.32, 0.045, controller="sfc", contact="rigid_foot", push_N=25.0)
+    s = r.raw_log.signals
+    poly = nao_double_support(0.10)
+    assert np.max(s["cop_outside_m"]) > 1e-3  # the demand left the sole: the projection acted
+    assert np.max(poly.distance_outside(s["cop_applied_m"])) < 1e-12
+    w2 = 9.81 / 0.32
+    np.testing.assert_allclose(s["com_acceleration_mps2"], w2 * (s["com_m"] - s["cop_applied_m"]) + s["disturbance_mps2"],
+                               rtol=0, atol=1e-9)
