@@ -34,6 +34,8 @@ ENGINES = ("lipm", "mujoco")
 #: the scenario and controllers of the tilt figure (issue 13)
 TILT_SCENARIO = "paper_double_support"
 TILT_CONTROLLERS = ("sfc", "sfc_ude", "mpc_ude")
+#: the tilt figure's lower limit (log scale), in [deg]; the soft contact's rest tilt is about 0.007 deg
+TILT_FLOOR_DEG = 1e-3
 #: every this many samples of foot_tilt_rad are kept for the figure (10 ms at 1 kHz)
 TILT_STRIDE = 10
 #: the speed run: sfc_ude on the double-support sole for 10 s at 1 kHz. The disturbance is the paper's
@@ -200,11 +202,12 @@ def plot_tilt(records: Sequence[dict], path: str | Path) -> bool:
     fig, ax = plt.subplots(figsize=(7.0, 3.6))
     for r in series:
         t = np.asarray(r["tilt_time_s"], dtype=float)
-        tilt_deg = np.degrees(np.asarray(r["tilt_rad"], dtype=float))
+        tilt_deg = np.maximum(np.degrees(np.asarray(r["tilt_rad"], dtype=float)), TILT_FLOOR_DEG)
         label = r["controller"] + (f" (fell at {r['fall_time_s']:.2f} s)" if r["fell"] else "")
         ax.plot(t, tilt_deg, label=label)
     ax.axhline(0.5, color="0.4", lw=0.8, ls="--", label="rotation threshold 0.5 deg")
-    ax.set_yscale("symlog", linthresh=0.01)
+    ax.set_yscale("log")
+    ax.set_ylim(TILT_FLOOR_DEG, 30.0)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("foot tilt [deg]")
     ax.set_title(f"MuJoCo foot tilt, {series[0]['scenario']}")
