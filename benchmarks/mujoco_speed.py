@@ -11,7 +11,9 @@ control period (on a shared machine the median is the steadier figure).
 Convergence: the figures of the cross-validation tests at the default step
 and at half of it, with the change against a tolerance of a tenth of each
 test's bound (CoM RMS vs LIPM: 10 um; measured CoP error: 0.05 mm; tip onset:
-0.4 mm of the 4 mm window).
+0.4 mm of the 4 mm window); and the closed-loop figures the engine comparison
+reports (``fri_mpc.bench.engines``) for paper_double_support with sfc,
+sfc_ude and mpc_ude, against :data:`CLOSED_LOOP_TOLERANCES`.
 
 Run: ``PYTHONPATH=$PWD python benchmarks/mujoco_speed.py [--quick]``
 """
@@ -25,9 +27,10 @@ import time
 
 import numpy as np
 
+from fri_mpc.config.settings import MujocoSettings
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.model import LIPMParameters, discretise, ground_cop_from_torque
-from fri_mpc.plants.mujoco import MujocoPlant, MujocoSettings
+from fri_mpc.plants.mujoco import MujocoPlant
 from fri_mpc.support import nao_double_support, nao_sole
 
 PARAMS = LIPMParameters()
@@ -113,14 +116,15 @@ def _sfc(x, v, ref, ref_v=0.0):
     return (-PARAMS.omega2 * x + KP * (ref - x) + KD * (ref_v - v)) / PARAMS.torque_gain
 
 
-def figures(settings: MujocoSettings, duration_s: float) -> dict:
-    """The three cross-validation figures at these settings."""
+def figures(settings: MujocoSettings, ankle_height_m: float, duration_s: float) -> dict:
+    """The three cross-validation figures at these settings and ankle height [m]."""
     out = {}
+    params = dataclasses.replace(PARAMS, ankle_height_m=ankle_height_m)
     # (1) CoM RMS vs the exact LIPM, flat foot, paper disturbance at 0.5 m/s^2
     dist = Disturbance.paper(0.5)
-    plant = MujocoPlant(PARAMS, nao_sole(), dist, T, settings)
+    plant = MujocoPlant(params, nao_sole(), dist, T, settings)
     # the exact map of the torque form: with the ankle h_a up, xdd = g x / L + u / (m L) + d, L = Zc - h_a
-    lipm = discretise(dataclasses.replace(PARAMS, com_height_m=PARAMS.com_height_m - settings.ankle_height_m), T)
+    lipm = discretise(params, T, form="torque")
     x0 = np.array([0.02, 0.0])
     plant.reset(x0, np.zeros(2))
     s = np.array([x0, np.zeros(2)])
@@ -133,14 +137,14 @@ def figures(settings: MujocoSettings, duration_s: float) -> dict:
         step = plant.advance(k * T, u)
         s = lipm.Ad @ s + np.outer(lipm.Bd, _sfc(s[0], s[1], x0)) + np.outer(lipm.Ed, dist.value(k * T + T / 2))
         err.append(plant.state().com_m - s[0])
-        p_d = ground_cop_from_torque(PARAMS, u, st.com_m, settings.ankle_height_m)
+        p_d = ground_cop_from_torque(params, u, st.com_m)
         cop_err = max(cop_err, float(np.max(np.abs(step.extra["cop_measured_m"] - (m * p_d + m_f * x_f) / (m + m_f)))))
         tilt = max(tilt, step.extra["foot_tilt_rad"])
     out["com_rms_vs_lipm_m"] = float(np.sqrt(np.mean(np.sum(np.square(err), axis=1))))
     out["cop_error_max_m"] = cop_err
     out["tilt_max_flat_rad"] = tilt
     # (3) tip onset: demanded CoP beyond the front edge when the tilt passes 0.5 deg
-    plant = MujocoPlant(PARAMS, nao_sole(), Disturbance(), T, settings)
+    plant = MujocoPlant(params, nao_sole(), Disturbance(), T, settings)
     edge, rate = 0.110, 0.005
     start = np.array([0.104, 0.0])
     plant.reset(start, np.zeros(2))
@@ -151,11 +155,11 @@ def figures(settings: MujocoSettings, duration_s: float) -> dict:
         u = _sfc(st.com_m, st.com_velocity_mps, ref, np.array([rate, 0.0]))
         step = plant.advance(k * T, u)
         if step.extra["foot_tilt_rad"] > math.radians(0.5):
-            onset = float(ground_cop_from_torque(PARAMS, u, st.com_m, settings.ankle_height_m)[0]) - edge
+            onset = float(ground_cop_from_torque(params, u, st.com_m)[0]) - edge
             break
     out["tip_onset_beyond_edge_m"] = onset
     # rest tilt: CoM above the ankle, 31.5 mm behind the sole centroid, zero torque
-    plant = MujocoPlant(PARAMS, nao_sole(), Disturbance(), T, settings)
+    plant = MujocoPlant(params, nao_sole(), Disturbance(), T, settings)
     for k in range(200):
         plant.advance(k * T, np.zeros(2))
     out["rest_tilt_rad"] = plant.foot_tilt_rad()
@@ -167,9 +171,9 @@ TOLERANCES = {"com_rms_vs_lipm_m": 10e-6, "cop_error_max_m": 0.05e-3, "tip_onset
 
 def convergence(duration_s: float) -> None:
     for h_a in (0.0, 0.045):
-        base = MujocoSettings(ankle_height_m=h_a)
-        half = dataclasses.replace(base, timestep_s=base.timestep_s / 2)
-        a, b = figures(base, duration_s), figures(half, duration_s)
+        base = MujocoSettings()
+        half = MujocoSettings(**{**base.model_dump(), "timestep_s": base.timestep_s / 2})
+        a, b = figures(base, h_a, duration_s), figures(half, h_a, duration_s)
         print(f"convergence, ankle height {h_a:g} m: timestep {base.timestep_s * 1e3:g} ms vs {half.timestep_s * 1e3:g} ms"
               f" (flat-foot run {duration_s:g} s)")
         print(f"  {'figure':32s} {'default':>10s} {'half step':>10s} {'change':>10s} {'tolerance':>10s}  ok")
@@ -182,6 +186,46 @@ def convergence(duration_s: float) -> None:
             print(f"  {key + ' [' + unit + ']':32s} {a[key] * scale:10.3f} {b[key] * scale:10.3f} {change * scale:10.3f} {tol_s:>10s}  {ok}")
 
 
+#: closed-loop figures of the engine comparison and their convergence tolerances (half step vs default):
+#: FRI RMS as the flat-foot CoM check (10 um), tilt 0.01 deg (1/50 of the rotation threshold), times 5 ms
+CLOSED_LOOP_TOLERANCES = {"fri_error_rms_x_m": 10e-6, "fri_error_rms_y_m": 10e-6, "foot_tilt_max_deg": 0.01,
+                          "foot_rotation_time_s": 0.005, "fall_time_s": 0.005}
+
+
+def closed_loop_convergence(duration_s: float) -> None:
+    """The engine-comparison figures of paper_double_support (sfc, sfc_ude, mpc_ude) at the default step and half of it."""
+    from fri_mpc.build import build_run
+    from fri_mpc.config import load_config
+    from fri_mpc.resources import scenario_paths
+
+    path = scenario_paths()["paper_double_support"]
+    step = MujocoSettings().timestep_s
+    print(f"closed-loop convergence, paper_double_support on MuJoCo, {duration_s:g} s: timestep {step * 1e3:g} ms "
+          f"vs {step * 1e3 / 2:g} ms")
+    print(f"  {'controller':10s} {'figure':24s} {'default':>10s} {'half step':>10s} {'change':>10s} {'tolerance':>10s}  ok")
+    for ctl in ("sfc", "sfc_ude", "mpc_ude"):
+        figs = []
+        for h in (step, step / 2):
+            cfg = load_config(path, [f"controller.name={ctl}", "plant.engine=mujoco", f"mujoco.timestep_s={h!r}",
+                                     f"simulation.duration_s={duration_s!r}"])
+            _, m = build_run(cfg).simulate()
+            figs.append({
+                "fri_error_rms_x_m": m["axes"]["x"]["fri_error_rms_m"], "fri_error_rms_y_m": m["axes"]["y"]["fri_error_rms_m"],
+                "foot_tilt_max_deg": math.degrees(m["support"]["foot_tilt_max_rad"]),
+                "foot_rotation_time_s": m["support"]["foot_rotation_time_s"],
+                "fall_time_s": m["fall_time_s"] if m["fell"] else float("nan"),
+            })
+        for key, tol in CLOSED_LOOP_TOLERANCES.items():
+            a, b = figs[0][key], figs[1][key]
+            if math.isnan(a) and math.isnan(b):
+                continue
+            change = abs(a - b)
+            ok = "yes" if change <= tol else "NO"
+            if key.endswith("tilt_max_deg") and figs[0]["fall_time_s"] == figs[0]["fall_time_s"]:
+                ok = "- (fell: the tilt at the fall sample)"
+            print(f"  {ctl:10s} {key:24s} {a:10.5g} {b:10.5g} {change:10.3g} {tol:10.3g}  {ok}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="2 s runs instead of 10 s")
@@ -189,6 +233,7 @@ def main() -> None:
     duration = 2.0 if args.quick else 10.0
     speed(duration)
     convergence(duration)
+    closed_loop_convergence(duration)
 
 
 if __name__ == "__main__":
