@@ -228,3 +228,19 @@ def test_bad_input_is_refused_naming_the_key():
     with pytest.raises(ParameterError) as e:  # 1.1 ms is not a whole number of 0.25 ms steps
         MujocoPlant(PARAMS, nao_sole(), Disturbance(), 0.0011, SETTINGS)
     assert key(e) == "mujoco.timestep_s"
+
+
+def test_mujoco_warnings_are_counted_not_written_to_the_working_directory(tmp_path, monkeypatch):
+    """A non-finite torque makes MuJoCo warn (it zeroes that control): counted, and no MUJOCO_LOG.TXT.
+
+    MuJoCo's default warning handler appends to MUJOCO_LOG.TXT in the working directory; the
+    plant installs its own (counted from MjData.warning, reported under faults). One warning
+    per physics step of the period: 4 (1 ms / 0.25 ms).
+    """
+    monkeypatch.chdir(tmp_path)
+    plant = MujocoPlant(PARAMS, nao_sole(), Disturbance(), PERIOD_S, SETTINGS)
+    assert plant.report()["faults"]["mujoco_warnings"] == 0
+    plant.advance(0.0, np.array([np.nan, 0.0]))
+    assert plant.report()["faults"]["mujoco_warnings"] == round(PERIOD_S / SETTINGS.timestep_s)
+    assert plant.fall_reason() is None  # the zeroed control leaves the robot standing
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
