@@ -150,6 +150,67 @@ def compare_engines(scenarios: Sequence[Scenario], controllers: Sequence[str], j
     return out
 
 
+def _survives_on_mujoco(path: Path, controller: str, amplitude: float, overrides: Sequence[str]) -> bool:
+    """No fall and the MuJoCo foot never tilted past 0.5 deg under ``d = A (sin t, cos t)``."""
+    cfg = load_config(path, [f"controller.name={controller}", "plant.engine=mujoco",
+                             f"disturbance.sine_amplitude_mps2=[{amplitude!r}, {amplitude!r}]", *overrides])
+    _, m = build_run(cfg).simulate()
+    return (not m["fell"]) and m["support"]["foot_rotation_time_s"] == 0.0
+
+
+def _bisect_on_mujoco(controller: str, path: Path, low: float, high: float, tol: float, overrides: Sequence[str]) -> dict:
+    runs = 1
+    if _survives_on_mujoco(path, controller, high, overrides):
+        return {"controller": controller, "amplitude_mps2": high, "upper_mps2": float("inf"), "runs": runs,
+                "saturated": True}
+    lo, hi = low, high
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        runs += 1
+        if _survives_on_mujoco(path, controller, mid, overrides):
+            lo = mid
+        else:
+            hi = mid
+    return {"controller": controller, "amplitude_mps2": lo, "upper_mps2": hi, "runs": runs, "saturated": False}
+
+
+def capability_on_mujoco(controllers: Sequence[str], jobs: int = 1, tol: float = 0.01, overrides: Sequence[str] = (),
+                         progress: Callable[[float], None] | None = None, high: float = 4.0) -> dict:
+    """The capability sweep (``benchmarks/scenarios/capability/sinusoid.toml``) on the MuJoCo engine.
+
+    Largest ``A`` of ``d = A (sin t, cos t)`` survived with the foot flat,
+    here meaning: no fall and the foot never tilted past 0.5 deg (MuJoCo
+    decides, not the demanded CoP); bisection to ``tol`` [m/s^2] on
+    ``[0, high]``. Returned beside the closed-form bound of the LIPM
+    (:func:`fri_mpc.bench.capability.closed_form_bound_mps2`); the foot's own
+    weight lets the body's CoP pass the edge by ``m_f (edge - x_f) / m``
+    before the foot tips, a little more than the bound allows.
+    """
+    from functools import partial
+
+    from ..resources import capability_path
+    from .capability import closed_form_bound_mps2, model_and_sole
+
+    path = capability_path()
+    params, sole = model_and_sole(path)
+    bound = closed_form_bound_mps2(params, sole)
+    job = partial(_bisect_on_mujoco, path=path, low=0.0, high=high, tol=tol, overrides=tuple(overrides))
+    rows = {}
+    for i, row in enumerate(pool_map(job, list(controllers), jobs)):
+        rows[row["controller"]] = row
+        if progress is not None:
+            progress((i + 1) / len(controllers))
+    return {
+        "description": (f"Largest A of d = A (sin t, cos t) survived on the MuJoCo engine with the foot flat (no fall, "
+                        f"tilt never above 0.5 deg), NAO left sole, from rest; bisection to {tol} m/s^2. Closed-form "
+                        f"bound of the LIPM: {bound:.4f} m/s^2."),
+        "engine": "mujoco",
+        "bound_mps2": bound,
+        "tolerance_mps2": tol,
+        "controllers": [rows[c] for c in controllers],
+    }
+
+
 def _mm(v) -> str:
     return "-" if v is None or not math.isfinite(v) else f"{v * 1e3:.2f}"
 

@@ -31,3 +31,20 @@ def test_compare_engines_records_both_engines_of_standing_scenarios(tmp_path):
     assert "| paper_double_support | mpc_ude |" in res["markdown"]
     assert engines.plot_tilt(res["records"], tmp_path / "tilt.png")  # sfc and mpc_ude carry a tilt series
     assert (tmp_path / "tilt.png").stat().st_size > 0
+
+
+def test_capability_on_mujoco_brackets_the_closed_form_bound_for_the_oracle():
+    """The DCM oracle (knows d) realises the capability bound; on MuJoCo the bracket must contain it.
+
+    Closed form on the LIPM: A_max = y_edge (w2 + 1) = 1.583 m/s^2 (the NAO left sole, y_edge = 0.05 m).
+    On MuJoCo the foot's weight lets the body's CoP pass the edge by m_f (y_edge - y_f) / m before
+    the foot tips (0.1 kg at the sole's centroid y_f = 0.006 m: 0.85 mm, +1.7 %), so the true limit
+    lies in [A_max, 1.017 A_max]; a bisection to 0.25 m/s^2 must bracket a point of that interval.
+    Runs of 3 s: the binding instant of d_y = A cos t is t = 0.
+    """
+    cap = engines.capability_on_mujoco(["oracle_dcm"], tol=0.25, overrides=("simulation.duration_s=3.0",))
+    row = cap["controllers"][0]
+    bound = cap["bound_mps2"]
+    assert abs(bound - 0.05 * (9.81 / 0.32 + 1.0)) < 1e-12
+    assert row["upper_mps2"] - row["amplitude_mps2"] <= 0.25
+    assert row["amplitude_mps2"] <= 1.017 * bound and row["upper_mps2"] >= bound
