@@ -253,8 +253,16 @@ def zoh(A: np.ndarray, inputs: list[np.ndarray], period_s: float) -> tuple[np.nd
 
 
 def discretise(params: LIPMParameters, period_s: float, form: str = "torque") -> DiscreteLIPM:
-    """Exact ZOH discretisation of one LIPM axis in the given input form (see :func:`zoh`)."""
+    """Exact ZOH discretisation of one LIPM axis in the given input form (see :func:`zoh`).
+
+    With the ankle on the sole the CoP form is computed as ``-m g`` times the
+    torque form's input gain, so that both forms give the same numbers bit
+    for bit as before the two forms existed.
+    """
     check_positive("period_s", period_s, "s")
+    if form == "cop" and params.ankle_height_m == 0.0:
+        t = discretise(params, period_s, "torque")
+        return DiscreteLIPM(params, t.period_s, t.Ad, -params.weight_N * t.Bd, t.Ed, "cop")
     A, B, E = continuous_matrices(params, form)
     Ad, (Bd, Ed) = zoh(A, [B, E], period_s)
     return DiscreteLIPM(params, float(period_s), Ad, Bd, Ed, form)

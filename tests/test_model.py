@@ -108,7 +108,7 @@ def test_dcm_is_the_unstable_mode():
 # Ankle above the sole: the CoP form and the torque form of one model
 # --------------------------------------------------------------------------
 
-from fri_mpc.model import ground_cop_from_acceleration, ground_cop_from_torque, torque_from_ground_cop  # noqa: E402
+from fri_mpc.model import ground_cop_from_acceleration, ground_cop_from_torque, torque_from_ground_cop, zoh  # noqa: E402
 
 NAO_ANKLE = LIPMParameters(ankle_height_m=0.045)  # NAO's ankle is about 45 mm above its sole
 
@@ -138,6 +138,11 @@ def test_two_forms_of_the_ankle_height_model_agree():
     with pytest.raises(ParameterError):  # a held torque is not a held ground CoP when h_a > 0
         _ = discretise(NAO_ANKLE, 0.001).Bcop
     np.testing.assert_allclose(discretise(NAO_ANKLE, 0.001, "cop").Bcop, discretise(NAO, 0.001).Bcop, rtol=1e-12)
+    # the CoP form from its own matrices (h_a > 0 route) is the torque form's -m g Bd at h_a = 0
+    A0, B0, E0 = continuous_matrices(NAO, "cop")
+    Ad0, (Bc0, _) = zoh(A0, [B0, E0], 0.02)
+    np.testing.assert_allclose(discretise(NAO, 0.02, "cop").Bcop, Bc0, rtol=1e-12)
+    assert np.array_equal(discretise(NAO, 0.02, "cop").Bcop, discretise(NAO, 0.02).Bcop)  # bit for bit
 
 
 def test_ankle_on_the_sole_is_the_paper_model_bit_for_bit():
