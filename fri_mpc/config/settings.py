@@ -479,6 +479,8 @@ class MujocoSettings(Settings):
     leg_natural_frequency_radps: real(0.0, 1e4, low_open=True, unit="rad/s") = Field(
         40.0, description="height correction of the leg (at most 0.01 / timestep_s)")
     leg_damping_ratio: real(0.0, 100.0, low_open=True) = Field(1.0, description="damping of the leg's height correction")
+    noslip_iterations: integer(0, 100) = Field(
+        2, description="MuJoCo's no-slip post-solver passes (0: off; the soft friction then lets the foot creep)")
 
     @model_validator(mode="after")
     def _steps(self) -> "MujocoSettings":

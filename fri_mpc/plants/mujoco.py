@@ -98,15 +98,6 @@ HEIGHT_FALL_FRACTION = 0.8
 SETTLE_TIMECONSTS = 25
 
 
-#: MuJoCo's no-slip post-solver iterations when the settings carry none (see the module docstring:
-#: without it the soft friction lets the foot slide 0.13 mm in the flat-foot test, with 2 it slides 0.01 um)
-NOSLIP_ITERATIONS = 2
-
-
-def _noslip_iterations(settings) -> int:
-    return int(getattr(settings, "noslip_iterations", NOSLIP_ITERATIONS))
-
-
 def steps_per_period(settings, control_period_s: float) -> int:
     """Physics steps per control period; ParameterError unless the period is a multiple of ``settings.timestep_s``."""
     period = check_positive("simulation.control_period_s", control_period_s, "s")
@@ -190,7 +181,7 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings, ankle_
     return f"""<mujoco model="fri_mpc_lipm_multibody">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{settings.timestep_s:.12g}" gravity="0 0 {-g:.12g}" integrator="implicitfast" cone="elliptic"
-          noslip_iterations="{_noslip_iterations(settings):d}"/>
+          noslip_iterations="{int(settings.noslip_iterations):d}"/>
   <asset>
     <mesh name="sole" vertex="{_fmt(prism)}"/>
   </asset>
