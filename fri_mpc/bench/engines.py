@@ -258,9 +258,9 @@ def plot_tilt(records: Sequence[dict], path: str | Path) -> bool:
     series = [r for r in records if r.get("tilt_rad") is not None and r["engine"] == "mujoco"]
     if not series:
         return False
-    from ..plots import plt, save_figure
+    from ..plots import pyplot, save_figure
 
-    fig, ax = plt.subplots(figsize=(7.0, 3.6))
+    fig, ax = pyplot().subplots(figsize=(7.0, 3.6))
     for r in series:
         t = np.asarray(r["tilt_time_s"], dtype=float)
         tilt_deg = np.maximum(np.degrees(np.asarray(r["tilt_rad"], dtype=float)), TILT_FLOOR_DEG)
