@@ -123,8 +123,10 @@ def plot_support(log: SimulationLog, support: SupportSchedule, path: str | Path,
     t = log["time_s"]
     cop = log["cop_demanded_m"]
     out = log["cop_outside_m"]
-    fig = pyplot().figure(figsize=(12, 6))
-    gs = fig.add_gridspec(3, 2, width_ratios=[1.1, 1.4])
+    tilt = log.signals.get("foot_tilt_rad")  # a plant whose foot can tip (MuJoCo) logs it
+    rows = 3 if tilt is None else 4
+    fig = pyplot().figure(figsize=(12, 6 if tilt is None else 7.5))
+    gs = fig.add_gridspec(rows, 2, width_ratios=[1.1, 1.4])
     ax = fig.add_subplot(gs[:, 0])
     sample_times = np.linspace(t[0], t[-1], 400) if len(t) else []
     drawn = set()
@@ -164,10 +166,18 @@ def plot_support(log: SimulationLog, support: SupportSchedule, path: str | Path,
     a = fig.add_subplot(gs[2, 1])
     a.plot(t, 1000 * out, color="C3", lw=0.9)
     a.set_ylabel("outside [mm]")
-    a.set_xlabel("time [s]")
     a.grid(alpha=0.3)
     frac = float(np.mean(out > 1e-9)) if len(out) else 0.0
     a.set_title(f"distance of the demanded CoP outside the polygon (outside {100 * frac:.1f} % of the run)", fontsize=9)
+    if tilt is not None:
+        a = fig.add_subplot(gs[3, 1])
+        a.plot(t, np.degrees(tilt), color="C4", lw=0.9)
+        a.axhline(0.5, color="0.4", lw=0.8, ls="--")
+        a.set_ylabel("tilt [deg]")
+        a.grid(alpha=0.3)
+        a.set_title(f"foot tilt from the ground plane (dashed: the 0.5 deg rotation threshold; max "
+                    f"{np.degrees(np.nanmax(tilt)) if len(tilt) else 0.0:.3g} deg)", fontsize=9)
+    a.set_xlabel("time [s]")
     fig.suptitle(title or "Demanded CoP and the support polygon", fontsize=11)
     fig.tight_layout()
     save_figure(fig, path)
