@@ -69,6 +69,7 @@ class BenchOptions:
     capability: bool = True
     ude_sweep: bool = True
     speed: bool = True
+    engines: bool = True
     progress: bool | None = None
     #: the speed stage; None: the repository scripts (:func:`script_speed_stage`)
     speed_stage: SpeedStage | None = None
@@ -210,7 +211,7 @@ def run_bench(opts: BenchOptions) -> int:
     records = result.records
     header["interrupted"] = result.interrupted
 
-    capability = ude_sweep = None
+    capability = ude_sweep = engines = None
     speed_md = peers_md = None
     if not result.interrupted:
         try:
@@ -218,6 +219,8 @@ def run_bench(opts: BenchOptions) -> int:
                 capability = _capability(opts, ctrls, out)
             if opts.ude_sweep:
                 ude_sweep = _ude_sweep(opts, out)
+            if opts.engines:
+                engines = _engines(opts, scenarios, ctrls, overrides, out)
             if skip_speed is None:
                 stage = opts.speed_stage or script_speed_stage(opts.scenario_dir)
                 progress, close = _stage_progress("speed tables", opts.progress)
@@ -234,6 +237,8 @@ def run_bench(opts: BenchOptions) -> int:
         payload["capability"] = capability
     if ude_sweep:
         payload["ude_sweep"] = ude_sweep
+    if engines:
+        payload["engines"] = {k: v for k, v in engines.items() if k != "markdown"}
     write_json(out / "results.json", payload)
 
     figures = [s for s in scenarios if any(r["scenario"] == s.name for r in records)]
@@ -249,7 +254,8 @@ def run_bench(opts: BenchOptions) -> int:
         report.plot_step_times(records, ctrls, out / "step_time.png")
     fig_bar.update(1)
     fig_bar.close()
-    text = report.write_markdown(out / "results.md", records, scenarios, ctrls, header, capability, ude_sweep, speed_md, peers_md)
+    text = report.write_markdown(out / "results.md", records, scenarios, ctrls, header, capability, ude_sweep, speed_md,
+                                 peers_md, engines_md=engines["markdown"] if engines else None)
     summary_start = text.index("## Summary")
     summary_end = text.index("\n## ", summary_start + 5) if "\n## " in text[summary_start + 5:] else len(text)
     print(text[summary_start:summary_end].rstrip())
@@ -258,6 +264,18 @@ def run_bench(opts: BenchOptions) -> int:
         print("bench: interrupted; the records already complete are kept", file=sys.stderr)
         return 130
     return 0
+
+
+def _engines(opts: BenchOptions, scenarios, ctrls: Sequence[str], overrides: Sequence[str], out: Path) -> dict:
+    """Every standing scenario on both engines (exact LIPM and MuJoCo), the tilt figure and the speed ratio."""
+    from .engines import compare_engines, plot_tilt
+
+    progress = fraction_callback("engines: LIPM vs MuJoCo", enabled=opts.progress)
+    result = compare_engines(scenarios, ctrls, jobs=opts.jobs, progress=progress, overrides=overrides,
+                             speed=not opts.quick)
+    if plot_tilt(result["records"], out / "engines_tilt.png"):
+        result["markdown"] += "\n![foot tilt on MuJoCo](engines_tilt.png)\n"
+    return result
 
 
 def _capability(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict:
@@ -403,6 +421,7 @@ def add_parser(sub) -> None:
     b.add_argument("--jobs", type=int, default=default_jobs(), help="worker processes (default: up to 2)")
     b.add_argument("--no-capability", action="store_true", help="skip the disturbance capability sweep")
     b.add_argument("--no-ude-sweep", action="store_true", help="skip the UDE frequency sweep")
+    b.add_argument("--no-engines", action="store_true", help="skip the LIPM-vs-MuJoCo section")
     b.add_argument("--no-speed", action="store_true",
                    help="skip the MPC step-time and peers tables (about two minutes; also left out by --quick and "
                         "when --controllers names no MPC controller)")
@@ -423,6 +442,7 @@ def cmd_bench(args) -> int:
         scenario_dir=Path(args.scenario_dir) if args.scenario_dir else None,
         capability=not args.no_capability,
         ude_sweep=not args.no_ude_sweep,
+        engines=not args.no_engines,
         speed=not args.no_speed,
         progress=False if args.quiet else None,
     )

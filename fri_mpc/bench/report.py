@@ -188,6 +188,7 @@ def write_markdown(
     ude_sweep: dict | None = None,
     speed_md: str | None = None,
     peers_md: str | None = None,
+    engines_md: str | None = None,
 ) -> str:
     """Write results.md; returns its text."""
     from ..io import atomic_write_text
@@ -250,6 +251,8 @@ def write_markdown(
     out += ["", "## Speed", "", "Controller step wall time in closed loop (median and p95 over every scenario's run) "
             "and real-time factor (simulated seconds per wall second, whole simulation).", "",
             "![step time](step_time.png)"]
+    if engines_md:
+        out += ["", engines_md.rstrip()]
     if speed_md:
         out += ["", speed_md]
     if peers_md:
