@@ -13,7 +13,7 @@ Record fields (units in the names):
 - ``task_id``: the first 16 hex digits of SHA-256 over the controller, the
   sample index, the sampled parameters and the base configuration's digest;
 - ``controller``, ``sample``, ``params`` (``{"section.key": value}``),
-  ``engine`` (the plant engine: ``"lipm"``; MuJoCo variants will say theirs);
+  ``engine`` (the plant engine the task ran on: ``"lipm"`` or ``"mujoco"``);
 - ``fell``, ``fall_time_s``, ``fri_rms_m`` (``{"x", "y"}``),
   ``cop_outside_max_m``, ``foot_rotation_time_s`` (``support.foot_rotation_time_s``
   of metrics.json; where a metrics record lacks it, ``support.cop_outside_time_s``,
@@ -39,8 +39,12 @@ from typing import Any, Mapping
 
 from .spec import CampaignSpec, _thaw, override_lines
 
-#: the plant engine of today's tasks
-ENGINE = "lipm"
+def task_engine(task: Mapping[str, Any]) -> str:
+    """The plant engine a task runs on: a sampled or fixed ``plant.engine``, else the base's, else the default."""
+    over = task_overrides(task)
+    if "plant.engine" in over:
+        return str(over["plant.engine"])
+    return str(task["base"].get("plant", {}).get("engine", "lipm"))
 
 #: a worker's reply longer than this is refused unread, in characters
 MAX_RECORD_CHARS = 100_000
@@ -138,7 +142,7 @@ def run_task(task: Mapping[str, Any]) -> str:
     """Simulate one task; its record as a JSON string. Any exception becomes an ``error`` record."""
     overrides = task_overrides(task)
     rec: dict[str, Any] = {k: None for k in RECORD_FIELDS}
-    rec.update(task_id=task["task_id"], controller=task["controller"], sample=task["sample"], engine=ENGINE,
+    rec.update(task_id=task["task_id"], controller=task["controller"], sample=task["sample"], engine=task_engine(task),
                params=task["params"])
     t0, c0 = time.perf_counter(), time.process_time()
     try:
@@ -218,14 +222,14 @@ def validate_record(obj: Any, expected: Mapping[str, Any] | None = None) -> dict
         for k in ("task_id", "controller", "sample", "params"):
             if out[k] != expected[k]:
                 raise RecordError(f"{k} = {out[k]!r}: expected the task's {expected[k]!r}")
-        if out["engine"] != ENGINE:
-            raise RecordError(f"engine = {out['engine']!r}: expected {ENGINE!r}")
+        if out["engine"] != task_engine(expected):
+            raise RecordError(f"engine = {out['engine']!r}: expected {task_engine(expected)!r}")
     return out
 
 
 def error_record(task: Mapping[str, Any], message: str) -> dict[str, Any]:
     """The record of a task that could not be run or whose reply was refused."""
     rec: dict[str, Any] = {k: None for k in RECORD_FIELDS}
-    rec.update(task_id=task["task_id"], controller=task["controller"], sample=task["sample"], engine=ENGINE,
+    rec.update(task_id=task["task_id"], controller=task["controller"], sample=task["sample"], engine=task_engine(task),
                params=dict(task["params"]), error=message.replace("\n", " ")[:2000])
     return rec
