@@ -11,7 +11,7 @@ stays flat; outside, the foot starts to rotate about the nearest edge, and the
 distance outside measures how severe the instability is (Goswami's FRI). This
 module gives that distance and the projection onto the polygon.
 
-NAO feet (formulation note, section 7): the left sole spans
+NAO feet (docs/formulation.md, section 8 (Support polygons, contact and falls)): the left sole spans
 x in [-0.047, 0.110] m and y in [-0.038, 0.050] m in its ankle frame; the
 right sole mirrors y.
 """

@@ -1,7 +1,7 @@
 """Walking reference: footsteps, support phases, and the LIPM CoM that goes with them.
 
 A :class:`FootstepPlan` is an ordered list of footprints and the phase
-timing (formulation note, section 3). Footprint ``f_0`` and ``f_1`` are the
+timing (docs/formulation.md, section 13 (Walking references)). Footprint ``f_0`` and ``f_1`` are the
 two feet standing at ``t = 0``; ``f_{k+1}`` is where step ``k`` lands
 (``k = 1..n``). The phases are::
 
@@ -20,7 +20,7 @@ FRI/CoP reference point of a foot: the centroid of its sole. For the NAO sole
 edges; the ankle is only 0.038 m from the inner edge. The centroid is a
 point of the sole farthest from its edges (all lie on its long axis), so it leaves
 the most room for a disturbance: ``w2 * 0.044 = 1.35 m/s^2`` of constant push
-instead of 1.17 m/s^2 (formulation note, section 7). A segment between two
+instead of 1.17 m/s^2 (docs/formulation.md, section 9 (Capture bounds)). A segment between two
 centroids keeps that 0.044 m from the edges of the hull of both soles (the
 hull contains the discs of radius 0.044 m around both centroids), so the
 reference is at least 0.044 m inside its polygon throughout.
@@ -88,7 +88,7 @@ from .support import SupportPolygon, SupportSchedule, nao_sole
 
 SIDES = ("left", "right")
 
-# NAO-plausible bounds of the generated walks (formulation note, section 7).
+# NAO-plausible bounds of the generated walks (docs/formulation.md, section 13 (Walking references)).
 MAX_STEPS = 10000
 MAX_STEP_LENGTH_M = 0.08
 # The NAO sole's inner edge is 0.038 m from the ankle: ankles closer than

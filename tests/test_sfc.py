@@ -103,7 +103,7 @@ def test_sfc_com_error_matches_static_gain(paper_runs):
 
 
 def test_sfc_demands_a_cop_outside_the_nao_sole(paper_runs):
-    """The paper's SFC never looks at the foot: its demanded CoP leaves the left sole (formulation s. 7)."""
+    """The paper's SFC never looks at the foot: its demanded CoP leaves the left sole (docs/formulation.md, section 9 (Capture bounds))."""
     for name in ("sfc", "sfc_ude"):
         s = paper_runs[name][1]["support"]
         assert s["cop_outside_max_m"] > 0.01 and 0.3 < s["cop_outside_fraction"] < 0.8

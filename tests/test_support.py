@@ -14,7 +14,7 @@ LEFT = nao_sole("left")
 
 
 def test_nao_left_sole_extent():
-    """Left sole: x in [-0.047, 0.110], y in [-0.038, 0.050] (formulation section 7); right mirrors y."""
+    """Left sole: x in [-0.047, 0.110], y in [-0.038, 0.050] (docs/formulation.md, section 8 (Support polygons, contact and falls)); right mirrors y."""
     np.testing.assert_allclose(LEFT.vertices_m.min(0), [-0.047, -0.038])
     np.testing.assert_allclose(LEFT.vertices_m.max(0), [0.110, 0.050])
     np.testing.assert_allclose(nao_sole("right").vertices_m.min(0), [-0.047, -0.050])

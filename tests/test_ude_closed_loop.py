@@ -54,7 +54,7 @@ def test_steady_error_amplitude_matches_closed_form(paper_runs):
 
 @pytest.mark.parametrize("name", ["sfc", "sfc_ude"])
 def test_eq7_fri_reads_out_the_disturbance(paper_runs, name):
-    """Eq. (7) FRI = -d / w2 in closed loop whatever the controller (formulation section 2)."""
+    """Eq. (7) FRI = -d / w2 in closed loop whatever the controller (docs/formulation.md, section 2 (The three FRI quantities))."""
     log, _ = paper_runs[name]
     w2 = 9.81 / 0.32
     np.testing.assert_allclose(log["fri_eq7_m"], -log["disturbance_mps2"] / w2, atol=1e-12)

@@ -128,7 +128,7 @@ def test_frequency_response_rejects_non_finite():
 
 
 def test_first_order_closed_forms():
-    """First order: |1 - Gf(j om)| = tau om / sqrt(1 + (tau om)^2) (formulation.md sec. 5) and ramp error tau k."""
+    """First order: |1 - Gf(j om)| = tau om / sqrt(1 + (tau om)^2) (docs/formulation.md, section 5 (The UDE and its discretisation)) and ramp error tau k."""
     filt = FirstOrderFilter(time_constant_s=0.05)
     # The paper's case: d = 2 sin(t), tau = 0.05 s -> 0.0999 m/s^2 steady error amplitude.
     assert 2.0 * abs(filt.error_response(1.0)) == pytest.approx(2 * 0.05 / math.sqrt(1 + 0.05**2))
