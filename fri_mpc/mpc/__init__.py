@@ -21,7 +21,7 @@ The controllers that use it are ``mpc`` and ``mpc_ude`` in
 from .backends import BACKENDS, Backend, BackendResult, backend_names, check_backend, make_backend, register_backend
 from .plan import Plan
 from .problem import MPCProblem, MPCWeights
-from .qp import CondensedQP, QPUpdate, build_qp, formulate
+from .qp import CondensedQP, ConstraintWindow, QPStructure, QPUpdate, build_qp, formulate
 from .solver import MPCSolver
 from .timing import LatencyHistogram
 from .window import HorizonWindow, Window
@@ -31,12 +31,14 @@ __all__ = [
     "Backend",
     "BackendResult",
     "CondensedQP",
+    "ConstraintWindow",
     "HorizonWindow",
     "LatencyHistogram",
     "MPCProblem",
     "MPCSolver",
     "MPCWeights",
     "Plan",
+    "QPStructure",
     "QPUpdate",
     "Window",
     "backend_names",

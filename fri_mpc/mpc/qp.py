@@ -53,7 +53,6 @@ multipliers on those rows and multiplier ``rho_1 >= 0`` on ``s >= 0``).
 
 from __future__ import annotations
 
-import copy
 import functools
 import math
 from dataclasses import dataclass
@@ -186,9 +185,44 @@ def formulate(problem: MPCProblem) -> Formulation:
     return Formulation(z, theta, J, ca.vertcat(*rows), q, ca.horzcat(*dcm_cols))
 
 
+class ConstraintWindow:
+    """The polygon rows of the QP for one polygon window (immutable; a new one per change).
+
+    Attributes
+    ----------
+    version:
+        Counter that increases whenever the polygon window changes: a backend
+        that caches a factorisation of ``G`` refreshes it when this changes.
+    poly_A, poly_b:
+        The padded half-planes of samples ``0..N`` as used in the QP:
+        ``(N+1, R, 2)`` and ``(N+1, R)``, ``b`` tightened by the CoP reserve
+        on samples ``1..N-1`` (read-only arrays).
+    padded:
+        ``(m,)`` mask of the rows that are padding (``0 z <= 1``, never active).
+    """
+
+    def __init__(self, version: int, poly_A: np.ndarray, poly_b: np.ndarray, values_fn) -> None:
+        self.version = version
+        self.poly_A, self.poly_b = poly_A, poly_b
+        poly_A.setflags(write=False)
+        poly_b.setflags(write=False)
+        self.padded = np.all(poly_A == 0.0, axis=-1).ravel()
+        self.padded.setflags(write=False)
+        self._values_fn = values_fn  # polygon window -> nonzeros of G
+        self._values = None
+
+    @property
+    def G_values(self) -> np.ndarray:
+        """Nonzeros of ``G`` (CSC order of :attr:`QPStructure.G_indices`), computed on first use."""
+        if self._values is None:
+            self._values = self._values_fn(self.poly_A, self.poly_b)
+            self._values.setflags(write=False)
+        return self._values
+
+
 @dataclass(frozen=True)
 class QPUpdate:
-    """Numeric data of one step: what a backend needs beyond the constant ``H``.
+    """Numeric data of one step: everything a backend needs beyond the constant :class:`QPStructure`.
 
     Attributes
     ----------
@@ -196,22 +230,36 @@ class QPUpdate:
         Gradient ``(n,)``.
     h:
         Upper bounds of the constraint rows ``(m,)``.
-    G_version:
-        Counter that increases whenever ``G`` (the polygon window) changes;
-        read ``G`` with :meth:`CondensedQP.G_values` / :meth:`CondensedQP.G_csc`.
+    constraints:
+        The polygon rows in force (``G``'s values, the half-planes, the
+        padding mask); the same object for as long as the window is unchanged.
     """
 
     g: np.ndarray
     h: np.ndarray
-    G_version: int
+    constraints: ConstraintWindow
+
+    @property
+    def G_version(self) -> int:
+        """Version of :attr:`constraints` (changes exactly when ``G`` does)."""
+        return self.constraints.version
+
+    def G_csc(self, structure: "QPStructure") -> sp.csc_matrix:
+        """``G`` as a CSC matrix (explicit zeros kept) on ``structure``'s sparsity."""
+        return sp.csc_matrix(
+            (self.constraints.G_values.copy(), structure.G_indices, structure.G_indptr), shape=(structure.m, structure.n)
+        )
 
 
 def _constant(fn: ca.Function) -> np.ndarray:
     return np.array(fn()["o0"].full())
 
 
-class CondensedQP:
-    """The QP of one :class:`MPCProblem`, built once (use :func:`build_qp`).
+class QPStructure:
+    """The constant part of the QP of one :class:`MPCProblem` (built once, shared, never modified).
+
+    What a backend is built on: the Hessian, the bounds and the sparsity of
+    ``G``; everything that changes per step comes in a :class:`QPUpdate`.
 
     Attributes
     ----------
@@ -273,6 +321,8 @@ class CondensedQP:
         self.lb = np.full(self.n, -np.inf)
         self.ub = np.full(self.n, np.inf)
         self.lb[2 * N] = 0.0
+        for shared in (self.H, self.lb, self.ub, self.G_indptr, self.G_indices):
+            shared.setflags(write=False)  # shared by every workspace and backend
 
         # -- numeric maps read off the expressions ------------------------
         Jg = _constant(ca.Function("Jg", [], [ca.jacobian(g_expr, theta)]))
@@ -321,13 +371,45 @@ class CondensedQP:
         K1 = -np.linalg.solve(L.T, np.linalg.solve(L, Q1))
         self._K_ext = np.ascontiguousarray(np.vstack([K1, cq @ K1 + dq]))
         self.hessian_condition = float(np.linalg.cond(H1))
-        self._reserve = problem.cop_reserve_m
 
-        # workspace (per copy, see build_qp)
+    def G_values_of(self, poly_A: np.ndarray, poly_b: np.ndarray) -> np.ndarray:
+        """Nonzeros of ``G`` (CSC order) for the polygon window ``(A (N+1, R, 2), b (N+1, R))``."""
+        N = self.horizon
+        zeros = np.zeros((N, 2))
+        theta = self.layout.pack(np.zeros(4), zeros, zeros, np.zeros(2), np.zeros(2), poly_A, poly_b)
+        return np.array(self._G_values_fn(theta).full()).ravel()
+
+
+class CondensedQP:
+    """The QP of one :class:`MPCProblem` with its own per-step workspace (see :func:`build_qp`).
+
+    The constant data (:attr:`structure`, a :class:`QPStructure`) is built
+    once per distinct problem and shared; this object holds only what changes
+    from step to step: the polygon window and the prepared parameters. Its
+    :meth:`update` is the only thing a backend reads each step.
+
+    Attributes
+    ----------
+    structure:
+        The shared constant part (``H``, bounds, sparsity of ``G``, maps).
+    problem, layout, horizon, rows, n, m, H, H_csc, G_indptr, G_indices, lb, ub, functions, hessian_condition:
+        Those of :attr:`structure`, for convenience.
+    """
+
+    def __init__(self, problem: MPCProblem) -> None:
+        st = self.structure = _structure(problem)
+        self.problem, self.layout = st.problem, st.layout
+        self.horizon, self.rows, self.n, self.m = st.horizon, st.rows, st.n, st.m
+        self.H, self.H_csc, self.lb, self.ub = st.H, st.H_csc, st.lb, st.ub
+        self.G_indptr, self.G_indices = st.G_indptr, st.G_indices
+        self.functions, self.hessian_condition = st.functions, st.hessian_condition
+        self._Q1T, self._g_slack, self._cq, self._dq3, self._K_ext = st._Q1T, st._g_slack, st._cq, st._dq3, st._K_ext
+        self._reserve = problem.cop_reserve_m
+        N, R = self.horizon, self.rows
         self._Theta = np.zeros((2 * N + 4, 2))
         self._h = np.empty(self.m)
         self._G_version = 0
-        self._G_values = None
+        self._constraints: ConstraintWindow | None = None
         self._poly_token = None
         self._poly_A = np.zeros((N + 1, R, 2))
         self._poly_b = np.full((N + 1, R), PAD_OFFSET_M)
@@ -378,7 +460,7 @@ class CondensedQP:
             self._check_B = b
         self._h[: N * R] = b[:-1].ravel()
         self._G_version += 1
-        self._G_values = None
+        self._constraints = ConstraintWindow(self._G_version, A, b, self.structure.G_values_of)
         return True
 
     @property
@@ -438,7 +520,7 @@ class CondensedQP:
         g[2 * N] = self._g_slack
         h = self._h
         h[N * R :] = self._poly_b[-1] - self._poly_A[-1] @ (self._dq3 @ T[:3])
-        return QPUpdate(g, h.copy(), self._G_version)
+        return QPUpdate(g, h.copy(), self._constraints)
 
     def terminal_capture_point(self, cops: np.ndarray) -> np.ndarray:
         """``q_N = xi_N + dhat / w2`` of ``cops`` under the prepared step, in [m]."""
@@ -450,12 +532,7 @@ class CondensedQP:
 
     def G_values(self) -> np.ndarray:
         """Nonzeros of ``G`` (CSC order) for the current polygon window."""
-        if self._G_values is None:
-            N = self.horizon
-            zeros = np.zeros((N, 2))
-            theta = self.layout.pack(np.zeros(4), zeros, zeros, np.zeros(2), np.zeros(2), self._poly_A, self._poly_b)
-            self._G_values = np.array(self._G_values_fn(theta).full()).ravel()
-        return self._G_values
+        return self._constraints.G_values
 
     def G_csc(self) -> sp.csc_matrix:
         """``G`` for the current polygon window (explicit zeros kept)."""
@@ -463,7 +540,7 @@ class CondensedQP:
 
     def padded_rows(self) -> np.ndarray:
         """Boolean mask of the rows that are padding in the current window (``0 z <= 1``)."""
-        return np.all(self._poly_A == 0.0, axis=-1).ravel()
+        return self._constraints.padded
 
     def split(self, z: np.ndarray) -> tuple[np.ndarray, float]:
         """``(cops (N, 2), slack)`` from a decision vector (slack in present-time [m])."""
@@ -483,21 +560,15 @@ class CondensedQP:
 
 
 @functools.lru_cache(maxsize=16)
-def _build_cached(problem: MPCProblem) -> CondensedQP:
-    return CondensedQP(problem)
+def _structure(problem: MPCProblem) -> QPStructure:
+    return QPStructure(problem)
 
 
 def build_qp(problem: MPCProblem) -> CondensedQP:
     """A :class:`CondensedQP` for ``problem`` with its own workspace.
 
     The symbolic build (about 0.6 s at N = 100) is done once per distinct
-    problem and cached; each call returns a copy sharing the constant data.
+    problem and cached (:class:`QPStructure`); each call builds a new
+    workspace on it.
     """
-    base = _build_cached(problem)
-    qp = copy.copy(base)
-    qp._Theta = np.zeros_like(base._Theta)
-    qp._h = np.empty_like(base._h)
-    qp._G_version = 0
-    qp._G_values = None
-    qp._poly_token = None
-    return qp
+    return CondensedQP(problem)

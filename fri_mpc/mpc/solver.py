@@ -64,7 +64,7 @@ class MPCSolver:
     ) -> None:
         self.problem = problem
         self.qp = build_qp(problem)
-        self.backend = make_backend(self.qp, backend, solver, time_limit_s, backend_options)
+        self.backend = make_backend(self.qp.structure, backend, solver, time_limit_s, backend_options)
         self.fast_path = bool(fast_path)
         self.reset()
 

@@ -156,3 +156,33 @@ def test_a_horizon_beyond_three_seconds_is_refused():
     with pytest.raises(ParameterError, match="controller.horizon"):
         MPCProblem(horizon=100, period_s=0.04)
     assert MPCProblem(horizon=100, period_s=0.03).horizon_s == pytest.approx(3.0)
+
+
+def test_workspaces_share_constants_and_keep_their_own_window():
+    """Two QPs of one problem share the read-only constant part but not the polygon window.
+
+    Each build is a new workspace on the cached :class:`QPStructure`; setting a
+    polygon on one must leave the other's update (the only thing a backend
+    reads) untouched, and the update's constraint window is a new object
+    exactly when the polygons change.
+    """
+    a, b = build_qp(SMALL), build_qp(SMALL)
+    assert a.structure is b.structure and a is not b
+    for shared in (a.H, a.lb, a.ub, a.G_indices):
+        assert not shared.flags.writeable
+    win_l = constant_window(SMALL, nao_sole("left"))
+    win_d = constant_window(SMALL, nao_double_support())
+    a.set_polygons(win_l.poly_A, win_l.poly_b, "left", True, win_l.reserve_m)
+    b.set_polygons(win_d.poly_A, win_d.poly_b, "double", True, win_d.reserve_m)
+    for qp in (a, b):
+        qp.prepare(np.zeros(4), np.zeros(2), np.zeros(2), win_l.fri_ref_m, win_l.dcm_ref_m)
+    ua, ub = a.update(), b.update()
+    assert ua.constraints is not ub.constraints
+    # the h of sample 0 is each workspace's own polygon offsets (left sole vs. both soles)
+    np.testing.assert_array_equal(ua.h[:4], nao_sole("left").b)
+    np.testing.assert_array_equal(ub.h[: len(nao_double_support().b)], nao_double_support().b)
+    assert a.update().constraints is ua.constraints  # unchanged window: same object, same version
+    a.set_polygons(win_d.poly_A, win_d.poly_b, "double", True, win_d.reserve_m)
+    ua2 = a.update()
+    assert ua2.G_version == ua.G_version + 1 and ua2.constraints is not ua.constraints
+    np.testing.assert_array_equal(ua2.G_csc(a.structure).toarray(), ub.G_csc(b.structure).toarray())

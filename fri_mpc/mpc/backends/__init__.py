@@ -3,7 +3,7 @@
 ========== ============================================ =================
 backend    what                                         solvers
 ========== ============================================ =================
-casadi     CasADi ``conic`` plugins                     qpoases (default), daqp, osqp, proxqp, qrqp, highs
+casadi     CasADi ``conic`` plugins                     qpoases (default), daqp, osqp, highs
 osqp       persistent ``osqp.OSQP`` workspace            osqp
 daqp       persistent ``daqp.Model`` workspace           daqp
 qpsolvers  any solver installed for qpsolvers            daqp (default), osqp, proxqp, clarabel, piqp, ...
@@ -19,7 +19,7 @@ from __future__ import annotations
 from typing import Any, Mapping
 
 from ...errors import UnknownNameError
-from ..qp import CondensedQP
+from ..qp import QPStructure
 from .base import Backend, BackendResult
 from .casadi_ import CasadiBackend
 from .daqp_ import DAQPBackend
@@ -62,15 +62,15 @@ def check_backend(backend: str, solver: str = "auto") -> tuple[str, str]:
 
 
 def make_backend(
-    qp: CondensedQP,
+    structure: QPStructure,
     backend: str,
     solver: str = "auto",
     time_limit_s: float = 0.0,
     options: Mapping[str, Any] | None = None,
 ) -> Backend:
-    """Build the named backend for ``qp`` (validated with :func:`check_backend`)."""
+    """Build the named backend on the constant part of a QP (validated with :func:`check_backend`)."""
     backend, solver = check_backend(backend, solver)
-    return BACKENDS[backend](qp, solver, time_limit_s, options)
+    return BACKENDS[backend](structure, solver, time_limit_s, options)
 
 
 __all__ = [

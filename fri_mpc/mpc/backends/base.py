@@ -1,14 +1,17 @@
 """The interface every QP backend shares.
 
-A backend is built once for one :class:`~fri_mpc.mpc.qp.CondensedQP` (its
-persistent workspace, if it has one, is set up then or on the first solve)
-and then solves, each step, the QP whose vectors are in a
+A backend is built once on the constant part of one QP, a
+:class:`~fri_mpc.mpc.qp.QPStructure` (``H``, ``lb``, ``ub``, the sparsity of
+``G``; its persistent workspace, if it has one, is set up then or on the
+first solve), and then solves, each step, the QP whose numbers come in a
 :class:`~fri_mpc.mpc.qp.QPUpdate`::
 
     minimise 0.5 z' H z + g' z   s.t.  G z <= h,  lb <= z <= ub
 
-``H``, ``lb``, ``ub`` and the sparsity of ``G`` never change; ``G``'s values
-change only when ``update.G_version`` does (read them from the QP).
+Everything that changes reaches the backend through the update: ``g``, ``h``
+and ``update.constraints`` (the polygon window: ``G``'s values, the
+half-planes, the padding mask), which is a new object exactly when ``G``
+changes (``update.G_version``). A backend never reads the QP's workspace.
 
 A backend never lets a solver library's exception escape: it returns a
 :class:`BackendResult` with a non-optimal status, or raises
@@ -23,7 +26,7 @@ from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
-from ..qp import CondensedQP, QPUpdate
+from ..qp import QPStructure, QPUpdate
 
 
 @dataclass(frozen=True)
@@ -40,9 +43,9 @@ class BackendResult:
     iterations:
         Solver iterations, ``-1`` when the solver does not say.
     active_rows:
-        Number of active polygon, terminal and margin rows at the solution
-        (the slacks' own bounds ``s >= 0`` excluded), or ``None`` when the
-        solver does not say.
+        Number of active polygon and terminal rows at the solution (the
+        slack's own bound ``s >= 0`` excluded), or ``None`` when the solver
+        does not say.
     """
 
     z: np.ndarray | None
@@ -61,8 +64,8 @@ class Backend(ABC):
     name: ClassVar[str] = ""
     default_solver: ClassVar[str] = ""
 
-    def __init__(self, qp: CondensedQP, solver: str, time_limit_s: float = 0.0, options: Mapping[str, Any] | None = None) -> None:
-        self.qp = qp
+    def __init__(self, structure: QPStructure, solver: str, time_limit_s: float = 0.0, options: Mapping[str, Any] | None = None) -> None:
+        self.structure = structure
         self.solver = solver
         self.time_limit_s = float(time_limit_s)
         self.options = dict(options or {})

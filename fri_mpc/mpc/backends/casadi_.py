@@ -23,7 +23,7 @@ import sys
 import numpy as np
 
 from ...errors import SolverError
-from ..qp import CondensedQP, QPUpdate
+from ..qp import QPStructure, QPUpdate
 from .base import Backend, BackendResult
 
 try:
@@ -91,7 +91,7 @@ class CasadiBackend(Backend):
             return []
         return [p for p in _PLUGIN_OPTIONS if _loads(p)]
 
-    def __init__(self, qp: CondensedQP, solver: str = "qpoases", time_limit_s: float = 0.0, options=None) -> None:
+    def __init__(self, qp: QPStructure, solver: str = "qpoases", time_limit_s: float = 0.0, options=None) -> None:
         super().__init__(qp, solver, time_limit_s, options)
         opts = _merge(_PLUGIN_OPTIONS.get(solver, {"error_on_fail": False}), self.options)
         if self.time_limit_s > 0 and solver in _TIME_LIMIT:
@@ -112,7 +112,7 @@ class CasadiBackend(Backend):
 
     def solve(self, update: QPUpdate, warm_start=None) -> BackendResult:
         if update.G_version != self._version:
-            self._G = ca.DM(self._G_sp, self.qp.G_values())
+            self._G = ca.DM(self._G_sp, update.constraints.G_values)
             self._version = update.G_version
         args = dict(h=self._H, g=update.g, a=self._G, lba=self._lba, uba=update.h, lbx=self._lbx, ubx=self._ubx)
         if warm_start is not None:

@@ -23,9 +23,10 @@ DAQP's ``1e30``.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from ...errors import SolverError
-from ..qp import CondensedQP, QPUpdate
+from ..qp import QPStructure, QPUpdate
 from .base import Backend, BackendResult
 
 try:
@@ -81,29 +82,29 @@ class DAQPBackend(Backend):
     def installed_solvers(cls) -> list[str]:
         return ["daqp"] if daqp is not None else []
 
-    def __init__(self, qp: CondensedQP, solver: str = "daqp", time_limit_s: float = 0.0, options=None) -> None:
+    def __init__(self, qp: QPStructure, solver: str = "daqp", time_limit_s: float = 0.0, options=None) -> None:
         super().__init__(qp, solver, time_limit_s, options)
         self._model = None
         self._version = None
         self._shape = None
-        self._H = np.ascontiguousarray(qp.H)
+        self._H = np.array(qp.H, order="C")  # daqp wants a writable buffer; the shared H is read-only
         self._lb_vars = np.clip(qp.lb, -DAQP_INF, DAQP_INF)
         self._ub_vars = np.clip(qp.ub, -DAQP_INF, DAQP_INF)
         self.general_polygon_rows = 0
 
-    def _structure(self):
-        """General rows (indices into ``h``), their matrix, and the simple bounds."""
-        qp = self.qp
+    def _structure(self, cons):
+        """General rows (indices into ``h``), their matrix, and the simple bounds of the window ``cons``."""
+        qp = self.structure
         N, R = qp.horizon, qp.rows
-        A, b = qp.polygon_window
+        A, b = cons.poly_A, cons.poly_b
         lo, up, general = split_rows(A[:N], b[:N])
         lb, ub = self._lb_vars.copy(), self._ub_vars.copy()
         lb[:N], lb[N : 2 * N] = lo[:, 0], lo[:, 1]
         ub[:N], ub[N : 2 * N] = up[:, 0], up[:, 1]
-        keep = ~qp.padded_rows()
+        keep = ~cons.padded
         keep[: N * R] = general.ravel()  # axis-aligned polygon rows are simple bounds now
         rows = np.nonzero(keep)[0]
-        G = qp.G_csc()[rows].toarray()
+        G = sp.csc_matrix((cons.G_values, qp.G_indices, qp.G_indptr), shape=(qp.m, qp.n))[rows].toarray()
         return int(general.sum()), rows, np.ascontiguousarray(G), lb, ub
 
     def _settings(self) -> dict:
@@ -113,10 +114,10 @@ class DAQPBackend(Backend):
         return s
 
     def solve(self, update: QPUpdate, warm_start=None) -> BackendResult:
-        n = self.qp.n
+        n = self.structure.n
         try:
             if self._model is None or update.G_version != self._version:
-                self.general_polygon_rows, rows, G, lb, ub = self._structure()
+                self.general_polygon_rows, rows, G, lb, ub = self._structure(update.constraints)
                 bu = np.concatenate([ub, update.h[rows]])
                 bl = np.concatenate([lb, np.full(len(rows), -DAQP_INF)])
                 shape = len(rows)
@@ -144,5 +145,5 @@ class DAQPBackend(Backend):
         lam = info.get("lam")
         active = None
         if lam is not None:  # simple bounds first (the slack's own bound does not count), then rows
-            active = int(np.count_nonzero(lam[: 2 * self.qp.horizon]) + np.count_nonzero(lam[n:]))
+            active = int(np.count_nonzero(lam[: 2 * self.structure.horizon]) + np.count_nonzero(lam[n:]))
         return BackendResult(np.array(x) if st == "optimal" else None, st, int(info.get("iterations", -1)), active)

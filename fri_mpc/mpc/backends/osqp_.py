@@ -7,7 +7,7 @@ explicit zeros). OSQP warm-starts from its previous iterate; an explicit warm
 start replaces the primal part.
 
 Constraint rows: ``[G; E] z`` with ``l = [-inf, lb_s]``, ``u = [h, inf]``,
-``E`` the rows of the identity that pick the bounded variables (the slacks).
+``E`` the row of the identity that picks the one bounded variable (the slack ``s``).
 
 Accuracy: ADMM with ``eps_abs = eps_rel = 1e-6`` and solution polishing. A
 solve that OSQP reports as inaccurate, or that hits its iteration or time
@@ -20,7 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ...errors import SolverError
-from ..qp import CondensedQP, QPUpdate
+from ..qp import QPStructure, QPUpdate
 from .base import Backend, BackendResult
 
 try:
@@ -47,7 +47,7 @@ class OSQPBackend(Backend):
     def installed_solvers(cls) -> list[str]:
         return ["osqp"] if osqp is not None else []
 
-    def __init__(self, qp: CondensedQP, solver: str = "osqp", time_limit_s: float = 0.0, options=None) -> None:
+    def __init__(self, qp: QPStructure, solver: str = "osqp", time_limit_s: float = 0.0, options=None) -> None:
         super().__init__(qp, solver, time_limit_s, options)
         self.settings = {**DEFAULT_SETTINGS, **self.options}
         if self.time_limit_s > 0:
@@ -73,7 +73,7 @@ class OSQPBackend(Backend):
         self._P = sp.triu(qp.H_csc, format="csc")
 
     def _setup(self, update: QPUpdate) -> None:
-        A = sp.csc_matrix((self._Ax.copy(), self._A_indices, self._A_indptr), shape=(self._rows, self.qp.n))
+        A = sp.csc_matrix((self._Ax.copy(), self._A_indices, self._A_indptr), shape=(self._rows, self.structure.n))
         self._prob = osqp.OSQP()
         try:
             self._prob.setup(self._P, update.g, A, self._l, self._u, **self.settings)
@@ -82,9 +82,9 @@ class OSQPBackend(Backend):
         self._version = update.G_version
 
     def solve(self, update: QPUpdate, warm_start=None) -> BackendResult:
-        self._u[: self.qp.m] = update.h
+        self._u[: self.structure.m] = update.h
         if self._prob is None or update.G_version != self._version:
-            self._Ax[self._G_pos] = self.qp.G_values()
+            self._Ax[self._G_pos] = update.constraints.G_values
             if self._prob is None:
                 self._setup(update)
             else:
