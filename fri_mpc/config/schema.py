@@ -214,6 +214,9 @@ _section(
         _k("solver_time_limit_s", "float", 0.0, "s", "time limit of one QP solve (0: none); a time-out falls back", 0.0,
            10.0),
         _k("fast_path", "bool", True, "-", "accept the unconstrained minimiser when it satisfies every constraint"),
+        _k("deadline_s", "float", 0.0, "s", "MPC: a step whose solve is not done this long after the step began is "
+           "abandoned, the previous plan applied and the step counted in mpc.deadline_misses (0: the control period)",
+           0.0, 1.0),
         _k("preview_zmp_weight", "float", 1.0, "1/m^2", "preview control: weight of the ZMP error (Kajita 2003 Qe)", 0.0,
            1e12, low_open=True),
         _k("preview_jerk_weight", "float", 1.0e-6, "s^6/m^2", "preview control: weight of the CoM jerk (R)", 0.0, 1e12,

@@ -20,7 +20,14 @@ motion ignores the push).
 Failures never raise in the loop. A solver error, a non-optimal status or a
 time-out makes the controller apply the previous successful plan, shifted to
 the current time (its sample at ``t``), projected onto the current polygon;
-each such step is counted in ``fallback_steps``. As a last guard, a first CoP
+each such step is counted in ``fallback_steps``.
+
+Deadline (``controller.deadline_s``, default the control period). A robot
+must send a torque every period, so a plan that is not ready
+``deadline_s`` after the step began is abandoned: the backend is given the
+time left as its time limit (DAQP stops there), an answer that comes later
+is dropped, and the step applies the fallback above; such steps are counted
+in ``deadline_misses`` (and in ``fallback_steps``). As a last guard, a first CoP
 that a solver returns outside the polygon by more than rounding (1e-12 m; ADMM
 tolerances) is projected onto it; projections larger than 1e-9 m are counted
 in ``cop_projected_steps`` and the largest is ``cop_projected_max_m``.
@@ -58,13 +65,6 @@ ROUNDING_M = 1e-12
 PROJECTION_TOL_M = 1e-9
 
 
-def _time_limit(settings) -> float:
-    v = settings.get("solver_time_limit_s", 0.0)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-        raise ParameterError("controller.solver_time_limit_s", v, "a finite number >= 0 in [s] (0: no limit)")
-    return float(v)
-
-
 class _MPCController(Controller):
     """Shared by ``mpc`` and ``mpc_ude``."""
 
@@ -73,11 +73,11 @@ class _MPCController(Controller):
         super().__init__(context)
         s = context.settings
         self.problem = MPCProblem.from_settings(context.model, s)
-        backend, solver = check_backend(s.get("backend", "daqp"), s.get("solver", "auto"))
-        fast_path = s.get("fast_path", True)
-        if not isinstance(fast_path, bool):
-            raise ParameterError("controller.fast_path", fast_path, "true or false")
-        self.solver = MPCSolver(self.problem, backend, solver, _time_limit(s), fast_path, s.get("solver_options"))
+        backend, solver = check_backend(s.backend, s.solver)
+        self.solver = MPCSolver(self.problem, backend, solver, s.solver_time_limit_s, s.fast_path)
+        #: how long after the step began a plan may arrive, in [s] (0 in the settings: the control period)
+        self.deadline_s = float(s.deadline_s) if s.deadline_s > 0 else float(context.control_period_s)
+        self._deadline_ns = int(round(self.deadline_s * 1e9))
         self.window = HorizonWindow(
             context.reference,
             context.support,
@@ -97,6 +97,7 @@ class _MPCController(Controller):
 
     def _reset_counters(self) -> None:
         self.fallback_steps = 0
+        self.deadline_misses = 0
         self.slack_steps = 0
         self.slack_max_m = 0.0
         self.cop_projected_steps = 0
@@ -125,7 +126,7 @@ class _MPCController(Controller):
         x0[2:] = xd
         t = measurement.time_s
         window = self.window.at(t)
-        plan = self.solver.solve(t, x0, dhat, self._cop_prev, window)
+        plan = self.solver.solve(t, x0, dhat, self._cop_prev, window, t0 + self._deadline_ns)
         poly = window.current_polygon
         if plan.ok:
             self._plan = plan
@@ -142,6 +143,8 @@ class _MPCController(Controller):
                 cop = projected
         else:
             self.fallback_steps += 1
+            if plan.status == "deadline":
+                self.deadline_misses += 1
             cop = self._plan.cop_at(t) if self._plan is not None else self._cop_prev
             cop = poly.project(cop) if poly.is_bounded else np.array(cop, dtype=float)
         self.statuses[plan.status] = self.statuses.get(plan.status, 0) + 1
@@ -154,6 +157,8 @@ class _MPCController(Controller):
         out = super().report()
         out["mpc"] = {
             "fallback_steps": int(self.fallback_steps),
+            "deadline_misses": int(self.deadline_misses),
+            "deadline_s": self.deadline_s,
             "slack_steps": int(self.slack_steps),
             "slack_max_m": float(self.slack_max_m),
             "solve_us": self.timer.summary(),

@@ -157,8 +157,8 @@ class _Preview(Controller):
         super().__init__(context)
         s = context.settings
         dt = context.control_period_s
-        horizon = s.get("horizon", 100)
-        period = s.get("mpc_period_s", 0.01)
+        horizon = s.horizon
+        period = s.mpc_period_s
         if isinstance(horizon, bool) or not isinstance(horizon, int) or horizon < 1:
             raise ParameterError("controller.horizon", horizon, "an integer >= 1 (samples)")
         period = check_positive("controller.mpc_period_s", period, "s")
@@ -168,9 +168,9 @@ class _Preview(Controller):
             context.model,
             dt,
             n_preview,
-            s.get("preview_zmp_weight", 1.0),
-            s.get("preview_jerk_weight", 1e-6),
-            s.get("preview_state_weight", 0.0),
+            s.preview_zmp_weight,
+            s.preview_jerk_weight,
+            s.preview_state_weight,
         )
         # the reference at t, t + dt, ..., t + NL dt (the support is not used)
         self.window = HorizonWindow(

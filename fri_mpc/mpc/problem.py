@@ -51,7 +51,7 @@ error on one sample costs 1, and so does a 1 mm DCM error.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 from ..errors import ParameterError, check_positive
 from ..model import LIPMParameters
@@ -154,21 +154,20 @@ class MPCProblem:
         return self.horizon * self.period_s
 
     @classmethod
-    def from_settings(cls, model: LIPMParameters, settings: Mapping[str, Any]) -> "MPCProblem":
-        """Problem from the controller settings (keys of the ``[controller]`` table)."""
-        d = MPCWeights()
+    def from_settings(cls, model: LIPMParameters, settings: Any) -> "MPCProblem":
+        """Problem from the validated ``[controller]`` settings (read by attribute)."""
         weights = MPCWeights(
-            fri_per_m2=settings.get("fri_weight", d.fri_per_m2),
-            dcm_per_m2=settings.get("dcm_weight", d.dcm_per_m2),
-            cop_rate_per_m2=settings.get("cop_rate_weight", d.cop_rate_per_m2),
-            terminal_slack_per_m2=settings.get("terminal_slack_weight", d.terminal_slack_per_m2),
-            terminal_slack_linear_per_m=settings.get("terminal_slack_linear_weight", d.terminal_slack_linear_per_m),
+            fri_per_m2=settings.fri_weight,
+            dcm_per_m2=settings.dcm_weight,
+            cop_rate_per_m2=settings.cop_rate_weight,
+            terminal_slack_per_m2=settings.terminal_slack_weight,
+            terminal_slack_linear_per_m=settings.terminal_slack_linear_weight,
         )
         return cls(
             model=model,
-            horizon=settings.get("horizon", 100),
-            period_s=settings.get("mpc_period_s", 0.01),
+            horizon=settings.horizon,
+            period_s=settings.mpc_period_s,
             weights=weights,
-            max_polygon_edges=settings.get("max_polygon_edges", 8),
-            cop_reserve_m=settings.get("cop_reserve_m", 0.015),
+            max_polygon_edges=settings.max_polygon_edges,
+            cop_reserve_m=settings.cop_reserve_m,
         )

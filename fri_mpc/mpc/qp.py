@@ -201,23 +201,48 @@ class ConstraintWindow:
         ``(m,)`` mask of the rows that are padding (``0 z <= 1``, never active).
     """
 
-    def __init__(self, version: int, poly_A: np.ndarray, poly_b: np.ndarray, values_fn) -> None:
+    def __init__(self, version: int, poly_A: np.ndarray, poly_b: np.ndarray, structure: "QPStructure") -> None:
         self.version = version
+        self._structure = structure
         self.poly_A, self.poly_b = poly_A, poly_b
         poly_A.setflags(write=False)
         poly_b.setflags(write=False)
         self.padded = np.all(poly_A == 0.0, axis=-1).ravel()
         self.padded.setflags(write=False)
-        self._values_fn = values_fn  # polygon window -> nonzeros of G
         self._values = None
 
     @property
     def G_values(self) -> np.ndarray:
         """Nonzeros of ``G`` (CSC order of :attr:`QPStructure.G_indices`), computed on first use."""
         if self._values is None:
-            self._values = self._values_fn(self.poly_A, self.poly_b)
+            self._values = self._structure.G_values_of(self.poly_A, self.poly_b)
             self._values.setflags(write=False)
         return self._values
+
+    def dense_rows(self, rows: np.ndarray) -> np.ndarray:
+        """Rows ``rows`` of ``G`` as a dense ``(len(rows), n)`` array, built from the half-planes.
+
+        The same numbers as :attr:`G_values` (a test checks it) without a
+        CasADi evaluation: a polygon row ``r`` of sample ``k`` is
+        ``A_kr . (px_k, py_k)``; a terminal row is ``A_Nr . q_N`` with
+        ``q_N = cq . p_axis + ...`` per axis, minus ``e^{w N T}`` times the slack.
+        """
+        st = self._structure
+        N, R = st.horizon, st.rows
+        rows = np.asarray(rows, dtype=np.int64)
+        out = np.zeros((len(rows), st.n))
+        poly = rows < N * R
+        i, k = np.nonzero(poly)[0], rows[poly] // R
+        a = self.poly_A[k, rows[poly] % R]
+        out[i, k] = a[:, 0]
+        out[i, N + k] = a[:, 1]
+        term = ~poly
+        if np.any(term):
+            a = self.poly_A[N, rows[term] - N * R]
+            out[np.ix_(term, np.arange(N))] = a[:, :1] * st._cq
+            out[np.ix_(term, np.arange(N, 2 * N))] = a[:, 1:] * st._cq
+            out[term, 2 * N] = -st.terminal_growth
+        return out
 
 
 @dataclass(frozen=True)
@@ -353,6 +378,9 @@ class QPStructure:
         if not ok or np.any(dq[3:]):
             raise RuntimeError("capture point is not a per-axis map of state and estimate: formulation error")
         self._cq = cq
+        self._cq.setflags(write=False)
+        #: e^(w N T): the terminal rows read ``A_N q_N - e^(w N T) s <= b_N``
+        self.terminal_growth = math.exp(problem.model.omega * problem.horizon_s)
         self._dq3 = dq[:3].copy()  # only x0_a, xdot0_a, dhat_a enter the free capture point
 
         # fast path: unconstrained minimiser with zero slack, plus its capture point
@@ -460,7 +488,7 @@ class CondensedQP:
             self._check_B = b
         self._h[: N * R] = b[:-1].ravel()
         self._G_version += 1
-        self._constraints = ConstraintWindow(self._G_version, A, b, self.structure.G_values_of)
+        self._constraints = ConstraintWindow(self._G_version, A, b, self.structure)
         return True
 
     @property

@@ -20,6 +20,7 @@ answers the same problem, never the problem.
 
 from __future__ import annotations
 
+import time
 from typing import Any, Mapping
 
 import numpy as np
@@ -64,6 +65,7 @@ class MPCSolver:
     ) -> None:
         self.problem = problem
         self.qp = build_qp(problem)
+        self.time_limit_s = float(time_limit_s)
         self.backend = make_backend(self.qp.structure, backend, solver, time_limit_s, backend_options)
         self.fast_path = bool(fast_path)
         self.reset()
@@ -83,8 +85,14 @@ class MPCSolver:
     def solver_name(self) -> str:
         return self.backend.solver
 
-    def solve(self, time_s: float, x0, dhat, cop_prev, window: Window) -> Plan:
-        """Plan from the state ``x0 = [x, y, xdot, ydot]``, ``dhat``, last CoP and window."""
+    def solve(self, time_s: float, x0, dhat, cop_prev, window: Window, deadline_ns: int | None = None) -> Plan:
+        """Plan from the state ``x0 = [x, y, xdot, ydot]``, ``dhat``, last CoP and window.
+
+        ``deadline_ns`` (a :func:`time.perf_counter_ns` instant): a backend
+        solve gets at most the time left until then as its time limit (for
+        backends that take one), and an answer that arrives after it is
+        abandoned: the plan comes back failed with status ``"deadline"``.
+        """
         qp = self.qp
         if qp.set_polygons(window.poly_A, window.poly_b, window.poly_token, window.uniform, window.reserve_m):
             self._skip_fast = 0
@@ -104,13 +112,24 @@ class MPCSolver:
                             q_N.copy(), self._objective(z, x0, dhat, cop_prev, fri, dcm))
         self._skip_fast -= 1
         update = qp.update()
+        if deadline_ns is not None:
+            left_s = (deadline_ns - time.perf_counter_ns()) * 1e-9
+            if left_s <= 0.0:
+                return Plan.failed("deadline", time_s, period, qp.horizon, name, solver)
+            limit = left_s if self.time_limit_s <= 0.0 else min(left_s, self.time_limit_s)
+            self.backend.set_time_limit(limit)
         self.backend_solves += 1
         try:
             res = self.backend.solve(update, self._warm)
         except SolverError:
             return Plan.failed("error", time_s, period, qp.horizon, name, solver)
+        if deadline_ns is not None and time.perf_counter_ns() > deadline_ns:
+            self._skip_fast = 0
+            return Plan.failed("deadline", time_s, period, qp.horizon, name, solver, res.iterations)
         if res.status != "optimal" or res.z is None or not np.all(np.isfinite(res.z)):
             status = res.status if res.status != "optimal" else "error"  # optimal but no finite solution
+            if status == "time_limit" and deadline_ns is not None and time.perf_counter_ns() >= deadline_ns - 10_000:
+                status = "deadline"  # the limit was the time left to the deadline (10 us: the solver's own clock)
             return Plan.failed(status, time_s, period, qp.horizon, name, solver, res.iterations)
         # a solution with active rows predicts that the next unconstrained
         # minimiser is infeasible too: skip the (exact but wasted) check for a

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from fri_mpc.config import validate
 from fri_mpc.controllers import ControllerContext, make_controller
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.model import LIPMParameters
@@ -52,8 +53,15 @@ class StepReference(Reference):
 
 
 def controller(name: str, polygon: SupportPolygon, reference: Reference | None = None, **settings):
+    """A controller on ``polygon``; ``settings`` are ``[controller]`` keys, validated as a config file's are.
+
+    MPC tests must not depend on the machine's speed, so the step deadline is
+    1 s unless a test sets it (the deadline itself is tested with a fake clock).
+    """
     ref = reference or PaperReference(MODEL)
-    ctx = ControllerContext(MODEL, ref, SupportSchedule(polygon), 1e-3, settings, ESTIMATOR)
+    settings.setdefault("deadline_s", 1.0)
+    cfg = validate({"controller": {"name": name, **settings}, "estimator": ESTIMATOR})
+    ctx = ControllerContext(MODEL, ref, SupportSchedule(polygon), 1e-3, cfg.controller, cfg.estimator)
     return make_controller(name, ctx)
 
 

@@ -60,11 +60,13 @@ def test_reset_clears_the_counters():
 @pytest.mark.parametrize(
     "settings,error,key",
     [
-        ({"backend": "nope"}, UnknownNameError, "controller.backend"),
+        ({"backend": "nope"}, ParameterError, "controller.backend"),  # refused by the config's choices
         ({"solver": "nope"}, UnknownNameError, "controller.solver"),
         ({"horizon": 0}, ParameterError, "controller.horizon"),
         ({"fast_path": "yes"}, ParameterError, "controller.fast_path"),
         ({"solver_time_limit_s": -1.0}, ParameterError, "controller.solver_time_limit_s"),
+        ({"deadline_s": -1e-3}, ParameterError, "controller.deadline_s"),
+        ({"deadline_s": 2.0}, ParameterError, "controller.deadline_s"),
     ],
 )
 def test_bad_settings_are_refused_at_construction(settings, error, key):

@@ -91,3 +91,56 @@ def test_solver_time_out_is_a_counted_fallback():
     rep = ctrl.report()["mpc"]
     assert rep["fallback_steps"] == rep["backend_solves"] == 51
     assert set(rep["statuses"]) == {"time_limit"}
+
+
+def test_a_late_answer_is_abandoned_counted_and_replaced_by_the_previous_plan(monkeypatch):
+    """A solve that ends after ``deadline_s`` is dropped: the step applies the previous plan and counts a miss.
+
+    The clock is faked (no timing in tests): every fourth backend solve
+    advances it by 2 ms, past the 1 ms deadline; the others take no time. So
+    exactly those steps are misses, and on each the CoP applied is the
+    previous successful plan's sample at that time (the fallback).
+    """
+    import time
+
+    from fri_mpc.model import torque_from_cop
+
+    clock = [0]
+    monkeypatch.setattr(time, "perf_counter_ns", lambda: clock[0])
+
+    class Late(DAQPBackend):
+        name = "late_every_4"
+        calls = late = 0
+
+        def solve(self, update, warm_start=None):
+            res = super().solve(update, warm_start)
+            type(self).calls += 1
+            if type(self).calls % 4 == 0:
+                type(self).late += 1
+                clock[0] += 2_000_000
+            return res
+
+    register_backend(Late)
+    try:
+        ctrl = controller("mpc_ude", DS, backend=Late.name, fast_path=False, deadline_s=1e-3)
+        m = Measurement(0.0, np.zeros(2), np.zeros(2))
+        ctrl.reset(m)
+        for k in range(12):
+            before = ctrl.plan
+            t = k * 1e-3
+            cmd = ctrl.step(Measurement(t, np.array([0.002, 0.001]), np.array([0.01, -0.02])))
+            if Late.calls % 4 == 0:  # this step's answer came late: the previous plan's sample at t applies
+                expected = DS.project(before.cop_at(t))
+                np.testing.assert_allclose(cmd.torque_Nm, torque_from_cop(ctrl.model, expected), rtol=0, atol=1e-12)
+                assert ctrl.plan is before
+        rep = ctrl.report()["mpc"]
+        assert Late.late == 3 and rep["deadline_misses"] == 3 and rep["fallback_steps"] == 3
+        assert rep["statuses"]["deadline"] == 3 and rep["deadline_s"] == 1e-3
+    finally:
+        BACKENDS.pop(Late.name, None)
+
+
+def test_deadline_defaults_to_the_control_period():
+    """``deadline_s = 0`` in the settings means the control period (1 ms in these tests)."""
+    ctrl = controller("mpc", DS, deadline_s=0.0)
+    assert ctrl.deadline_s == 1e-3

@@ -46,6 +46,9 @@ def test_numeric_maps_equal_the_casadi_functions():
         np.testing.assert_allclose(upd.g, np.array(f["g"](theta).full()).ravel(), rtol=1e-11, atol=1e-9)
         np.testing.assert_allclose(upd.h, np.array(f["h"](theta).full()).ravel(), rtol=1e-11, atol=1e-12)
         np.testing.assert_array_equal(qp.G_csc().toarray(), np.array(f["G"](theta).full()))
+        # the numpy rows a backend builds from the half-planes are the same rows (terminal: to rounding)
+        rows = np.arange(qp.m)
+        np.testing.assert_allclose(upd.constraints.dense_rows(rows), qp.G_csc().toarray(), rtol=1e-13, atol=0)
 
 
 def test_quadratic_model_reproduces_the_objective():

@@ -70,6 +70,14 @@ class Backend(ABC):
         self.time_limit_s = float(time_limit_s)
         self.options = dict(options or {})
 
+    def set_time_limit(self, time_limit_s: float) -> None:
+        """Time limit of the next solves, in [s] (0: none).
+
+        Called before each solve when the controller has a deadline. The
+        default keeps the limit given at construction (a backend whose solver
+        cannot change it cheaply); the controller still abandons a late answer.
+        """
+
     @classmethod
     @abstractmethod
     def installed_solvers(cls) -> list[str]:
