@@ -13,12 +13,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import resource
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small products: BLAS threads only add jitter
+
+import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -105,8 +108,17 @@ def main(argv=None) -> int:
     print(f"faults: {out['faults']}")
     if out["mpc"]:
         mp = out["mpc"]
-        print(f"MPC: fallback steps {mp.get('fallback_steps')}, slack steps {mp.get('slack_steps')}, "
-              f"solve us median {mp.get('solve_us', {}).get('median')}, p99 {mp.get('solve_us', {}).get('p99')}")
+        su, cu = mp["solve_us"], mp["solve_cpu_us"]
+        steps = int(round(out["simulated_s"] / 1e-3)) + 1
+        print(f"MPC: fallback steps {mp['fallback_steps']}, deadline misses {mp['deadline_misses']} "
+              f"({100 * mp['deadline_misses'] / steps:.4f} % of {steps} steps, deadline {1e3 * mp['deadline_s']:g} ms), "
+              f"slack steps {mp['slack_steps']}")
+        print(f"  solve wall us: median {su['median']:.1f}, p99 {su['p99']:.1f}, p99.9 {mp['solve_p99_9_us']:.1f}, "
+              f"max {su['max']:.0f}; over 0.5 ms {100 * mp['solve_share_over_500us']:.3f} %, "
+              f"over 1 ms {100 * mp['solve_share_over_1ms']:.3f} %")
+        print(f"  solve CPU us (this thread's CPU time: without the OS's preemption): median {cu['median']:.1f}, "
+              f"p99 {cu['p99']:.1f}, p99.9 {cu['p99_9']:.1f}, max {cu['max']:.0f}")
+        print(f"  load average during the run: {os.getloadavg()[0]:.2f} (1 min), {os.cpu_count()} CPUs")
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))
     return 0

@@ -202,11 +202,11 @@ _section(
         _k("solver", "str", "auto", "-", "solver of the backend ('auto': its default; checked against what is installed)"),
         _k("fri_weight", "float", 1.0e4, "1/m^2", "MPC weight of the predicted eq.-(9) FRI error", 0.0, 1e12,
            low_open=True),
-        _k("dcm_weight", "float", 1.0e6, "1/m^2", "MPC weight of the DCM error", 0.0, 1e12, low_open=True),
-        _k("cop_rate_weight", "float", 1.0e4, "1/m^2", "MPC weight of the CoP change between samples", 0.0, 1e12),
+        _k("dcm_weight", "float", 1.0e8, "1/m^2", "MPC weight of the DCM error", 0.0, 1e12, low_open=True),
+        _k("cop_rate_weight", "float", 1.0e3, "1/m^2", "MPC weight of the CoP change between samples", 0.0, 1e12),
         _k("terminal_slack_weight", "float", 1.0e10, "1/m^2", "MPC quadratic penalty of the terminal slack", 0.0, 1e16,
            low_open=True),
-        _k("terminal_slack_linear_weight", "float", 1.0e8, "1/m", "MPC linear (exact) penalty of the terminal slack",
+        _k("terminal_slack_linear_weight", "float", 1.0e10, "1/m", "MPC linear (exact) penalty of the terminal slack",
            0.0, 1e16),
         _k("max_polygon_edges", "int", 8, "-", "rows reserved per predicted sample for the support polygon", 3, 64),
         _k("cop_reserve_m", "float", 0.015, "m", "how far inside the polygon the planned (not the applied) CoPs stay",
@@ -217,6 +217,8 @@ _section(
         _k("deadline_s", "float", 0.0, "s", "MPC: a step whose solve is not done this long after the step began is "
            "abandoned, the previous plan applied and the step counted in mpc.deadline_misses (0: the control period)",
            0.0, 1.0),
+        _k("mpc_first_period_s", "float", 0.0, "s", "MPC: duration of the first predicted sample, the one applied "
+           "(0: the control period; = mpc_period_s for a uniform grid)", 0.0, 1.0),
         _k("preview_zmp_weight", "float", 1.0, "1/m^2", "preview control: weight of the ZMP error (Kajita 2003 Qe)", 0.0,
            1e12, low_open=True),
         _k("preview_jerk_weight", "float", 1.0e-6, "s^6/m^2", "preview control: weight of the CoM jerk (R)", 0.0, 1e12,

@@ -72,7 +72,7 @@ class _MPCController(Controller):
     def __init__(self, context: ControllerContext) -> None:
         super().__init__(context)
         s = context.settings
-        self.problem = MPCProblem.from_settings(context.model, s)
+        self.problem = MPCProblem.from_settings(context.model, s, context.control_period_s)
         backend, solver = check_backend(s.backend, s.solver)
         self.solver = MPCSolver(self.problem, backend, solver, s.solver_time_limit_s, s.fast_path)
         #: how long after the step began a plan may arrive, in [s] (0 in the settings: the control period)
@@ -87,11 +87,15 @@ class _MPCController(Controller):
             context.control_period_s,
             self.problem.max_polygon_edges,
             self.problem.cop_reserve_m,
+            first_period_s=self.problem.first_s,
         )
         # a polygon with more edges than the QP has rows for is refused now, not in the loop
         for polygon in context.support.known_polygons():
             padded_halfplanes(polygon, self.problem.max_polygon_edges)
         self.timer = LatencyHistogram()
+        #: the same steps in CPU time of this thread: what the step costs, without the
+        #: time the OS gave to other processes (the two differ on a loaded machine)
+        self.cpu_timer = LatencyHistogram()
         self._x0 = np.zeros(4)
         self._reset_counters()
 
@@ -106,6 +110,7 @@ class _MPCController(Controller):
         self.statuses: dict[str, int] = {}
         self._plan: Plan | None = None
         self.timer.reset()
+        self.cpu_timer.reset()
         self.solver.reset()
 
     def _reset(self, measurement: Measurement) -> None:
@@ -121,6 +126,7 @@ class _MPCController(Controller):
     def _control(self, measurement: Measurement, dhat: np.ndarray) -> np.ndarray:
         x, xd = measurement.com_m, measurement.com_velocity_mps
         t0 = time.perf_counter_ns()
+        c0 = time.thread_time_ns()
         x0 = self._x0
         x0[:2] = x
         x0[2:] = xd
@@ -150,6 +156,7 @@ class _MPCController(Controller):
         self.statuses[plan.status] = self.statuses.get(plan.status, 0) + 1
         self.last_status = plan.status
         self.timer.add((time.perf_counter_ns() - t0) / 1e3)
+        self.cpu_timer.add((time.thread_time_ns() - c0) / 1e3)
         self._cop_prev = np.array(cop, dtype=float)
         return torque_from_cop(self.model, cop)
 
@@ -162,6 +169,10 @@ class _MPCController(Controller):
             "slack_steps": int(self.slack_steps),
             "slack_max_m": float(self.slack_max_m),
             "solve_us": self.timer.summary(),
+            "solve_p99_9_us": self.timer.percentile(99.9),
+            "solve_share_over_500us": self.timer.share_above(500.0),
+            "solve_share_over_1ms": self.timer.share_above(1000.0),
+            "solve_cpu_us": {**self.cpu_timer.summary(), "p99_9": self.cpu_timer.percentile(99.9)},
             "backend": self.solver.backend_name,
             "solver": self.solver.solver_name,
             "fast_path_steps": int(self.solver.fast_path_steps),

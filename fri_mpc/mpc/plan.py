@@ -43,6 +43,9 @@ class Plan:
         Who solved it.
     capture_point_m:
         Planned terminal capture point ``xi_N + dhat / w2``, in [m].
+    first_period_s:
+        Duration of sample 0, in [s] (0: ``period_s``); sample ``k >= 1``
+        starts at ``start + first + (k - 1) period``.
     """
 
     start_time_s: float
@@ -56,6 +59,7 @@ class Plan:
     solver: str
     capture_point_m: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
     objective_fn: Callable[[], float] | None = field(default=None, repr=False, compare=False)
+    first_period_s: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -79,7 +83,9 @@ class Plan:
 
     def cop_at(self, time_s: float) -> np.ndarray:
         """Planned CoP at ``time_s`` (the last sample is held past the horizon)."""
-        k = int(math.floor((time_s - self.start_time_s) / self.period_s + 1e-9))
+        first = self.first_period_s if self.first_period_s > 0 else self.period_s
+        tau = time_s - self.start_time_s
+        k = 0 if tau < first - 1e-12 else 1 + int(math.floor((tau - first) / self.period_s + 1e-9))
         k = min(max(k, 0), self.cops_m.shape[0] - 1)
         return self.cops_m[k]
 

@@ -22,10 +22,18 @@ subject to::
 ``A_k, b_k`` are the unit-normal half-planes of the support polygon in force at
 sample ``k`` (so ``A p - b`` is an edge-line distance in [m]).
 
+*First sample.* Sample 0 lasts ``T_0`` (the control period by default), the
+others ``T``. The MPC is re-solved every control period, so ``p_0`` is only
+ever applied for ``T_0``; a prediction that held it for a whole ``T`` would
+choose the best *constant* CoP for the next 10 ms, which leads a moving FRI
+reference by about ``T / 2`` (on a walk, where the FRI moves at up to 1 m/s
+in double support, millimetres). With ``T_0`` the applied CoP answers the
+present. Samples ``k >= 1`` start at ``T_0 + (k - 1) T``.
+
 *Terminal capturability.* With the estimate held, the DCM stays still when the
 CoP sits at ``q``; ``q_N`` inside the polygon means the plan ends capturable.
 If the CoP rests on an edge, ``q`` runs away from it as ``e^{w t}``, so the
-terminal shortfall is ``e^{w N T}`` times the shortfall now: the slack ``s`` is
+terminal shortfall is ``e^{w N T}`` (``N T``: the horizon) times the shortfall now: the slack ``s`` is
 scaled by that growth and reads in present-time metres, how far the capture
 point now lies beyond what the plan can absorb. With ``r = 0`` it is positive
 exactly when the estimated disturbance exceeds the foot.
@@ -45,12 +53,30 @@ against the tightened plan (an earlier warning than the physical limit).
 
 Units: residuals are lengths in [m]; ``w_*`` and ``rho_2`` are in [1/m^2] and
 ``rho_1`` in [1/m], so ``J`` is dimensionless. With the defaults a 1 cm FRI
-error on one sample costs 1, and so does a 1 mm DCM error.
+error on one sample costs 1, and so does a 0.1 mm DCM error.
+
+*Weights.* The DCM term is what gives the MPC its feedback: the FRI term
+alone does not stabilise the pendulum's unstable mode (``w_fri = 1e5`` with
+``w_dcm = 1e6`` already lets a walk's CoM wander by centimetres, measured),
+and with the CoP the decision variable the FRI error of an unconstrained
+plan is set by how hard the DCM error is corrected. At ``w_dcm = 1e6`` and
+``w_rate = 1e4`` (the first release) the MPC tracked a walk's FRI 7x worse
+than the SFC with the same estimate (0.65 / 1.80 mm RMS against 0.092 /
+0.265 mm, x / y): a soft DCM correction, a rate term as heavy as the FRI
+term, and a first sample held for a whole ``T``. With ``w_dcm = 1e8``,
+``w_rate = 1e3`` and the short first sample it tracks as the SFC does
+(0.084 / 0.242 mm) while the polygon is inactive. The exact penalty needs
+``rho_1`` above the terminal rows' multiplier, which grows with ``w_dcm``:
+``rho_1 = 1e8`` let the slack open on 1071 steps of the paper's double-support
+run at ``w_dcm = 1e8`` although the terminal rows could be met; ``1e10``
+keeps it shut (0 steps).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+
+import numpy as np
 from typing import Any
 
 from ..errors import ParameterError, check_positive
@@ -84,10 +110,10 @@ class MPCWeights:
     """
 
     fri_per_m2: float = 1.0e4
-    dcm_per_m2: float = 1.0e6
-    cop_rate_per_m2: float = 1.0e4
+    dcm_per_m2: float = 1.0e8
+    cop_rate_per_m2: float = 1.0e3
     terminal_slack_per_m2: float = 1.0e10
-    terminal_slack_linear_per_m: float = 1.0e8
+    terminal_slack_linear_per_m: float = 1.0e10
 
     def __post_init__(self) -> None:
         check_positive("controller.fri_weight", self.fri_per_m2, "1/m^2")
@@ -119,6 +145,11 @@ class MPCProblem:
     cop_reserve_m:
         ``r``: how far inside its polygon each planned CoP of samples
         ``1..N-1`` stays, in [m] (capped per polygon at half its inradius).
+    first_period_s:
+        Duration of sample 0, in [s] (0: ``period_s``, a uniform grid). The
+        controller sets it to its control period: ``p_0`` is applied for one
+        control period and then re-planned, so the prediction holds it for
+        exactly that long (see *First sample* above).
     """
 
     model: LIPMParameters = field(default_factory=LIPMParameters)
@@ -127,6 +158,7 @@ class MPCProblem:
     weights: MPCWeights = field(default_factory=MPCWeights)
     max_polygon_edges: int = 8
     cop_reserve_m: float = 0.015
+    first_period_s: float = 0.0
 
     def __post_init__(self) -> None:
         if isinstance(self.horizon, bool) or not isinstance(self.horizon, int) or not 2 <= self.horizon <= 1000:
@@ -147,15 +179,34 @@ class MPCProblem:
         check_positive("controller.cop_reserve_m", self.cop_reserve_m, "m", allow_zero=True)
         if self.cop_reserve_m > 0.1:
             raise ParameterError("controller.cop_reserve_m", self.cop_reserve_m, "a reserve in [0, 0.1] m")
+        f = self.first_period_s
+        if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 <= f <= self.period_s * (1 + 1e-12):
+            raise ParameterError("controller.mpc_first_period_s", f, f"a duration in [0, mpc_period_s = {self.period_s:g}] s")
+
+    @property
+    def first_s(self) -> float:
+        """Duration of sample 0, ``T_0``, in [s]."""
+        return float(self.first_period_s) if self.first_period_s > 0 else float(self.period_s)
 
     @property
     def horizon_s(self) -> float:
-        """Prediction horizon ``N T``, in [s]."""
-        return self.horizon * self.period_s
+        """Prediction horizon ``T_0 + (N - 1) T``, in [s]."""
+        return self.first_s + (self.horizon - 1) * self.period_s
+
+    @property
+    def sample_offsets_s(self) -> np.ndarray:
+        """Start of samples ``0..N`` after the present, in [s]: ``0, T_0, T_0 + T, ..., T_0 + (N-1) T``."""
+        return np.concatenate([[0.0], self.first_s + self.period_s * np.arange(self.horizon)])
 
     @classmethod
-    def from_settings(cls, model: LIPMParameters, settings: Any) -> "MPCProblem":
-        """Problem from the validated ``[controller]`` settings (read by attribute)."""
+    def from_settings(cls, model: LIPMParameters, settings: Any, control_period_s: float = 0.0) -> "MPCProblem":
+        """Problem from the validated ``[controller]`` settings (read by attribute).
+
+        ``mpc_first_period_s = 0`` means the control period ``control_period_s``
+        (capped at ``mpc_period_s``; 0 there too: a uniform grid).
+        """
+        first = settings.mpc_first_period_s if settings.mpc_first_period_s > 0 else control_period_s
+        first = min(float(first), float(settings.mpc_period_s))
         weights = MPCWeights(
             fri_per_m2=settings.fri_weight,
             dcm_per_m2=settings.dcm_weight,
@@ -170,4 +221,5 @@ class MPCProblem:
             weights=weights,
             max_polygon_edges=settings.max_polygon_edges,
             cop_reserve_m=settings.cop_reserve_m,
+            first_period_s=first,
         )

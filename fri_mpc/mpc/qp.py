@@ -143,7 +143,8 @@ def formulate(problem: MPCProblem) -> Formulation:
     model, wts = problem.model, problem.weights
     w, w2 = model.omega, model.omega2
     disc = discretise(model, problem.period_s)
-    Ad, Bc, Ed = ca.DM(disc.Ad), ca.DM(disc.Bcop), ca.DM(disc.Ed)
+    disc0 = discretise(model, problem.first_s)  # sample 0 lasts T_0 (problem.py, "First sample")
+    steps = [(ca.DM(d.Ad), ca.DM(d.Bcop), ca.DM(d.Ed)) for d in (disc0, disc)]
 
     layout = ThetaLayout(N, R)
     z = ca.SX.sym("z", 2 * N + 1)
@@ -165,6 +166,7 @@ def formulate(problem: MPCProblem) -> Formulation:
             J += wts.fri_per_m2 * (fri_pred - fri[2 * k + a]) ** 2
             J += wts.cop_rate_per_m2 * (p[k] - prev) ** 2
             prev = p[k]
+            Ad, Bc, Ed = steps[min(k, 1)]
             state = ca.mtimes(Ad, state) + Bc * p[k] + Ed * dhat[a]
             xi = state[0] + state[1] / w
             xis.append(xi)

@@ -109,7 +109,7 @@ class MPCSolver:
                 z = qp.join(cops)
                 self._warm = z
                 return Plan(time_s, period, cops, 0.0, "optimal", 0, True, name, solver,
-                            q_N.copy(), self._objective(z, x0, dhat, cop_prev, fri, dcm))
+                            q_N.copy(), self._objective(z, x0, dhat, cop_prev, fri, dcm), self.problem.first_s)
         self._skip_fast -= 1
         update = qp.update()
         if deadline_ns is not None:
@@ -138,7 +138,8 @@ class MPCSolver:
         self._warm = res.z
         cops, slack = qp.split(res.z)
         return Plan(time_s, period, cops, max(slack, 0.0), "optimal", res.iterations, False, name, solver,
-                    qp.terminal_capture_point(cops), self._objective(res.z, x0, dhat, cop_prev, fri, dcm))
+                    qp.terminal_capture_point(cops), self._objective(res.z, x0, dhat, cop_prev, fri, dcm),
+                    self.problem.first_s)
 
     def _objective(self, z, x0, dhat, cop_prev, fri, dcm):
         qp, (A, b) = self.qp, self.qp.polygon_window

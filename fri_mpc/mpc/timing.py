@@ -52,6 +52,14 @@ class LatencyHistogram:
         i = int(np.searchsorted(np.cumsum(self._counts), rank))
         return min(_LO_US * _RATIO ** (i + 0.5), self.max_us)
 
+    def share_above(self, duration_us: float) -> float:
+        """Fraction of the samples longer than ``duration_us`` (to the 1 % bin width); NaN when empty."""
+        if self.count == 0:
+            return math.nan
+        d = max(float(duration_us), _LO_US)
+        i = min(int(math.log(d / _LO_US) / self._log_ratio), self._nbins - 1)
+        return float(self._counts[i + 1 :].sum()) / self.count
+
     def summary(self) -> dict[str, float]:
         """``{"median", "p95", "p99", "max"}`` in [us]."""
         return {

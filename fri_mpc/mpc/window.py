@@ -1,6 +1,8 @@
 """The horizon window: reference and support polygons at the MPC's sample times.
 
-At control time ``t`` the MPC needs, for samples ``t_k = t + k T``:
+At control time ``t`` the MPC needs, for samples ``t_k`` (``t_0 = t``,
+``t_k = t + T_0 + (k - 1) T``; ``T_0 = T`` unless the first sample is
+shorter, see :mod:`fri_mpc.mpc.problem`):
 the FRI reference at ``k = 0..N-1``, the DCM reference
 ``xi_ref = x_ref + xdot_ref / w`` at ``k = 1..N``, and the support polygon at
 ``k = 0..N`` as padded half-planes ``A (N+1, R, 2)``, ``b (N+1, R)`` with the
@@ -96,6 +98,8 @@ class HorizonWindow:
         The problem's CoP reserve, in [m] (capped per polygon).
     block_s:
         Length of reference cached at once, in [s].
+    first_period_s:
+        ``T_0``, duration of sample 0, in [s] (``None``: ``T``).
     polygons:
         False for a reference-only window (the polygon fields are then
         ``None``).
@@ -113,13 +117,25 @@ class HorizonWindow:
         reserve_m: float = 0.0,
         block_s: float = 1.0,
         polygons: bool = True,
+        first_period_s: float | None = None,
     ) -> None:
         self.reference, self.support = reference, support
         self.omega, self.N, self.T, self.rows = float(omega), int(horizon), float(period_s), int(rows)
         self.dt = float(control_period_s)
         self._reserve = float(reserve_m)
-        ratio = self.T / self.dt
-        self.stride = int(round(ratio)) if abs(ratio - round(ratio)) < 1e-9 * max(1.0, ratio) and round(ratio) >= 1 else 0
+        self.T0 = float(first_period_s) if first_period_s else self.T
+        #: start of samples 0..N after the present, in [s]
+        self.offsets_s = np.concatenate([[0.0], self.T0 + self.T * np.arange(self.N)])
+
+        def lattice(ratio: float) -> int:
+            return int(round(ratio)) if abs(ratio - round(ratio)) < 1e-9 * max(1.0, ratio) and round(ratio) >= 1 else 0
+
+        self.stride = lattice(self.T / self.dt)
+        first = lattice(self.T0 / self.dt)
+        if first == 0:
+            self.stride = 0
+        #: lattice offsets of samples 0..N (when the sample times lie on the control lattice)
+        self._offsets = np.concatenate([[0], first + self.stride * np.arange(self.N)]) if self.stride else None
         self._block_len = max(int(round(block_s / self.dt)), 1)
         self._j0 = None  # lattice index of the first cached sample
         self._polys: list[SupportPolygon] = []
@@ -164,7 +180,7 @@ class HorizonWindow:
     # -- sampling ----------------------------------------------------------
 
     def _direct(self, t: float) -> Window:
-        times = t + self.T * np.arange(self.N + 1)
+        times = t + self.offsets_s
         ref = self.reference.sample(times)
         dcm = ref.com_m + ref.com_velocity_mps / self.omega
         if self._constant:
@@ -173,7 +189,7 @@ class HorizonWindow:
         return self._window(ref.fri_m[:-1], dcm[1:], ids)
 
     def _fill_block(self, j: int) -> None:
-        n = self._block_len + self.stride * self.N + 1
+        n = self._block_len + int(self._offsets[-1]) + 1
         times = (j + np.arange(n)) * self.dt
         ref = self.reference.sample(times)
         self._fri = ref.fri_m
@@ -192,10 +208,9 @@ class HorizonWindow:
             return self._direct(t)
         if self._j0 is None or not (0 <= j - self._j0 < self._block_len):
             self._fill_block(j)
-        i = j - self._j0
-        s, N = self.stride, self.N
-        fri = self._fri[i : i + s * N : s]
-        dcm = self._dcm[i + s : i + s * (N + 1) : s]
+        idx = (j - self._j0) + self._offsets  # samples 0..N
+        fri = self._fri[idx[:-1]]
+        dcm = self._dcm[idx[1:]]
         if self._constant:
             return Window(fri, dcm, self._const_A, self._const_b, 0, True, self._polys[0], self._const_r)
-        return self._window(fri, dcm, self._ids[i : i + s * (N + 1) : s])
+        return self._window(fri, dcm, self._ids[idx])

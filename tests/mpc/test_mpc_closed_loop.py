@@ -52,11 +52,16 @@ def test_mpc_ude_keeps_the_dcm_bounded(paper_double_support):
 
 @pytest.mark.slow
 def test_mpc_without_estimate_tracks_the_fri_worse(paper_double_support):
-    """Without dhat the FRI RMS error over [0.5, 4] s is more than 5x larger (measured 7x in x, 20x in y)."""
+    """Without dhat the FRI RMS error in y over [0.5, 4] s is more than 5x larger (measured 15x).
+
+    Only y is compared: in x, ``2 sin t`` needs more than the heel holds, so
+    both runs have their CoP on the polygon edge and their x error is set by
+    the polygon, not by the estimate.
+    """
     _, with_ude = paper_double_support["mpc_ude"]
     _, without = paper_double_support["mpc"]
     ratio = fri_rms(without, 0.5, 4.0) / fri_rms(with_ude, 0.5, 4.0)
-    assert np.all(ratio > 5.0), ratio
+    assert ratio[1] > 5.0, ratio
 
 
 @pytest.mark.slow

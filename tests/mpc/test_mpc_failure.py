@@ -76,11 +76,14 @@ def test_fallback_applies_the_previous_plan_shifted_and_projected(flaky):
     ctrl.reset(m0)
     ctrl.step(m0)
     plan = ctrl.plan
-    t1 = 0.015  # 1.5 MPC periods later: sample 1 of the old plan
+    # 15 ms later: with sample 0 lasting one control period (1 ms) and the others 10 ms,
+    # sample 2 of the old plan covers [11, 21) ms
+    t1 = 0.015
     cmd = ctrl.step(Measurement(t1, np.array([0.0, 0.01]), np.array([0.0, 0.3])))
     expected = DS.project(plan.cop_at(t1))
     np.testing.assert_allclose(-cmd.torque_Nm / ctrl.model.weight_N, expected, atol=1e-12)
-    assert np.array_equal(plan.cop_at(t1), plan.cops_m[1])
+    assert np.array_equal(plan.cop_at(t1), plan.cops_m[2])
+    assert np.array_equal(plan.cop_at(0.0009), plan.cops_m[0]) and np.array_equal(plan.cop_at(0.001), plan.cops_m[1])
     assert ctrl.report()["mpc"]["fallback_steps"] == 1
 
 

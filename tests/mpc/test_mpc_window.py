@@ -57,3 +57,19 @@ def test_inradius_of_a_box_is_half_its_short_side():
     """The Chebyshev radius of the NAO sole (0.157 x 0.088 m) is 0.044 m; double support 0.0785 m."""
     assert inradius(nao_sole("left")) == pytest.approx(0.044, abs=1e-9)
     assert inradius(nao_double_support()) == pytest.approx(0.0785, abs=1e-9)
+
+
+def test_short_first_sample_shifts_every_later_sample():
+    """With T_0 = 1 ms the window samples t, t + T_0, t + T_0 + T, ...; cached (lattice) and direct sampling agree."""
+    plan = FootstepPlan.straight(4)
+    ref, sched = WalkingReference(MODEL, plan), WalkingSchedule(plan)
+    cached = HorizonWindow(ref, sched, MODEL.omega, 50, 0.01, 0.001, 8, reserve_m=0.015, first_period_s=0.001)
+    t = 0.537
+    w = cached.at(t)
+    times = t + np.concatenate([[0.0], 0.001 + 0.01 * np.arange(50)])  # samples 0..N
+    s = ref.sample(times)
+    np.testing.assert_allclose(w.fri_ref_m, s.fri_m[:-1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(w.dcm_ref_m, (s.com_m + s.com_velocity_mps / MODEL.omega)[1:], rtol=0, atol=1e-12)
+    direct = cached._direct(t)
+    np.testing.assert_array_equal(w.poly_A, direct.poly_A)
+    np.testing.assert_array_equal(w.poly_b, direct.poly_b)

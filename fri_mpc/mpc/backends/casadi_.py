@@ -96,7 +96,10 @@ class CasadiBackend(Backend):
         opts = _merge(_PLUGIN_OPTIONS.get(solver, {"error_on_fail": False}), self.options)
         if self.time_limit_s > 0 and solver in _TIME_LIMIT:
             opts = _merge(opts, _TIME_LIMIT[solver](self.time_limit_s))
-        self._H = ca.DM(qp.H_csc)  # sparse: keeps the block structure of H (one block per axis)
+        # the cost is scaled so that H's largest diagonal entry is 1 (same minimiser): with
+        # w_dcm = 1e8 the raw H reaches 1e9 and qpOASES then reports the (feasible) QP infeasible
+        self._scale = 1.0 / float(np.max(np.abs(qp.H.diagonal())))
+        self._H = ca.DM(qp.H_csc * self._scale)  # sparse: keeps the block structure of H (one block per axis)
         self._G_sp = ca.Sparsity(qp.m, qp.n, qp.G_indptr.tolist(), qp.G_indices.tolist())
         try:
             with _quiet():
@@ -114,7 +117,7 @@ class CasadiBackend(Backend):
         if update.G_version != self._version:
             self._G = ca.DM(self._G_sp, update.constraints.G_values)
             self._version = update.G_version
-        args = dict(h=self._H, g=update.g, a=self._G, lba=self._lba, uba=update.h, lbx=self._lbx, ubx=self._ubx)
+        args = dict(h=self._H, g=update.g * self._scale, a=self._G, lba=self._lba, uba=update.h, lbx=self._lbx, ubx=self._ubx)
         if warm_start is not None:
             args["x0"] = warm_start
         if self._lam_a is not None:
