@@ -1,34 +1,8 @@
-"""MPC step time per backend, per horizon, and memory over a long run.
+"""MPC step time per backend, per horizon, and memory over a long run (a thin wrapper).
 
-Not a test: timings depend on the machine. Run ``python benchmarks/mpc_step.py``
-(``--quick`` for a short pass, ``--json PATH`` to save the numbers).
-
-What is timed: the wall time of ``controller.step`` of ``mpc_ude`` (UDE
-update, horizon window, QP update, fast path or backend solve, guard,
-estimator hold), both axes, N = 100, T = 0.01 s, control period 1 ms, in a
-closed loop on the exact zero-order-hold LIPM. The solve-only time that the
-controller reports (``report()["mpc"]["solve_us"]``: window + QP + solve) is
-printed next to it.
-
-Scenarios:
-
-- ``rare``: double support, ``d = 1.0 (sin t, cos t)``: the polygon is rarely
-  active, the fast path answers most steps;
-- ``tight``: one NAO foot, the paper's ``d = 2 (sin t, cos t)``: beyond what
-  the foot can absorb (formulation note, section 7), the constraints are active
-  nearly every step; the robot falls after about 0.4 s, so the run is a
-  sequence of episodes restarted at rest when the DCM is 0.1 m outside the foot;
-- ``rare, no fast path``: as ``rare`` with ``fast_path = false``: every step
-  is a backend solve.
-
-Then the horizon sweep (N = 25, 50, 100, 200 at T = 0.01 s) and a long run
-(``--steps``, 10 s episodes of ``rare``) with the fastest backend, printing
-the resident set size at ten points to show that memory stays flat. A backend
-and scenario stop after ``--case-budget-s`` of wall time (ProxQP needs seconds
-per hard solve).
-
-BLAS runs single-threaded (``OPENBLAS_NUM_THREADS=1`` unless set): for the
-small products of one step, thread hand-offs only add jitter.
+The measurement lives in :mod:`fri_mpc.bench.speed` (so that ``fri-mpc bench``
+runs it from an installed package); this script prints its tables.
+``python benchmarks/mpc_step.py [--quick] [--backends daqp casadi/qpoases] [--json PATH]``.
 """
 
 from __future__ import annotations
@@ -36,221 +10,33 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
-import resource
 import sys
-import time
 
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy: BLAS threads only add jitter here
 
-import numpy as np  # noqa: E402
-
-from fri_mpc.controllers import ControllerContext, Measurement, make_controller  # noqa: E402
-from fri_mpc.disturbance import Disturbance  # noqa: E402
-from fri_mpc.model import LIPMParameters, discretise  # noqa: E402
-from fri_mpc.mpc.backends import BACKENDS  # noqa: E402
-from fri_mpc.mpc.timing import LatencyHistogram  # noqa: E402
-from fri_mpc.reference import PaperReference  # noqa: E402
-from fri_mpc.support import SupportSchedule, nao_double_support, nao_sole  # noqa: E402
-
-CONTROL_PERIOD_S = 1e-3
-ESTIMATOR = {"filter": "first_order", "time_constant_s": [0.05, 0.05]}
-SCENARIOS = {
-    "rare": (nao_double_support, 1.0, True),
-    "tight": (lambda: nao_sole("left"), 2.0, True),
-    "rare_no_fast_path": (nao_double_support, 1.0, False),
-}
-
-
-def _rss_mb() -> float:
-    """Current resident set size, in [MB] (Linux /proc; peak RSS elsewhere)."""
-    try:
-        with open("/proc/self/statm") as f:
-            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1e6
-    except OSError:  # pragma: no cover
-        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
-
-
-def _peak_rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3  # Linux: kB
-
-
-def closed_loop(backend: str, solver: str, scenario: str, steps: int, horizon: int = 100, rss_every: int = 0,
-                budget_s: float = float("inf"), episode_s: float = float("inf")):
-    """Run ``steps`` control steps (fewer if ``budget_s`` of wall time runs out).
-
-    An episode restarts at rest after a fall or after ``episode_s`` of
-    simulated time (the paper's reference is a ramp that leaves the feet after
-    some tens of seconds).
-
-    Returns the step times (us), totals over the episodes and RSS samples.
-    """
-    model = LIPMParameters()
-    make_polygon, amplitude, fast_path = SCENARIOS[scenario]
-    polygon = make_polygon()
-    reference = PaperReference(model)
-    settings = {"backend": backend, "solver": solver, "horizon": horizon, "mpc_period_s": 0.01, "fast_path": fast_path}
-    ctx = ControllerContext(model, reference, SupportSchedule(polygon), CONTROL_PERIOD_S, settings, ESTIMATOR)
-    ctrl = make_controller("mpc_ude", ctx)
-    dist = Disturbance.paper(amplitude)
-    disc = discretise(model, CONTROL_PERIOD_S)
-    Ad, Bd, Ed = disc.Ad, disc.Bd, disc.Ed
-    times = np.empty(steps)
-    rss = []
-    solve_hist = LatencyHistogram()
-    totals = {"episodes": 0, "fast_path_steps": 0, "backend_solves": 0, "fallback_steps": 0, "slack_steps": 0}
-
-    def close_episode():
-        mpc = ctrl.report()["mpc"]
-        for key in ("fast_path_steps", "backend_solves", "fallback_steps", "slack_steps"):
-            totals[key] += mpc[key]
-        totals["episodes"] += 1
-        solve_hist.merge(ctrl.timer)
-
-    state = np.zeros((2, 2))  # rows: axes; columns: position, velocity
-    ctrl.reset(Measurement(0.0, state[:, 0].copy(), state[:, 1].copy()))
-    w, k_ep = model.omega, 0
-    deadline = time.perf_counter() + budget_s
-    for k in range(steps):
-        if time.perf_counter() > deadline:
-            times = times[:k]
-            break
-        t = k_ep * CONTROL_PERIOD_S
-        meas = Measurement(t, state[:, 0].copy(), state[:, 1].copy())
-        t0 = time.perf_counter_ns()
-        cmd = ctrl.step(meas)
-        times[k] = (time.perf_counter_ns() - t0) / 1e3
-        d = dist.value(t)
-        state = state @ Ad.T + np.outer(cmd.torque_Nm, Bd) + np.outer(d, Ed)  # exact ZOH, d held
-        k_ep += 1
-        xi = state[:, 0] + state[:, 1] / w
-        if polygon.distance_outside(xi) > 0.10 or k_ep * CONTROL_PERIOD_S >= episode_s:  # fallen, or episode over
-            close_episode()
-            state, k_ep = np.zeros((2, 2)), 0
-            ctrl.reset(Measurement(0.0, state[:, 0].copy(), state[:, 1].copy()))
-        if rss_every and (k + 1) % rss_every == 0:
-            rss.append((k + 1, _rss_mb(), _peak_rss_mb()))
-    close_episode()
-    totals["solve_us"] = solve_hist.summary()
-    return times, totals, rss
-
-
-def stats(times_us: np.ndarray) -> dict[str, float]:
-    return {
-        "median": float(np.median(times_us)),
-        "p95": float(np.percentile(times_us, 95)),
-        "p99": float(np.percentile(times_us, 99)),
-        "max": float(times_us.max()),
-    }
-
-
-def backend_pairs(only: list[str] | None) -> list[tuple[str, str]]:
-    pairs = [(b, s) for b, cls in sorted(BACKENDS.items()) for s in cls.installed_solvers()]
-    return [p for p in pairs if not only or p[0] in only or f"{p[0]}/{p[1]}" in only]
-
-
-def _table(rows: list[list[str]], header: list[str]) -> str:
-    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    out += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(out)
+from fri_mpc.bench.speed import speed_tables  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=100_000, help="steps of the long run (memory)")
-    ap.add_argument("--case-steps", type=int, default=3000, help="steps per backend and scenario")
-    ap.add_argument("--slow-case-steps", type=int, default=600, help="steps for backends slower than 1 ms a solve")
+    ap.add_argument("--steps", type=int, help="steps of the long run (memory; default 100 000, --quick 20 000)")
+    ap.add_argument("--case-steps", type=int, help="steps per backend and scenario (default 3000, --quick 1000)")
+    ap.add_argument("--slow-case-steps", type=int, help="steps for backends slower than 1 ms a solve (600, --quick 300)")
     ap.add_argument("--case-budget-s", type=float, default=30.0, help="wall-time cap per backend and scenario")
     ap.add_argument("--backends", nargs="*", help="restrict to these backends (or backend/solver)")
-    ap.add_argument("--quick", action="store_true", help="short pass: 20 000 long-run steps, 1000 per case")
+    ap.add_argument("--quick", action="store_true", help="short pass")
     ap.add_argument("--json", metavar="PATH", help="write the numbers to PATH")
     args = ap.parse_args(argv)
-    if args.quick:
-        args.steps, args.case_steps, args.slow_case_steps = 20_000, 1000, 300
 
-    result: dict = {
-        "machine": {"python": sys.version.split()[0], "platform": platform.platform(), "cpus": os.cpu_count()},
-        "settings": {"horizon": 100, "mpc_period_s": 0.01, "control_period_s": CONTROL_PERIOD_S, "controller": "mpc_ude"},
-        "backends": {},
-    }
-    cpu = platform.processor() or platform.machine()
-    print(f"# MPC step time (mpc_ude, N = 100, T = 0.01 s, both axes), {cpu}, {os.cpu_count()} CPUs\n")
+    def progress(fraction: float, label: str) -> None:
+        print(f"  {100 * fraction:5.1f} %  {label}", file=sys.stderr, flush=True)
 
-    # -- backend matrix ------------------------------------------------------
-    for backend, solver in backend_pairs(args.backends):
-        key = f"{backend}/{solver}"
-        entry = {}
-        for scenario in SCENARIOS:
-            closed_loop(backend, solver, scenario, 20)  # build and warm up (QP build cached)
-            probe, _, _ = closed_loop(backend, solver, "rare_no_fast_path", 20) if scenario == "rare" else (None, None, None)
-            slow = probe is not None and np.median(probe) > 1000.0
-            if scenario == "rare":
-                entry["_slow"] = slow
-            n = args.slow_case_steps if entry["_slow"] else args.case_steps
-            times, tot, _ = closed_loop(backend, solver, scenario, n, budget_s=args.case_budget_s)
-            entry[scenario] = {
-                "steps": len(times),
-                "step_us": stats(times[10:]),
-                "solve_us": tot["solve_us"],
-                "fast_path_share": tot["fast_path_steps"] / max(1, tot["fast_path_steps"] + tot["backend_solves"]),
-                "fallback_steps": tot["fallback_steps"],
-                "slack_steps": tot["slack_steps"],
-                "episodes": tot["episodes"],
-            }
-            s = entry[scenario]["step_us"]
-            print(f"  {key:22s} {scenario:18s} median {s['median']:9.1f} us  p99 {s['p99']:9.1f} us", file=sys.stderr)
-        entry.pop("_slow")
-        result["backends"][key] = entry
-
-    names = list(result["backends"])
-    fastest = min(names, key=lambda k: result["backends"][k]["tight"]["step_us"]["median"])
-    result["fastest"] = fastest
-    for scenario, title in (("rare", "polygon rarely active (double support, d = 1.0)"),
-                            ("tight", "polygon active (one foot, paper's d = 2.0, episodes)"),
-                            ("rare_no_fast_path", "every step a backend solve (double support, fast path off)")):
-        best = result["backends"][fastest][scenario]["step_us"]["median"]
-        rows = []
-        for k in sorted(names, key=lambda k: result["backends"][k][scenario]["step_us"]["median"]):
-            e = result["backends"][k][scenario]
-            s, v = e["step_us"], e["solve_us"]
-            rows.append([k, f"{s['median']:.1f}", f"{s['p95']:.1f}", f"{s['p99']:.1f}", f"{s['max']:.0f}",
-                         f"{s['median'] / best:.2f}", f"{v['median']:.1f}", f"{100 * e['fast_path_share']:.0f} %",
-                         str(e["fallback_steps"]), str(e["steps"])])
-        print(f"## {title}\n")
-        print(_table(rows, ["backend/solver", "median us", "p95 us", "p99 us", "max us", "x fastest",
-                            "solve median us", "fast path", "fallbacks", "steps"]))
-        print()
-
-    # -- horizon sweep ---------------------------------------------------------
-    backend, solver = fastest.split("/")
-    rows, sweep = [], {}
-    for N in (25, 50, 100, 200):
-        sweep[N] = {}
-        for scenario in ("rare", "tight"):
-            closed_loop(backend, solver, scenario, 20, horizon=N)
-            times, rep, _ = closed_loop(backend, solver, scenario, args.case_steps, horizon=N)
-            sweep[N][scenario] = stats(times[10:])
-        rows.append([str(N), f"{N * 0.01:.2f}"] + [f"{sweep[N][s][q]:.1f}" for s in ("rare", "tight") for q in ("median", "p99")])
-    result["horizon_sweep"] = {"backend": fastest, "steps": args.case_steps, "step_us": sweep}
-    print(f"## horizon sweep ({fastest}, T = 0.01 s)\n")
-    print(_table(rows, ["N", "horizon s", "rare median", "rare p99", "tight median", "tight p99"]))
-    print()
-
-    # -- memory over a long run -------------------------------------------------
-    every = max(1, args.steps // 10)
-    times, rep, rss = closed_loop(backend, solver, "rare", args.steps, rss_every=every, episode_s=10.0)
-    result["long_run"] = {"backend": fastest, "steps": args.steps, "step_us": stats(times[10:]),
-                          "rss_mb": [{"step": s, "rss_mb": r, "peak_rss_mb": p} for s, r, p in rss]}
-    print(f"## memory over {args.steps} steps ({fastest}, rare, 10 s episodes)\n")
-    print(_table([[str(s), f"{r:.1f}", f"{p:.1f}"] for s, r, p in rss], ["step", "RSS MB", "peak RSS MB"]))
-    growth = rss[-1][1] - rss[0][1] if len(rss) > 1 else 0.0
-    print(f"\nRSS change from step {rss[0][0]} to {rss[-1][0]}: {growth:+.2f} MB; "
-          f"long-run step median {result['long_run']['step_us']['median']:.1f} us, "
-          f"p99 {result['long_run']['step_us']['p99']:.1f} us\n")
-
+    res = speed_tables(args.quick, args.backends, args.steps, args.case_steps, args.slow_case_steps,
+                       args.case_budget_s, progress)
+    print(res.markdown)
     if args.json:
         with open(args.json, "w") as f:
-            json.dump(result, f, indent=2)
+            json.dump(res.records, f, indent=2)
         print(f"numbers written to {args.json}")
     return 0
 
