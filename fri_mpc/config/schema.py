@@ -219,6 +219,13 @@ _section(
            0.0, 1.0),
         _k("mpc_first_period_s", "float", 0.0, "s", "MPC: duration of the first predicted sample, the one applied "
            "(0: the control period; = mpc_period_s for a uniform grid)", 0.0, 1.0),
+        _k("disturbance_model", "str", "held", "-", "MPC: the disturbance over the horizon: 'held' (the estimate now) or "
+           "'harmonic' (a sinusoid of disturbance_frequency_radps fitted to the estimate and its rate)",
+           choices=("held", "harmonic")),
+        _k("disturbance_frequency_radps", "float", 1.0, "rad/s", "MPC harmonic disturbance model: its frequency",
+           0.0, 1e3, low_open=True),
+        _k("disturbance_rate_time_constant_s", "float", 0.05, "s", "MPC harmonic disturbance model: time constant of "
+           "the filter on the estimate's rate", 0.0, 10.0),
         _k("preview_zmp_weight", "float", 1.0, "1/m^2", "preview control: weight of the ZMP error (Kajita 2003 Qe)", 0.0,
            1e12, low_open=True),
         _k("preview_jerk_weight", "float", 1.0e-6, "s^6/m^2", "preview control: weight of the CoM jerk (R)", 0.0, 1e12,

@@ -6,8 +6,9 @@ re-solves one QP over its own prediction grid (``horizon`` samples of
 constraints) from the measured CoM position and velocity.
 
 What is planned: the CoP ``p_k`` (both axes) of each predicted sample, under
-the LIPM with the disturbance estimate ``dhat`` held constant over the horizon
-(``dhat = 0`` for ``mpc``, the UDE estimate for ``mpc_ude``), inside the
+the LIPM with the disturbance estimate ``dhat`` (``0`` for ``mpc``, the UDE
+estimate for ``mpc_ude``) held constant over the horizon or forecast by a
+harmonic model (``controller.disturbance_model``, :mod:`fri_mpc.mpc.predictor`), inside the
 support polygon of that sample (hard), with a soft terminal capturability
 constraint whose slack is the shortfall.
 
@@ -49,6 +50,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..mpc.backends import check_backend
 from ..mpc.plan import Plan
+from ..mpc.predictor import DisturbancePredictor, estimator_lag_s
 from ..mpc.problem import MPCProblem
 from ..mpc.solver import MPCSolver
 from ..mpc.timing import LatencyHistogram
@@ -92,6 +94,11 @@ class _MPCController(Controller):
         # a polygon with more edges than the QP has rows for is refused now, not in the loop
         for polygon in context.support.known_polygons():
             padded_halfplanes(polygon, self.problem.max_polygon_edges)
+        # what the plan assumes the disturbance does over the horizon (fri_mpc/mpc/predictor.py)
+        lag = estimator_lag_s(context.estimator) if self.uses_estimator else np.zeros(2)
+        self.predictor = DisturbancePredictor(s.disturbance_model, self.problem.sample_offsets_s, context.model.omega,
+                                              context.control_period_s, s.disturbance_frequency_radps,
+                                              s.disturbance_rate_time_constant_s, lag)
         self.timer = LatencyHistogram()
         #: the same steps in CPU time of this thread: what the step costs, without the
         #: time the OS gave to other processes (the two differ on a loaded machine)
@@ -112,6 +119,7 @@ class _MPCController(Controller):
         self.timer.reset()
         self.cpu_timer.reset()
         self.solver.reset()
+        self.predictor.reset()
 
     def _reset(self, measurement: Measurement) -> None:
         self._reset_counters()
@@ -132,7 +140,8 @@ class _MPCController(Controller):
         x0[2:] = xd
         t = measurement.time_s
         window = self.window.at(t)
-        plan = self.solver.solve(t, x0, dhat, self._cop_prev, window, t0 + self._deadline_ns)
+        forecast = self.predictor.forecast(dhat)
+        plan = self.solver.solve(t, x0, forecast, self._cop_prev, window, t0 + self._deadline_ns)
         poly = window.current_polygon
         if plan.ok:
             self._plan = plan
@@ -182,6 +191,7 @@ class _MPCController(Controller):
             "statuses": dict(self.statuses),
             "horizon": self.problem.horizon,
             "mpc_period_s": self.problem.period_s,
+            "disturbance_model": self.predictor.model,
         }
         return out
 

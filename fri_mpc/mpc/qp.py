@@ -24,7 +24,8 @@ block       size          content
 ``x0``      4             ``[x, y, xdot, ydot]`` now, in [m], [m/s]
 ``fri``     2 N           FRI reference ``fri_ref[k, axis]`` row-major, [m]
 ``dcm``     2 N           DCM reference ``xi_ref[k, axis]`` (samples 1..N), [m]
-``dhat``    2             disturbance estimate, in [m/s^2]
+``dhat``    2 (N + 1)     disturbance forecast ``d[k, axis]``, samples 0..N-1, then the
+                          terminal equivalent ``d_term`` (:mod:`~fri_mpc.mpc.predictor`), [m/s^2]
 ``cop``     2             CoP applied last, ``p_{-1}``, in [m]
 ``A``       2 R (N + 1)   polygon normals ``A[k, row, axis]`` row-major
 ``b``       R (N + 1)     polygon offsets ``b[k, row]`` as used (tightened), [m]
@@ -32,13 +33,13 @@ block       size          content
 
 Constraint rows (``m = R (N + 1)``): ``R`` rows per sample ``k = 0..N-1``
 (``A_k p_k <= b_k``), then the ``R`` terminal rows
-(``A_N q_N - e^{w N T} s <= b_N``, ``q_N = xi_N + dhat / w2``). ``lb``/``ub``
+(``A_N q_N - e^{w N T} s <= b_N``, ``q_N = xi_N + d_term / w2``). ``lb``/``ub``
 hold only ``s >= 0``. The offsets ``b_k`` of samples ``1..N-1`` are the
 polygon's tightened by the CoP reserve (:meth:`CondensedQP.set_polygons`).
 
 Cheap per-step update: the cost is a sum over axes with identical blocks, so
 the gradient is ``g_axis = Q1 @ Theta[:, axis]`` with ``Theta`` the per-axis
-stack ``[x0, xdot0, dhat, p_prev, fri_ref, xi_ref]`` (one ``N x (2N + 4)``
+stack ``[x0, xdot0, d_0..d_{N-1}, d_term, p_prev, fri_ref, xi_ref]`` (one ``N x (3N + 4)``
 matrix product for both axes); the terminal bounds need the free capture point
 (a 3-term dot product per axis). ``G`` is evaluated (through CasADi) only when
 the polygon window changes. Every numeric map is read off the CasADi
@@ -78,7 +79,8 @@ class ThetaLayout:
 
     def _bounds(self):
         N, R = self.horizon, self.rows
-        sizes = [("x0", 4), ("fri", 2 * N), ("dcm", 2 * N), ("dhat", 2), ("cop", 2), ("A", 2 * R * (N + 1)), ("b", R * (N + 1))]
+        sizes = [("x0", 4), ("fri", 2 * N), ("dcm", 2 * N), ("dhat", 2 * (N + 1)), ("cop", 2), ("A", 2 * R * (N + 1)),
+                 ("b", R * (N + 1))]
         out, start = {}, 0
         for name, size in sizes:
             out[name] = slice(start, start + size)
@@ -100,7 +102,7 @@ class ThetaLayout:
                 np.asarray(x0, float).ravel(),
                 np.asarray(fri_ref, float).ravel(),
                 np.asarray(dcm_ref, float).ravel(),
-                np.asarray(dhat, float).ravel(),
+                np.broadcast_to(np.asarray(dhat, float), (self.horizon + 1, 2)).ravel(),  # (2,): held
                 np.asarray(cop_prev, float).ravel(),
                 np.asarray(poly_A, float).ravel(),
                 np.asarray(poly_b, float).ravel(),
@@ -108,20 +110,20 @@ class ThetaLayout:
         )
 
     def axis_index(self) -> np.ndarray:
-        """``(2N + 4, 2)`` indices of ``theta`` forming the per-axis stack ``Theta``.
+        """``(3N + 4, 2)`` indices of ``theta`` forming the per-axis stack ``Theta``.
 
-        Row order: ``x0_a, xdot0_a, dhat_a, p_prev_a, fri_ref[0..N-1, a],
-        xi_ref[0..N-1, a]``.
+        Row order: ``x0_a, xdot0_a, d[0..N-1, a], d_term_a, p_prev_a,
+        fri_ref[0..N-1, a], xi_ref[0..N-1, a]``.
         """
         N, s = self.horizon, self.slices
-        idx = np.empty((2 * N + 4, 2), dtype=int)
+        idx = np.empty((3 * N + 4, 2), dtype=int)
         for a in range(2):
             idx[0, a] = s["x0"].start + a
             idx[1, a] = s["x0"].start + 2 + a
-            idx[2, a] = s["dhat"].start + a
-            idx[3, a] = s["cop"].start + a
-            idx[4 : 4 + N, a] = s["fri"].start + 2 * np.arange(N) + a
-            idx[4 + N :, a] = s["dcm"].start + 2 * np.arange(N) + a
+            idx[2 : N + 3, a] = s["dhat"].start + 2 * np.arange(N + 1) + a
+            idx[N + 3, a] = s["cop"].start + a
+            idx[N + 4 : 2 * N + 4, a] = s["fri"].start + 2 * np.arange(N) + a
+            idx[2 * N + 4 :, a] = s["dcm"].start + 2 * np.arange(N) + a
         return idx
 
 
@@ -133,7 +135,7 @@ class Formulation:
     theta: ca.SX
     objective: ca.SX
     constraints: ca.SX  # G z - h <= 0, row order as in the module docstring
-    capture_point: ca.SX  # (2,) xi_N + dhat / w2
+    capture_point: ca.SX  # (2,) xi_N + d_term / w2
     dcm: ca.SX  # (N, 2) predicted DCM at samples 1..N, one column per axis
 
 
@@ -162,16 +164,17 @@ def formulate(problem: MPCProblem) -> Formulation:
         prev = cop_prev[a]
         xis = []
         for k in range(N):
-            fri_pred = p[k] - dhat[a] / w2  # eq. (9) FRI under the model: p - d / w2
+            d_k = dhat[2 * k + a]
+            fri_pred = p[k] - d_k / w2  # eq. (9) FRI under the model: p - d / w2
             J += wts.fri_per_m2 * (fri_pred - fri[2 * k + a]) ** 2
             J += wts.cop_rate_per_m2 * (p[k] - prev) ** 2
             prev = p[k]
             Ad, Bc, Ed = steps[min(k, 1)]
-            state = ca.mtimes(Ad, state) + Bc * p[k] + Ed * dhat[a]
+            state = ca.mtimes(Ad, state) + Bc * p[k] + Ed * d_k
             xi = state[0] + state[1] / w
             xis.append(xi)
             J += wts.dcm_per_m2 * (xi - dcm_ref[2 * k + a]) ** 2
-        capture.append(xis[-1] + dhat[a] / w2)
+        capture.append(xis[-1] + dhat[2 * N + a] / w2)
         dcm_cols.append(ca.vertcat(*xis))
     q = ca.vertcat(*capture)
 
@@ -377,13 +380,13 @@ class QPStructure:
         Jq_t = _constant(ca.Function("Jqt", [], [ca.jacobian(f.capture_point, theta)]))
         cq, dq = Jq_z[0, :N], Jq_t[0, ax[:, 0]]
         ok = np.allclose(Jq_z[1, N : 2 * N], cq, rtol=1e-12, atol=0) and np.allclose(Jq_t[1, ax[:, 1]], dq, rtol=1e-12, atol=0)
-        if not ok or np.any(dq[3:]):
+        if not ok or np.any(dq[N + 3 :]):
             raise RuntimeError("capture point is not a per-axis map of state and estimate: formulation error")
         self._cq = cq
         self._cq.setflags(write=False)
         #: e^(w N T): the terminal rows read ``A_N q_N - e^(w N T) s <= b_N``
         self.terminal_growth = math.exp(problem.model.omega * problem.horizon_s)
-        self._dq3 = dq[:3].copy()  # only x0_a, xdot0_a, dhat_a enter the free capture point
+        self._dq3 = dq[: N + 3].copy()  # only x0_a, xdot0_a and the forecast enter the free capture point
 
         # fast path: unconstrained minimiser with zero slack, plus its capture point
         try:
@@ -436,7 +439,7 @@ class CondensedQP:
         self._Q1T, self._g_slack, self._cq, self._dq3, self._K_ext = st._Q1T, st._g_slack, st._cq, st._dq3, st._K_ext
         self._reserve = problem.cop_reserve_m
         N, R = self.horizon, self.rows
-        self._Theta = np.zeros((2 * N + 4, 2))
+        self._Theta = np.zeros((3 * N + 4, 2))
         self._h = np.empty(self.m)
         self._G_version = 0
         self._constraints: ConstraintWindow | None = None
@@ -507,7 +510,7 @@ class CondensedQP:
     # ------------------------------------------------------------------
 
     def prepare(self, x0, dhat, cop_prev, fri_ref, dcm_ref) -> np.ndarray:
-        """Stack this step's parameters per axis (``Theta``, ``(2N + 4, 2)``).
+        """Stack this step's parameters per axis (``Theta``, ``(3N + 4, 2)``); ``dhat``: ``(2,)`` or ``(N + 1, 2)``.
 
         Call before :meth:`unconstrained`, :meth:`update`,
         :meth:`terminal_capture_point`.
@@ -516,10 +519,10 @@ class CondensedQP:
         N = self.horizon
         T[0] = x0[:2]
         T[1] = x0[2:]
-        T[2] = dhat
-        T[3] = cop_prev
-        T[4 : 4 + N] = fri_ref
-        T[4 + N :] = dcm_ref
+        T[2 : N + 3] = dhat  # (2,): held over the horizon; (N + 1, 2): a forecast
+        T[N + 3] = cop_prev
+        T[N + 4 : 2 * N + 4] = fri_ref
+        T[2 * N + 4 :] = dcm_ref
         return T
 
     def theta(self, x0, dhat, cop_prev, fri_ref, dcm_ref) -> np.ndarray:
@@ -549,12 +552,12 @@ class CondensedQP:
         g[: 2 * N] = (T.T @ self._Q1T).ravel()  # [g_x (N), g_y (N)]
         g[2 * N] = self._g_slack
         h = self._h
-        h[N * R :] = self._poly_b[-1] - self._poly_A[-1] @ (self._dq3 @ T[:3])
+        h[N * R :] = self._poly_b[-1] - self._poly_A[-1] @ (self._dq3 @ T[: N + 3])
         return QPUpdate(g, h.copy(), self._constraints)
 
     def terminal_capture_point(self, cops: np.ndarray) -> np.ndarray:
-        """``q_N = xi_N + dhat / w2`` of ``cops`` under the prepared step, in [m]."""
-        return self._cq @ cops + self._dq3 @ self._Theta[:3]
+        """``q_N = xi_N + d_term / w2`` of ``cops`` under the prepared step, in [m]."""
+        return self._cq @ cops + self._dq3 @ self._Theta[: self.horizon + 3]
 
     # ------------------------------------------------------------------
     # constraint matrix and helpers
