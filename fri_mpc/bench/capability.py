@@ -1,20 +1,31 @@
 """Disturbance capability: the largest amplitude each controller survives with the foot flat.
 
-The scenario (``benchmarks/capability.toml``) is the paper's disturbance
-shape ``d = A (sin t, cos t)`` on a single NAO sole with a rigid foot. A run
-*survives with the foot flat* when it does not fall and its demanded CoP
-never leaves the sole by more than ``FLAT_TOL_M``. Survival is taken to be
-monotone in ``A`` and the largest surviving amplitude is found by bisection.
+The scenario (``benchmarks/capability.toml``) is a single NAO sole with a
+rigid foot, from rest at the origin. A run *survives with the foot flat* when
+it does not fall and its demanded CoP never leaves the sole by more than
+``FLAT_TOL_M``. Survival is taken to be monotone in the amplitude ``A`` and
+the largest surviving amplitude is found by bisection.
 
-The closed-form bound (formulation note, section 7): from rest at the origin
-the bounded DCM needs a weighted mean CoP ``w integral e^{-w s} d(s) / w2 ds``
-on each axis, ``A / (w2 + 1)`` for ``A cos t`` and ``A / (w (w2 + 1))`` for
-``A sin t``; each must lie within the sole, so
-``A_max = min(y_edge (w2 + 1), x_edge w (w2 + 1))``.
+Disturbance shapes (:data:`SWEEPS`): the paper's ``d = A (sin t, cos t)``; a
+constant push from rest along x, along y and diagonally; a 0.2 s rectangular
+push along x.
+
+The closed-form bound of each (see :mod:`fri_mpc.controllers.oracle`): from
+rest at the origin the robot can stay up exactly when the disturbance offset
+``D(0) = (1 / w) integral_0^inf e^{-w u} d(u) du`` lies in the sole (the
+bounded DCM is a weighted mean of the future CoP minus ``D``). For
+``A cos t`` it is ``A / (w2 + 1)``, for ``A sin t`` ``A / (w (w2 + 1))``, so
+``A_max = min(y_edge (w2 + 1), x_edge w (w2 + 1))``; for a constant push
+``A u`` (unit direction ``u``) ``D(0) = A u / w2``, so ``A_max = w2 r(u)``
+with ``r(u)`` the distance from the origin to the sole's edge along ``u``; for
+a push of duration ``T_p``, ``D(0) = (A u / w2) (1 - e^{-w T_p})``, so
+``A_max = w2 r(u) / (1 - e^{-w T_p})``. ``oracle_dcm`` knows ``d`` and
+realises each bound (to the bisection's tolerance).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
@@ -58,8 +69,78 @@ class CapabilityResult:
     saturated: bool  # survived even the largest amplitude tried
 
 
-def survives(path: Path, controller: str, amplitude: float, overrides: Sequence[str] = ()) -> bool:
-    cfg = load_config(path, [f"controller.name={controller}", f"disturbance.sine_amplitude_mps2=[{amplitude!r}, {amplitude!r}]", *overrides])
+def ray_to_edge_m(sole: SupportPolygon, direction) -> float:
+    """Distance from the origin to the edge of ``sole`` along ``direction``, in [m] (the origin inside)."""
+    u = np.asarray(direction, float)
+    u = u / np.hypot(*u)
+    a = sole.A @ u
+    return float(np.min(sole.b[a > 1e-12] / a[a > 1e-12]))
+
+
+def sine_overrides(amplitude: float) -> list[str]:
+    return [f"disturbance.sine_amplitude_mps2=[{amplitude!r}, {amplitude!r}]"]
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """One disturbance shape swept in amplitude ``A`` [m/s^2].
+
+    ``overrides(A)``: the config overrides that set the disturbance;
+    ``bound(params, sole)``: the closed-form largest ``A`` (module docstring).
+    """
+
+    name: str
+    description: str
+    overrides: Callable[[float], list[str]]
+    bound: Callable[[LIPMParameters, SupportPolygon], float]
+
+
+def _constant(direction) -> Sweep:
+    u = np.asarray(direction, float) / np.hypot(*direction)
+    name = {(1.0, 0.0): "constant_x", (0.0, 1.0): "constant_y"}.get(tuple(np.round(u, 12)), "constant_diagonal")
+
+    def overrides(A: float) -> list[str]:
+        a = [float(v) for v in A * u]
+        return ["disturbance.sine_amplitude_mps2=[0.0, 0.0]", f"disturbance.constant_mps2=[{a[0]!r}, {a[1]!r}]"]
+
+    def bound(params: LIPMParameters, sole: SupportPolygon) -> float:
+        return float(params.omega2 * ray_to_edge_m(sole, u))
+
+    return Sweep(name, f"constant push A ({u[0]:.3g}, {u[1]:.3g}) from rest", overrides, bound)
+
+
+def _pulse(direction, duration_s: float) -> Sweep:
+    u = np.asarray(direction, float) / np.hypot(*direction)
+
+    def overrides(A: float) -> list[str]:
+        a = [float(v) for v in A * u]
+        return ["disturbance.sine_amplitude_mps2=[0.0, 0.0]", f"disturbance.pulse_mps2=[{a[0]!r}, {a[1]!r}]",
+                "disturbance.pulse_start_s=0.0", f"disturbance.pulse_duration_s={duration_s!r}"]
+
+    def bound(params: LIPMParameters, sole: SupportPolygon) -> float:
+        return float(params.omega2 * ray_to_edge_m(sole, u) / -math.expm1(-params.omega * duration_s))
+
+    return Sweep(f"pulse_{duration_s:g}s_x", f"{duration_s:g} s rectangular push A ({u[0]:.3g}, {u[1]:.3g}) from rest",
+                 overrides, bound)
+
+
+SWEEPS: dict[str, Sweep] = {
+    s.name: s
+    for s in (
+        Sweep("sine", "d = A (sin t, cos t), the paper's shape", sine_overrides,
+              lambda params, sole: closed_form_bound_mps2(params, sole)),
+        _constant((1.0, 0.0)),
+        _constant((0.0, 1.0)),
+        _constant((1.0, 1.0)),
+        _pulse((1.0, 0.0), 0.2),
+    )
+}
+
+
+def survives(path: Path, controller: str, amplitude: float, overrides: Sequence[str] = (),
+             shape: Callable[[float], list[str]] = sine_overrides) -> bool:
+    """Whether ``controller`` survives amplitude ``amplitude`` of ``shape`` with the foot flat."""
+    cfg = load_config(path, [f"controller.name={controller}", *shape(amplitude), *overrides])
     _, m = build_run(cfg).simulate()
     return (not m["fell"]) and m["support"]["cop_outside_max_m"] <= FLAT_TOL_M
 
@@ -72,17 +153,18 @@ def bisect_capability(
     tol: float = 0.01,
     overrides: Sequence[str] = (),
     progress: Callable[[float], None] | None = None,
+    shape: Callable[[float], list[str]] = sine_overrides,
 ) -> CapabilityResult:
-    """Bisection on the amplitude to within ``tol`` [m/s^2]."""
+    """Bisection on the amplitude of ``shape`` (default: the paper's sinusoid) to within ``tol`` [m/s^2]."""
     runs = 1
-    if survives(path, controller, high, overrides):
+    if survives(path, controller, high, overrides, shape):
         return CapabilityResult(controller, high, float("inf"), runs, True)
     lo, hi = low, high
     n_total = max(1, int(round((hi - lo) / tol)).bit_length())
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
         runs += 1
-        if survives(path, controller, mid, overrides):
+        if survives(path, controller, mid, overrides, shape):
             lo = mid
         else:
             hi = mid
@@ -91,6 +173,74 @@ def bisect_capability(
     return CapabilityResult(controller, lo, hi, runs, False)
 
 
-def model_and_sole(path: Path) -> tuple[LIPMParameters, SupportPolygon]:
-    run = build_run(load_config(path))
+def model_and_sole(path: Path, overrides: Sequence[str] = ()) -> tuple[LIPMParameters, SupportPolygon]:
+    run = build_run(load_config(path, list(overrides)))
     return run.plant, run.support.polygon_at(0.0)
+
+
+def sweep_capability(
+    path: Path,
+    controllers: Sequence[str],
+    sweeps: Sequence[str] = tuple(SWEEPS),
+    robot: str = "nao",
+    robot_overrides: Sequence[str] = (),
+    tol: float = 0.01,
+    overrides: Sequence[str] = (),
+    progress: Callable[[float, str], None] | None = None,
+) -> list[dict]:
+    """Capability of each controller on each disturbance shape, beside the closed-form bound and the oracle.
+
+    Returns one record per (sweep, controller)::
+
+        {"sweep", "description", "robot", "controller", "amplitude_mps2" (largest survived),
+         "upper_mps2" (smallest failed), "bound_mps2" (closed form), "ratio_to_bound",
+         "ratio_to_oracle" (NaN for the oracle itself or when it was not run), "runs", "saturated"}
+
+    ``oracle_dcm`` is added when missing. The bisection brackets ``[0, 2 x bound]``.
+    ``robot_overrides`` set another robot (``plant.*``, ``support.*``).
+    """
+    names = list(controllers) + ([] if "oracle_dcm" in controllers else ["oracle_dcm"])
+    params, sole = model_and_sole(path, robot_overrides)
+    records, total, done = [], len(sweeps) * len(names), 0
+    for sw_name in sweeps:
+        sw = SWEEPS[sw_name]
+        bound = sw.bound(params, sole)
+        by_name = {}
+        for c in names:
+            r = bisect_capability(path, c, 0.0, 2.0 * bound, tol, (*robot_overrides, *overrides), shape=sw.overrides)
+            by_name[c] = r
+            done += 1
+            if progress is not None:
+                progress(done / total, f"{sw_name} {c}")
+        oracle = by_name["oracle_dcm"].amplitude_mps2
+        for c in names:
+            r = by_name[c]
+            records.append({
+                "sweep": sw_name, "description": sw.description, "robot": robot, "controller": c,
+                "amplitude_mps2": r.amplitude_mps2, "upper_mps2": r.upper_mps2, "bound_mps2": bound,
+                "ratio_to_bound": r.amplitude_mps2 / bound,
+                "ratio_to_oracle": r.amplitude_mps2 / oracle if c != "oracle_dcm" and oracle > 0 else float("nan"),
+                "runs": r.runs, "saturated": r.saturated,
+            })
+    return records
+
+
+def dominance(survived: dict[str, dict[str, bool]], candidate: str = "mpc_ude",
+              privileged: Sequence[str] = ("oracle_dcm",)) -> dict[str, dict]:
+    """Per scenario, whether ``candidate`` survives flat-footed everything another non-oracle controller survives.
+
+    ``survived[scenario][controller]``: survived with the foot flat (no fall,
+    demanded CoP on the sole). Returns ``{scenario: {"dominates": bool,
+    "exceptions": [controllers that survived where the candidate did not]}}``;
+    a scenario where the candidate did not run is reported with
+    ``"dominates": None``.
+    """
+    out = {}
+    for scenario, runs in survived.items():
+        if candidate not in runs:
+            out[scenario] = {"dominates": None, "exceptions": []}
+            continue
+        others = [c for c, ok in runs.items() if ok and c != candidate and c not in privileged]
+        exceptions = [] if runs[candidate] else sorted(others)
+        out[scenario] = {"dominates": not exceptions, "exceptions": exceptions}
+    return out
