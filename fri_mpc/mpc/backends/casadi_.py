@@ -2,8 +2,18 @@
 
 The solver is created once with the fixed sparsity of ``H`` and ``G``; each
 step passes the numeric ``g``, ``uba = h`` and (when changed) ``G``, with the
-previous solution (and multipliers) as warm start. CasADi re-initialises most
-plugins on every call, so this backend is the reference, not the fast one.
+previous solution (and multipliers) as warm start. This backend is the
+reference, not the fast one, and it cannot be brought within 3x of the
+direct DAQP backend through this interface: a ``conic`` call sets its
+plugin up from scratch every time (factor the 201 x 201 ``H``, then form the
+dual data of every one of the ``R (N + 1) = 808`` rows, padding included,
+whose sparsity is fixed at creation), where the direct backend factors once
+and passes only the rows that matter. Measured on the same active-case QP,
+same run (2 shared cores, load 6): casadi/daqp 48 ms a call, 20 ms even with
+``H = I`` (so the rows, not the factorisation, dominate), casadi/qpoases
+90 ms, against 0.2 ms for DAQP's warm ``update`` + ``solve``. A CasADi route
+at 1 kHz needs a persistent, structure-exploiting solver behind it (the
+multiple-shooting form with HPIPM), which this backend does not build.
 
 Plugins offered (those that load from the installed wheel and solve this QP to
 tight accuracy): ``qpoases`` (default: an active-set method that ends on
