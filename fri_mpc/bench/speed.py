@@ -16,7 +16,7 @@ Scenarios:
 - ``rare``: double support, ``d = 1.0 (sin t, cos t)``: the polygon is rarely
   active, the fast path answers most steps;
 - ``tight``: one NAO foot, the paper's ``d = 2 (sin t, cos t)``: beyond what
-  the foot can absorb (formulation note, section 7), the constraints are active
+  the foot can absorb (:mod:`fri_mpc.bench.capability`), the constraints are active
   nearly every step; the robot falls after about 0.4 s, so the run is a
   sequence of episodes restarted at rest when the DCM is 0.1 m outside the foot;
 - ``rare, no fast path``: as ``rare`` with ``fast_path = false``: every step
