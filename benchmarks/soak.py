@@ -110,7 +110,7 @@ def main(argv=None) -> int:
         mp = out["mpc"]
         su, cu = mp["solve_us"], mp["solve_cpu_us"]
         steps = int(round(out["simulated_s"] / 1e-3)) + 1
-        print(f"MPC: fallback steps {mp['fallback_steps']}, deadline misses {mp['deadline_misses']} "
+        print(f"MPC: solver-failure fallbacks {mp['fallback_steps']}, deadline misses {mp['deadline_misses']} "
               f"({100 * mp['deadline_misses'] / steps:.4f} % of {steps} steps, deadline {1e3 * mp['deadline_s']:g} ms), "
               f"slack steps {mp['slack_steps']}")
         print(f"  solve wall us: median {su['median']:.1f}, p99 {su['p99']:.1f}, p99.9 {mp['solve_p99_9_us']:.1f}, "

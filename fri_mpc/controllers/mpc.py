@@ -28,7 +28,8 @@ must send a torque every period, so a plan that is not ready
 ``deadline_s`` after the step began is abandoned: the backend is given the
 time left as its time limit (DAQP stops there), an answer that comes later
 is dropped, and the step applies the fallback above; such steps are counted
-in ``deadline_misses`` (and in ``fallback_steps``). As a last guard, a first CoP
+in ``deadline_misses`` (``fallback_steps`` counts the solver failures only,
+so that it does not depend on the machine's load). As a last guard, a first CoP
 that a solver returns outside the polygon by more than rounding (1e-12 m; ADMM
 tolerances) is projected onto it; projections larger than 1e-9 m are counted
 in ``cop_projected_steps`` and the largest is ``cop_projected_max_m``.
@@ -157,9 +158,10 @@ class _MPCController(Controller):
                 self.cop_projected_max_m = max(self.cop_projected_max_m, moved)
                 cop = projected
         else:
-            self.fallback_steps += 1
             if plan.status == "deadline":
-                self.deadline_misses += 1
+                self.deadline_misses += 1  # a late answer: counted apart from solver failures
+            else:
+                self.fallback_steps += 1
             cop = self._plan.cop_at(t) if self._plan is not None else self._cop_prev
             cop = poly.project(cop) if poly.is_bounded else np.array(cop, dtype=float)
         self.statuses[plan.status] = self.statuses.get(plan.status, 0) + 1

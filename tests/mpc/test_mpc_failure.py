@@ -137,7 +137,7 @@ def test_a_late_answer_is_abandoned_counted_and_replaced_by_the_previous_plan(mo
                 np.testing.assert_allclose(cmd.torque_Nm, torque_from_cop(ctrl.model, expected), rtol=0, atol=1e-12)
                 assert ctrl.plan is before
         rep = ctrl.report()["mpc"]
-        assert Late.late == 3 and rep["deadline_misses"] == 3 and rep["fallback_steps"] == 3
+        assert Late.late == 3 and rep["deadline_misses"] == 3 and rep["fallback_steps"] == 0  # failures only
         assert rep["statuses"]["deadline"] == 3 and rep["deadline_s"] == 1e-3
     finally:
         BACKENDS.pop(Late.name, None)
