@@ -148,7 +148,13 @@ class HorizonWindow:
         if not self._polygons:  # references only (e.g. the preview controller)
             self._const_A = self._const_b = self._const_r = None
             self._polys = [None]
-        elif self._constant:
+        elif not self._constant:
+            # intern every polygon of the schedule now: a new polygon costs an LP (its
+            # inradius, for the reserve cap; 1.6 ms), which in the loop made the block
+            # refill of a walk take 5.7 ms once a second (the soak's p99.9)
+            for polygon in support.known_polygons():
+                self._intern(polygon)
+        if self._polygons and self._constant:
             self._intern(support.polygon_at(0.0))
             A, b = self._table_A[0], self._table_b[0]
             self._const_A = np.broadcast_to(A, (self.N + 1, self.rows, 2)).copy()
@@ -171,6 +177,22 @@ class HorizonWindow:
             self._table_r = np.append(self._table_r, reserve)
         return i
 
+    def _intern_all(self, polygons) -> np.ndarray:
+        """Ids of a sequence of polygons; a run of the same object is interned once.
+
+        A schedule returns the same polygon object for every time of a support
+        phase, so this costs one lookup per phase instead of one per sample
+        (interning 2000 samples one by one took 5.7 ms once per cached block,
+        the soak's 99.9th percentile).
+        """
+        ids = np.empty(len(polygons), dtype=np.int64)
+        last, last_id = None, -1
+        for i, p in enumerate(polygons):
+            if p is not last:
+                last, last_id = p, self._intern(p)
+            ids[i] = last_id
+        return ids
+
     def _window(self, fri, dcm, ids: np.ndarray) -> Window:
         token = ids.tobytes()
         uniform = bool(np.all(ids == ids[0]))
@@ -185,7 +207,7 @@ class HorizonWindow:
         dcm = ref.com_m + ref.com_velocity_mps / self.omega
         if self._constant:
             return Window(ref.fri_m[:-1], dcm[1:], self._const_A, self._const_b, 0, True, self._polys[0], self._const_r)
-        ids = np.array([self._intern(p) for p in self.support.polygons_over(times)])
+        ids = self._intern_all(self.support.polygons_over(times))
         return self._window(ref.fri_m[:-1], dcm[1:], ids)
 
     def _fill_block(self, j: int) -> None:
@@ -195,7 +217,7 @@ class HorizonWindow:
         self._fri = ref.fri_m
         self._dcm = ref.com_m + ref.com_velocity_mps / self.omega
         if not self._constant:
-            self._ids = np.array([self._intern(p) for p in self.support.polygons_over(times)])
+            self._ids = self._intern_all(self.support.polygons_over(times))
         self._j0 = j
 
     def at(self, time_s: float) -> Window:
