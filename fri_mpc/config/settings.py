@@ -401,19 +401,33 @@ class MPCSettings(HorizonSettings):
     solver: Text = Field("auto", description="solver of the backend ('auto': its default; checked against what is installed)")
     fri_weight: real(0.0, 1e12, low_open=True, unit="1/m^2") = Field(
         1.0e4, description="MPC weight of the predicted eq.-(9) FRI error")
-    dcm_weight: real(0.0, 1e12, low_open=True, unit="1/m^2") = Field(1.0e6, description="MPC weight of the DCM error")
+    dcm_weight: real(0.0, 1e12, low_open=True, unit="1/m^2") = Field(
+        1.0e8, description="MPC weight of the DCM error (the MPC's feedback: soft, it tracks loosely)")
     cop_rate_weight: real(0.0, 1e12, unit="1/m^2") = Field(
-        1.0e4, description="MPC weight of the CoP change between samples")
+        1.0e3, description="MPC weight of the CoP change between samples")
     terminal_slack_weight: real(0.0, 1e16, low_open=True, unit="1/m^2") = Field(
         1.0e10, description="MPC quadratic penalty of the terminal slack")
     terminal_slack_linear_weight: real(0.0, 1e16, unit="1/m") = Field(
-        1.0e8, description="MPC linear (exact) penalty of the terminal slack")
+        1.0e10, description="MPC linear (exact) penalty of the terminal slack (above the largest terminal multiplier)")
     max_polygon_edges: integer(3, 64) = Field(8, description="rows reserved per predicted sample for the support polygon")
     cop_reserve_m: real(0.0, 0.1, unit="m") = Field(
         0.015, description="how far inside the polygon the planned (not the applied) CoPs stay")
     solver_time_limit_s: real(0.0, 10.0, unit="s") = Field(
         0.0, description="time limit of one QP solve (0: none); a time-out falls back")
     fast_path: Flag = Field(True, description="accept the unconstrained minimiser when it satisfies every constraint")
+    deadline_s: real(0.0, 1.0, unit="s") = Field(
+        0.0, description="MPC: a step whose solve is not done this long after the step began is abandoned, the "
+        "previous plan applied and the step counted in mpc.deadline_misses (0: the control period)")
+    mpc_first_period_s: real(0.0, 1.0, unit="s") = Field(
+        0.0, description="MPC: duration of the first predicted sample, the one applied (0: the control period; "
+        "= mpc_period_s for a uniform grid)")
+    disturbance_model: choice(("held", "harmonic")) = Field(
+        "held", description="MPC: the disturbance over the horizon: 'held' (the estimate now) or 'harmonic' (a "
+        "sinusoid of disturbance_frequency_radps fitted to the estimate and its rate)")
+    disturbance_frequency_radps: real(0.0, 1e3, low_open=True, unit="rad/s") = Field(
+        1.0, description="MPC harmonic disturbance model: its frequency")
+    disturbance_rate_time_constant_s: real(0.0, 10.0, unit="s") = Field(
+        0.05, description="MPC harmonic disturbance model: time constant of the filter on the estimate's rate")
 
 
 class PreviewSettings(HorizonSettings):

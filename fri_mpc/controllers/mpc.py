@@ -6,8 +6,9 @@ re-solves one QP over its own prediction grid (``horizon`` samples of
 constraints) from the measured CoM position and velocity.
 
 What is planned: the CoP ``p_k`` (both axes) of each predicted sample, under
-the LIPM with the disturbance estimate ``dhat`` held constant over the horizon
-(``dhat = 0`` for ``mpc``, the UDE estimate for ``mpc_ude``), inside the
+the LIPM with the disturbance estimate ``dhat`` (``0`` for ``mpc``, the UDE
+estimate for ``mpc_ude``) held constant over the horizon or forecast by a
+harmonic model (``controller.disturbance_model``, :mod:`fri_mpc.mpc.predictor`), inside the
 support polygon of that sample (hard), with a soft terminal capturability
 constraint whose slack is the shortfall.
 
@@ -20,7 +21,15 @@ motion ignores the push).
 Failures never raise in the loop. A solver error, a non-optimal status or a
 time-out makes the controller apply the previous successful plan, shifted to
 the current time (its sample at ``t``), projected onto the current polygon;
-each such step is counted in ``fallback_steps``. As a last guard, a first CoP
+each such step is counted in ``fallback_steps``.
+
+Deadline (``controller.deadline_s``, default the control period). A robot
+must send a torque every period, so a plan that is not ready
+``deadline_s`` after the step began is abandoned: the backend is given the
+time left as its time limit (DAQP stops there), an answer that comes later
+is dropped, and the step applies the fallback above; such steps are counted
+in ``deadline_misses`` (``fallback_steps`` counts the solver failures only,
+so that it does not depend on the machine's load). As a last guard, a first CoP
 that a solver returns outside the polygon by more than rounding (1e-12 m; ADMM
 tolerances) is projected onto it; projections larger than 1e-9 m are counted
 in ``cop_projected_steps`` and the largest is ``cop_projected_max_m``.
@@ -42,6 +51,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..mpc.backends import check_backend
 from ..mpc.plan import Plan
+from ..mpc.predictor import DisturbancePredictor, estimator_lag_s
 from ..mpc.problem import MPCProblem
 from ..mpc.solver import MPCSolver
 from ..mpc.timing import LatencyHistogram
@@ -58,13 +68,6 @@ ROUNDING_M = 1e-12
 PROJECTION_TOL_M = 1e-9
 
 
-def _time_limit(settings) -> float:
-    v = settings.solver_time_limit_s
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-        raise ParameterError("controller.solver_time_limit_s", v, "a finite number >= 0 in [s] (0: no limit)")
-    return float(v)
-
-
 class _MPCController(Controller):
     """Shared by ``mpc`` and ``mpc_ude``."""
 
@@ -72,12 +75,12 @@ class _MPCController(Controller):
     def __init__(self, context: ControllerContext) -> None:
         super().__init__(context)
         s = context.settings
-        self.problem = MPCProblem.from_settings(context.model, s)
+        self.problem = MPCProblem.from_settings(context.model, s, context.control_period_s)
         backend, solver = check_backend(s.backend, s.solver)
-        fast_path = s.fast_path
-        if not isinstance(fast_path, bool):
-            raise ParameterError("controller.fast_path", fast_path, "true or false")
-        self.solver = MPCSolver(self.problem, backend, solver, _time_limit(s), fast_path, getattr(s, "solver_options", None))
+        self.solver = MPCSolver(self.problem, backend, solver, s.solver_time_limit_s, s.fast_path)
+        #: how long after the step began a plan may arrive, in [s] (0 in the settings: the control period)
+        self.deadline_s = float(s.deadline_s) if s.deadline_s > 0 else float(context.control_period_s)
+        self._deadline_ns = int(round(self.deadline_s * 1e9))
         self.window = HorizonWindow(
             context.reference,
             context.support,
@@ -87,16 +90,26 @@ class _MPCController(Controller):
             context.control_period_s,
             self.problem.max_polygon_edges,
             self.problem.cop_reserve_m,
+            first_period_s=self.problem.first_s,
         )
         # a polygon with more edges than the QP has rows for is refused now, not in the loop
         for polygon in context.support.known_polygons():
             padded_halfplanes(polygon, self.problem.max_polygon_edges)
+        # what the plan assumes the disturbance does over the horizon (fri_mpc/mpc/predictor.py)
+        lag = estimator_lag_s(context.estimator) if self.uses_estimator else np.zeros(2)
+        self.predictor = DisturbancePredictor(s.disturbance_model, self.problem.sample_offsets_s, context.model.omega,
+                                              context.control_period_s, s.disturbance_frequency_radps,
+                                              s.disturbance_rate_time_constant_s, lag)
         self.timer = LatencyHistogram()
+        #: the same steps in CPU time of this thread: what the step costs, without the
+        #: time the OS gave to other processes (the two differ on a loaded machine)
+        self.cpu_timer = LatencyHistogram()
         self._x0 = np.zeros(4)
         self._reset_counters()
 
     def _reset_counters(self) -> None:
         self.fallback_steps = 0
+        self.deadline_misses = 0
         self.slack_steps = 0
         self.slack_max_m = 0.0
         self.cop_projected_steps = 0
@@ -105,7 +118,9 @@ class _MPCController(Controller):
         self.statuses: dict[str, int] = {}
         self._plan: Plan | None = None
         self.timer.reset()
+        self.cpu_timer.reset()
         self.solver.reset()
+        self.predictor.reset()
 
     def _reset(self, measurement: Measurement) -> None:
         self._reset_counters()
@@ -120,12 +135,14 @@ class _MPCController(Controller):
     def _control(self, measurement: Measurement, dhat: np.ndarray) -> np.ndarray:
         x, xd = measurement.com_m, measurement.com_velocity_mps
         t0 = time.perf_counter_ns()
+        c0 = time.thread_time_ns()
         x0 = self._x0
         x0[:2] = x
         x0[2:] = xd
         t = measurement.time_s
         window = self.window.at(t)
-        plan = self.solver.solve(t, x0, dhat, self._cop_prev, window)
+        forecast = self.predictor.forecast(dhat)
+        plan = self.solver.solve(t, x0, forecast, self._cop_prev, window, t0 + self._deadline_ns)
         poly = window.current_polygon
         if plan.ok:
             self._plan = plan
@@ -141,12 +158,16 @@ class _MPCController(Controller):
                 self.cop_projected_max_m = max(self.cop_projected_max_m, moved)
                 cop = projected
         else:
-            self.fallback_steps += 1
+            if plan.status == "deadline":
+                self.deadline_misses += 1  # a late answer: counted apart from solver failures
+            else:
+                self.fallback_steps += 1
             cop = self._plan.cop_at(t) if self._plan is not None else self._cop_prev
             cop = poly.project(cop) if poly.is_bounded else np.array(cop, dtype=float)
         self.statuses[plan.status] = self.statuses.get(plan.status, 0) + 1
         self.last_status = plan.status
         self.timer.add((time.perf_counter_ns() - t0) / 1e3)
+        self.cpu_timer.add((time.thread_time_ns() - c0) / 1e3)
         self._cop_prev = np.array(cop, dtype=float)
         return torque_from_cop(self.model, cop)
 
@@ -154,9 +175,15 @@ class _MPCController(Controller):
         out = super().report()
         out["mpc"] = {
             "fallback_steps": int(self.fallback_steps),
+            "deadline_misses": int(self.deadline_misses),
+            "deadline_s": self.deadline_s,
             "slack_steps": int(self.slack_steps),
             "slack_max_m": float(self.slack_max_m),
             "solve_us": self.timer.summary(),
+            "solve_p99_9_us": self.timer.percentile(99.9),
+            "solve_share_over_500us": self.timer.share_above(500.0),
+            "solve_share_over_1ms": self.timer.share_above(1000.0),
+            "solve_cpu_us": {**self.cpu_timer.summary(), "p99_9": self.cpu_timer.percentile(99.9)},
             "backend": self.solver.backend_name,
             "solver": self.solver.solver_name,
             "fast_path_steps": int(self.solver.fast_path_steps),
@@ -166,6 +193,7 @@ class _MPCController(Controller):
             "statuses": dict(self.statuses),
             "horizon": self.problem.horizon,
             "mpc_period_s": self.problem.period_s,
+            "disturbance_model": self.predictor.model,
         }
         return out
 

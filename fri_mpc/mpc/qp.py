@@ -24,7 +24,8 @@ block       size          content
 ``x0``      4             ``[x, y, xdot, ydot]`` now, in [m], [m/s]
 ``fri``     2 N           FRI reference ``fri_ref[k, axis]`` row-major, [m]
 ``dcm``     2 N           DCM reference ``xi_ref[k, axis]`` (samples 1..N), [m]
-``dhat``    2             disturbance estimate, in [m/s^2]
+``dhat``    2 (N + 1)     disturbance forecast ``d[k, axis]``, samples 0..N-1, then the
+                          terminal equivalent ``d_term`` (:mod:`~fri_mpc.mpc.predictor`), [m/s^2]
 ``cop``     2             CoP applied last, ``p_{-1}``, in [m]
 ``A``       2 R (N + 1)   polygon normals ``A[k, row, axis]`` row-major
 ``b``       R (N + 1)     polygon offsets ``b[k, row]`` as used (tightened), [m]
@@ -32,13 +33,13 @@ block       size          content
 
 Constraint rows (``m = R (N + 1)``): ``R`` rows per sample ``k = 0..N-1``
 (``A_k p_k <= b_k``), then the ``R`` terminal rows
-(``A_N q_N - e^{w N T} s <= b_N``, ``q_N = xi_N + dhat / w2``). ``lb``/``ub``
+(``A_N q_N - e^{w N T} s <= b_N``, ``q_N = xi_N + d_term / w2``). ``lb``/``ub``
 hold only ``s >= 0``. The offsets ``b_k`` of samples ``1..N-1`` are the
 polygon's tightened by the CoP reserve (:meth:`CondensedQP.set_polygons`).
 
 Cheap per-step update: the cost is a sum over axes with identical blocks, so
 the gradient is ``g_axis = Q1 @ Theta[:, axis]`` with ``Theta`` the per-axis
-stack ``[x0, xdot0, dhat, p_prev, fri_ref, xi_ref]`` (one ``N x (2N + 4)``
+stack ``[x0, xdot0, d_0..d_{N-1}, d_term, p_prev, fri_ref, xi_ref]`` (one ``N x (3N + 4)``
 matrix product for both axes); the terminal bounds need the free capture point
 (a 3-term dot product per axis). ``G`` is evaluated (through CasADi) only when
 the polygon window changes. Every numeric map is read off the CasADi
@@ -53,7 +54,6 @@ multipliers on those rows and multiplier ``rho_1 >= 0`` on ``s >= 0``).
 
 from __future__ import annotations
 
-import copy
 import functools
 import math
 from dataclasses import dataclass
@@ -79,7 +79,8 @@ class ThetaLayout:
 
     def _bounds(self):
         N, R = self.horizon, self.rows
-        sizes = [("x0", 4), ("fri", 2 * N), ("dcm", 2 * N), ("dhat", 2), ("cop", 2), ("A", 2 * R * (N + 1)), ("b", R * (N + 1))]
+        sizes = [("x0", 4), ("fri", 2 * N), ("dcm", 2 * N), ("dhat", 2 * (N + 1)), ("cop", 2), ("A", 2 * R * (N + 1)),
+                 ("b", R * (N + 1))]
         out, start = {}, 0
         for name, size in sizes:
             out[name] = slice(start, start + size)
@@ -101,7 +102,7 @@ class ThetaLayout:
                 np.asarray(x0, float).ravel(),
                 np.asarray(fri_ref, float).ravel(),
                 np.asarray(dcm_ref, float).ravel(),
-                np.asarray(dhat, float).ravel(),
+                np.broadcast_to(np.asarray(dhat, float), (self.horizon + 1, 2)).ravel(),  # (2,): held
                 np.asarray(cop_prev, float).ravel(),
                 np.asarray(poly_A, float).ravel(),
                 np.asarray(poly_b, float).ravel(),
@@ -109,20 +110,20 @@ class ThetaLayout:
         )
 
     def axis_index(self) -> np.ndarray:
-        """``(2N + 4, 2)`` indices of ``theta`` forming the per-axis stack ``Theta``.
+        """``(3N + 4, 2)`` indices of ``theta`` forming the per-axis stack ``Theta``.
 
-        Row order: ``x0_a, xdot0_a, dhat_a, p_prev_a, fri_ref[0..N-1, a],
-        xi_ref[0..N-1, a]``.
+        Row order: ``x0_a, xdot0_a, d[0..N-1, a], d_term_a, p_prev_a,
+        fri_ref[0..N-1, a], xi_ref[0..N-1, a]``.
         """
         N, s = self.horizon, self.slices
-        idx = np.empty((2 * N + 4, 2), dtype=int)
+        idx = np.empty((3 * N + 4, 2), dtype=int)
         for a in range(2):
             idx[0, a] = s["x0"].start + a
             idx[1, a] = s["x0"].start + 2 + a
-            idx[2, a] = s["dhat"].start + a
-            idx[3, a] = s["cop"].start + a
-            idx[4 : 4 + N, a] = s["fri"].start + 2 * np.arange(N) + a
-            idx[4 + N :, a] = s["dcm"].start + 2 * np.arange(N) + a
+            idx[2 : N + 3, a] = s["dhat"].start + 2 * np.arange(N + 1) + a
+            idx[N + 3, a] = s["cop"].start + a
+            idx[N + 4 : 2 * N + 4, a] = s["fri"].start + 2 * np.arange(N) + a
+            idx[2 * N + 4 :, a] = s["dcm"].start + 2 * np.arange(N) + a
         return idx
 
 
@@ -134,7 +135,7 @@ class Formulation:
     theta: ca.SX
     objective: ca.SX
     constraints: ca.SX  # G z - h <= 0, row order as in the module docstring
-    capture_point: ca.SX  # (2,) xi_N + dhat / w2
+    capture_point: ca.SX  # (2,) xi_N + d_term / w2
     dcm: ca.SX  # (N, 2) predicted DCM at samples 1..N, one column per axis
 
 
@@ -144,7 +145,8 @@ def formulate(problem: MPCProblem) -> Formulation:
     model, wts = problem.model, problem.weights
     w, w2 = model.omega, model.omega2
     disc = discretise(model, problem.period_s)
-    Ad, Bc, Ed = ca.DM(disc.Ad), ca.DM(disc.Bcop), ca.DM(disc.Ed)
+    disc0 = discretise(model, problem.first_s)  # sample 0 lasts T_0 (problem.py, "First sample")
+    steps = [(ca.DM(d.Ad), ca.DM(d.Bcop), ca.DM(d.Ed)) for d in (disc0, disc)]
 
     layout = ThetaLayout(N, R)
     z = ca.SX.sym("z", 2 * N + 1)
@@ -162,15 +164,17 @@ def formulate(problem: MPCProblem) -> Formulation:
         prev = cop_prev[a]
         xis = []
         for k in range(N):
-            fri_pred = p[k] - dhat[a] / w2  # eq. (9) FRI under the model: p - d / w2
+            d_k = dhat[2 * k + a]
+            fri_pred = p[k] - d_k / w2  # eq. (9) FRI under the model: p - d / w2
             J += wts.fri_per_m2 * (fri_pred - fri[2 * k + a]) ** 2
             J += wts.cop_rate_per_m2 * (p[k] - prev) ** 2
             prev = p[k]
-            state = ca.mtimes(Ad, state) + Bc * p[k] + Ed * dhat[a]
+            Ad, Bc, Ed = steps[min(k, 1)]
+            state = ca.mtimes(Ad, state) + Bc * p[k] + Ed * d_k
             xi = state[0] + state[1] / w
             xis.append(xi)
             J += wts.dcm_per_m2 * (xi - dcm_ref[2 * k + a]) ** 2
-        capture.append(xis[-1] + dhat[a] / w2)
+        capture.append(xis[-1] + dhat[2 * N + a] / w2)
         dcm_cols.append(ca.vertcat(*xis))
     q = ca.vertcat(*capture)
 
@@ -186,9 +190,69 @@ def formulate(problem: MPCProblem) -> Formulation:
     return Formulation(z, theta, J, ca.vertcat(*rows), q, ca.horzcat(*dcm_cols))
 
 
+class ConstraintWindow:
+    """The polygon rows of the QP for one polygon window (immutable; a new one per change).
+
+    Attributes
+    ----------
+    version:
+        Counter that increases whenever the polygon window changes: a backend
+        that caches a factorisation of ``G`` refreshes it when this changes.
+    poly_A, poly_b:
+        The padded half-planes of samples ``0..N`` as used in the QP:
+        ``(N+1, R, 2)`` and ``(N+1, R)``, ``b`` tightened by the CoP reserve
+        on samples ``1..N-1`` (read-only arrays).
+    padded:
+        ``(m,)`` mask of the rows that are padding (``0 z <= 1``, never active).
+    """
+
+    def __init__(self, version: int, poly_A: np.ndarray, poly_b: np.ndarray, structure: "QPStructure") -> None:
+        self.version = version
+        self._structure = structure
+        self.poly_A, self.poly_b = poly_A, poly_b
+        poly_A.setflags(write=False)
+        poly_b.setflags(write=False)
+        self.padded = np.all(poly_A == 0.0, axis=-1).ravel()
+        self.padded.setflags(write=False)
+        self._values = None
+
+    @property
+    def G_values(self) -> np.ndarray:
+        """Nonzeros of ``G`` (CSC order of :attr:`QPStructure.G_indices`), computed on first use."""
+        if self._values is None:
+            self._values = self._structure.G_values_of(self.poly_A, self.poly_b)
+            self._values.setflags(write=False)
+        return self._values
+
+    def dense_rows(self, rows: np.ndarray) -> np.ndarray:
+        """Rows ``rows`` of ``G`` as a dense ``(len(rows), n)`` array, built from the half-planes.
+
+        The same numbers as :attr:`G_values` (a test checks it) without a
+        CasADi evaluation: a polygon row ``r`` of sample ``k`` is
+        ``A_kr . (px_k, py_k)``; a terminal row is ``A_Nr . q_N`` with
+        ``q_N = cq . p_axis + ...`` per axis, minus ``e^{w N T}`` times the slack.
+        """
+        st = self._structure
+        N, R = st.horizon, st.rows
+        rows = np.asarray(rows, dtype=np.int64)
+        out = np.zeros((len(rows), st.n))
+        poly = rows < N * R
+        i, k = np.nonzero(poly)[0], rows[poly] // R
+        a = self.poly_A[k, rows[poly] % R]
+        out[i, k] = a[:, 0]
+        out[i, N + k] = a[:, 1]
+        term = ~poly
+        if np.any(term):
+            a = self.poly_A[N, rows[term] - N * R]
+            out[np.ix_(term, np.arange(N))] = a[:, :1] * st._cq
+            out[np.ix_(term, np.arange(N, 2 * N))] = a[:, 1:] * st._cq
+            out[term, 2 * N] = -st.terminal_growth
+        return out
+
+
 @dataclass(frozen=True)
 class QPUpdate:
-    """Numeric data of one step: what a backend needs beyond the constant ``H``.
+    """Numeric data of one step: everything a backend needs beyond the constant :class:`QPStructure`.
 
     Attributes
     ----------
@@ -196,22 +260,36 @@ class QPUpdate:
         Gradient ``(n,)``.
     h:
         Upper bounds of the constraint rows ``(m,)``.
-    G_version:
-        Counter that increases whenever ``G`` (the polygon window) changes;
-        read ``G`` with :meth:`CondensedQP.G_values` / :meth:`CondensedQP.G_csc`.
+    constraints:
+        The polygon rows in force (``G``'s values, the half-planes, the
+        padding mask); the same object for as long as the window is unchanged.
     """
 
     g: np.ndarray
     h: np.ndarray
-    G_version: int
+    constraints: ConstraintWindow
+
+    @property
+    def G_version(self) -> int:
+        """Version of :attr:`constraints` (changes exactly when ``G`` does)."""
+        return self.constraints.version
+
+    def G_csc(self, structure: "QPStructure") -> sp.csc_matrix:
+        """``G`` as a CSC matrix (explicit zeros kept) on ``structure``'s sparsity."""
+        return sp.csc_matrix(
+            (self.constraints.G_values.copy(), structure.G_indices, structure.G_indptr), shape=(structure.m, structure.n)
+        )
 
 
 def _constant(fn: ca.Function) -> np.ndarray:
     return np.array(fn()["o0"].full())
 
 
-class CondensedQP:
-    """The QP of one :class:`MPCProblem`, built once (use :func:`build_qp`).
+class QPStructure:
+    """The constant part of the QP of one :class:`MPCProblem` (built once, shared, never modified).
+
+    What a backend is built on: the Hessian, the bounds and the sparsity of
+    ``G``; everything that changes per step comes in a :class:`QPUpdate`.
 
     Attributes
     ----------
@@ -273,6 +351,8 @@ class CondensedQP:
         self.lb = np.full(self.n, -np.inf)
         self.ub = np.full(self.n, np.inf)
         self.lb[2 * N] = 0.0
+        for shared in (self.H, self.lb, self.ub, self.G_indptr, self.G_indices):
+            shared.setflags(write=False)  # shared by every workspace and backend
 
         # -- numeric maps read off the expressions ------------------------
         Jg = _constant(ca.Function("Jg", [], [ca.jacobian(g_expr, theta)]))
@@ -300,10 +380,13 @@ class CondensedQP:
         Jq_t = _constant(ca.Function("Jqt", [], [ca.jacobian(f.capture_point, theta)]))
         cq, dq = Jq_z[0, :N], Jq_t[0, ax[:, 0]]
         ok = np.allclose(Jq_z[1, N : 2 * N], cq, rtol=1e-12, atol=0) and np.allclose(Jq_t[1, ax[:, 1]], dq, rtol=1e-12, atol=0)
-        if not ok or np.any(dq[3:]):
+        if not ok or np.any(dq[N + 3 :]):
             raise RuntimeError("capture point is not a per-axis map of state and estimate: formulation error")
         self._cq = cq
-        self._dq3 = dq[:3].copy()  # only x0_a, xdot0_a, dhat_a enter the free capture point
+        self._cq.setflags(write=False)
+        #: e^(w N T): the terminal rows read ``A_N q_N - e^(w N T) s <= b_N``
+        self.terminal_growth = math.exp(problem.model.omega * problem.horizon_s)
+        self._dq3 = dq[: N + 3].copy()  # only x0_a, xdot0_a and the forecast enter the free capture point
 
         # fast path: unconstrained minimiser with zero slack, plus its capture point
         try:
@@ -321,13 +404,45 @@ class CondensedQP:
         K1 = -np.linalg.solve(L.T, np.linalg.solve(L, Q1))
         self._K_ext = np.ascontiguousarray(np.vstack([K1, cq @ K1 + dq]))
         self.hessian_condition = float(np.linalg.cond(H1))
-        self._reserve = problem.cop_reserve_m
 
-        # workspace (per copy, see build_qp)
-        self._Theta = np.zeros((2 * N + 4, 2))
+    def G_values_of(self, poly_A: np.ndarray, poly_b: np.ndarray) -> np.ndarray:
+        """Nonzeros of ``G`` (CSC order) for the polygon window ``(A (N+1, R, 2), b (N+1, R))``."""
+        N = self.horizon
+        zeros = np.zeros((N, 2))
+        theta = self.layout.pack(np.zeros(4), zeros, zeros, np.zeros(2), np.zeros(2), poly_A, poly_b)
+        return np.array(self._G_values_fn(theta).full()).ravel()
+
+
+class CondensedQP:
+    """The QP of one :class:`MPCProblem` with its own per-step workspace (see :func:`build_qp`).
+
+    The constant data (:attr:`structure`, a :class:`QPStructure`) is built
+    once per distinct problem and shared; this object holds only what changes
+    from step to step: the polygon window and the prepared parameters. Its
+    :meth:`update` is the only thing a backend reads each step.
+
+    Attributes
+    ----------
+    structure:
+        The shared constant part (``H``, bounds, sparsity of ``G``, maps).
+    problem, layout, horizon, rows, n, m, H, H_csc, G_indptr, G_indices, lb, ub, functions, hessian_condition:
+        Those of :attr:`structure`, for convenience.
+    """
+
+    def __init__(self, problem: MPCProblem) -> None:
+        st = self.structure = _structure(problem)
+        self.problem, self.layout = st.problem, st.layout
+        self.horizon, self.rows, self.n, self.m = st.horizon, st.rows, st.n, st.m
+        self.H, self.H_csc, self.lb, self.ub = st.H, st.H_csc, st.lb, st.ub
+        self.G_indptr, self.G_indices = st.G_indptr, st.G_indices
+        self.functions, self.hessian_condition = st.functions, st.hessian_condition
+        self._Q1T, self._g_slack, self._cq, self._dq3, self._K_ext = st._Q1T, st._g_slack, st._cq, st._dq3, st._K_ext
+        self._reserve = problem.cop_reserve_m
+        N, R = self.horizon, self.rows
+        self._Theta = np.zeros((3 * N + 4, 2))
         self._h = np.empty(self.m)
         self._G_version = 0
-        self._G_values = None
+        self._constraints: ConstraintWindow | None = None
         self._poly_token = None
         self._poly_A = np.zeros((N + 1, R, 2))
         self._poly_b = np.full((N + 1, R), PAD_OFFSET_M)
@@ -378,7 +493,7 @@ class CondensedQP:
             self._check_B = b
         self._h[: N * R] = b[:-1].ravel()
         self._G_version += 1
-        self._G_values = None
+        self._constraints = ConstraintWindow(self._G_version, A, b, self.structure)
         return True
 
     @property
@@ -395,7 +510,7 @@ class CondensedQP:
     # ------------------------------------------------------------------
 
     def prepare(self, x0, dhat, cop_prev, fri_ref, dcm_ref) -> np.ndarray:
-        """Stack this step's parameters per axis (``Theta``, ``(2N + 4, 2)``).
+        """Stack this step's parameters per axis (``Theta``, ``(3N + 4, 2)``); ``dhat``: ``(2,)`` or ``(N + 1, 2)``.
 
         Call before :meth:`unconstrained`, :meth:`update`,
         :meth:`terminal_capture_point`.
@@ -404,10 +519,10 @@ class CondensedQP:
         N = self.horizon
         T[0] = x0[:2]
         T[1] = x0[2:]
-        T[2] = dhat
-        T[3] = cop_prev
-        T[4 : 4 + N] = fri_ref
-        T[4 + N :] = dcm_ref
+        T[2 : N + 3] = dhat  # (2,): held over the horizon; (N + 1, 2): a forecast
+        T[N + 3] = cop_prev
+        T[N + 4 : 2 * N + 4] = fri_ref
+        T[2 * N + 4 :] = dcm_ref
         return T
 
     def theta(self, x0, dhat, cop_prev, fri_ref, dcm_ref) -> np.ndarray:
@@ -437,12 +552,12 @@ class CondensedQP:
         g[: 2 * N] = (T.T @ self._Q1T).ravel()  # [g_x (N), g_y (N)]
         g[2 * N] = self._g_slack
         h = self._h
-        h[N * R :] = self._poly_b[-1] - self._poly_A[-1] @ (self._dq3 @ T[:3])
-        return QPUpdate(g, h.copy(), self._G_version)
+        h[N * R :] = self._poly_b[-1] - self._poly_A[-1] @ (self._dq3 @ T[: N + 3])
+        return QPUpdate(g, h.copy(), self._constraints)
 
     def terminal_capture_point(self, cops: np.ndarray) -> np.ndarray:
-        """``q_N = xi_N + dhat / w2`` of ``cops`` under the prepared step, in [m]."""
-        return self._cq @ cops + self._dq3 @ self._Theta[:3]
+        """``q_N = xi_N + d_term / w2`` of ``cops`` under the prepared step, in [m]."""
+        return self._cq @ cops + self._dq3 @ self._Theta[: self.horizon + 3]
 
     # ------------------------------------------------------------------
     # constraint matrix and helpers
@@ -450,12 +565,7 @@ class CondensedQP:
 
     def G_values(self) -> np.ndarray:
         """Nonzeros of ``G`` (CSC order) for the current polygon window."""
-        if self._G_values is None:
-            N = self.horizon
-            zeros = np.zeros((N, 2))
-            theta = self.layout.pack(np.zeros(4), zeros, zeros, np.zeros(2), np.zeros(2), self._poly_A, self._poly_b)
-            self._G_values = np.array(self._G_values_fn(theta).full()).ravel()
-        return self._G_values
+        return self._constraints.G_values
 
     def G_csc(self) -> sp.csc_matrix:
         """``G`` for the current polygon window (explicit zeros kept)."""
@@ -463,7 +573,7 @@ class CondensedQP:
 
     def padded_rows(self) -> np.ndarray:
         """Boolean mask of the rows that are padding in the current window (``0 z <= 1``)."""
-        return np.all(self._poly_A == 0.0, axis=-1).ravel()
+        return self._constraints.padded
 
     def split(self, z: np.ndarray) -> tuple[np.ndarray, float]:
         """``(cops (N, 2), slack)`` from a decision vector (slack in present-time [m])."""
@@ -483,21 +593,15 @@ class CondensedQP:
 
 
 @functools.lru_cache(maxsize=16)
-def _build_cached(problem: MPCProblem) -> CondensedQP:
-    return CondensedQP(problem)
+def _structure(problem: MPCProblem) -> QPStructure:
+    return QPStructure(problem)
 
 
 def build_qp(problem: MPCProblem) -> CondensedQP:
     """A :class:`CondensedQP` for ``problem`` with its own workspace.
 
     The symbolic build (about 0.6 s at N = 100) is done once per distinct
-    problem and cached; each call returns a copy sharing the constant data.
+    problem and cached (:class:`QPStructure`); each call builds a new
+    workspace on it.
     """
-    base = _build_cached(problem)
-    qp = copy.copy(base)
-    qp._Theta = np.zeros_like(base._Theta)
-    qp._h = np.empty_like(base._h)
-    qp._G_version = 0
-    qp._G_values = None
-    qp._poly_token = None
-    return qp
+    return CondensedQP(problem)

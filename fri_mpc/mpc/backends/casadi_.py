@@ -2,8 +2,18 @@
 
 The solver is created once with the fixed sparsity of ``H`` and ``G``; each
 step passes the numeric ``g``, ``uba = h`` and (when changed) ``G``, with the
-previous solution (and multipliers) as warm start. CasADi re-initialises most
-plugins on every call, so this backend is the reference, not the fast one.
+previous solution (and multipliers) as warm start. This backend is the
+reference, not the fast one, and it cannot be brought within 3x of the
+direct DAQP backend through this interface: a ``conic`` call sets its
+plugin up from scratch every time (factor the 201 x 201 ``H``, then form the
+dual data of every one of the ``R (N + 1) = 808`` rows, padding included,
+whose sparsity is fixed at creation), where the direct backend factors once
+and passes only the rows that matter. Measured on the same active-case QP,
+same run (2 shared cores, load 6): casadi/daqp 48 ms a call, 20 ms even with
+``H = I`` (so the rows, not the factorisation, dominate), casadi/qpoases
+90 ms, against 0.2 ms for DAQP's warm ``update`` + ``solve``. A CasADi route
+at 1 kHz needs a persistent, structure-exploiting solver behind it (the
+multiple-shooting form with HPIPM), which this backend does not build.
 
 Plugins offered (those that load from the installed wheel and solve this QP to
 tight accuracy): ``qpoases`` (default: an active-set method that ends on
@@ -23,7 +33,7 @@ import sys
 import numpy as np
 
 from ...errors import SolverError
-from ..qp import CondensedQP, QPUpdate
+from ..qp import QPStructure, QPUpdate
 from .base import Backend, BackendResult
 
 try:
@@ -91,12 +101,15 @@ class CasadiBackend(Backend):
             return []
         return [p for p in _PLUGIN_OPTIONS if _loads(p)]
 
-    def __init__(self, qp: CondensedQP, solver: str = "qpoases", time_limit_s: float = 0.0, options=None) -> None:
+    def __init__(self, qp: QPStructure, solver: str = "qpoases", time_limit_s: float = 0.0, options=None) -> None:
         super().__init__(qp, solver, time_limit_s, options)
         opts = _merge(_PLUGIN_OPTIONS.get(solver, {"error_on_fail": False}), self.options)
         if self.time_limit_s > 0 and solver in _TIME_LIMIT:
             opts = _merge(opts, _TIME_LIMIT[solver](self.time_limit_s))
-        self._H = ca.DM(qp.H_csc)  # sparse: keeps the block structure of H (one block per axis)
+        # the cost is scaled so that H's largest diagonal entry is 1 (same minimiser): with
+        # w_dcm = 1e8 the raw H reaches 1e9 and qpOASES then reports the (feasible) QP infeasible
+        self._scale = 1.0 / float(np.max(np.abs(qp.H.diagonal())))
+        self._H = ca.DM(qp.H_csc * self._scale)  # sparse: keeps the block structure of H (one block per axis)
         self._G_sp = ca.Sparsity(qp.m, qp.n, qp.G_indptr.tolist(), qp.G_indices.tolist())
         try:
             with _quiet():
@@ -112,9 +125,9 @@ class CasadiBackend(Backend):
 
     def solve(self, update: QPUpdate, warm_start=None) -> BackendResult:
         if update.G_version != self._version:
-            self._G = ca.DM(self._G_sp, self.qp.G_values())
+            self._G = ca.DM(self._G_sp, update.constraints.G_values)
             self._version = update.G_version
-        args = dict(h=self._H, g=update.g, a=self._G, lba=self._lba, uba=update.h, lbx=self._lbx, ubx=self._ubx)
+        args = dict(h=self._H, g=update.g * self._scale, a=self._G, lba=self._lba, uba=update.h, lbx=self._lbx, ubx=self._ubx)
         if warm_start is not None:
             args["x0"] = warm_start
         if self._lam_a is not None:
