@@ -151,7 +151,7 @@ def make_sequence(scenario: str, steps: int, problem: MPCProblem, start_s: float
                            problem.period_s, CONTROL_PERIOD_S, problem.max_polygon_edges, problem.cop_reserve_m)
     solver = MPCSolver(problem, backend="daqp", fast_path=False)
     dist = Disturbance.paper(amplitude)
-    disc = discretise(model, CONTROL_PERIOD_S)
+    disc = discretise(model, CONTROL_PERIOD_S, form="cop")
     state = np.zeros((2, 2))
     cop = np.zeros(2)
     out = []
@@ -204,7 +204,7 @@ class QpmpcPeer:
         self._qpmpc, self._qpsolvers, self.fast = qpmpc, qpsolvers, fast
         model, wts, N = problem.model, problem.weights, problem.horizon
         self.N, self.w, self.w2 = N, model.omega, model.omega2
-        disc = discretise(model, problem.period_s)
+        disc = discretise(model, problem.period_s, form="cop")
         c = np.array([1.0, 1.0 / self.w])  # xi = c . [x, xdot]
         a = float(c @ disc.Ad @ np.array([1.0, 0.0]))
         if not np.allclose(c @ disc.Ad, a * c, rtol=1e-12, atol=1e-12):
@@ -309,7 +309,7 @@ class DoMpcPeer:
         model_p, wts, N, R = problem.model, problem.weights, problem.horizon, problem.max_polygon_edges
         self.N, self.R, self.w, self.w2 = N, R, model_p.omega, model_p.omega2
         w, w2 = self.w, self.w2
-        disc = discretise(model_p, problem.period_s)
+        disc = discretise(model_p, problem.period_s, form="cop")
         Ad, Bc, Ed = disc.Ad, disc.Bcop, disc.Ed
         model = do_mpc.model.Model("discrete")
         s = model.set_variable("_x", "s", shape=(4, 1))  # [x, y, xdot, ydot]

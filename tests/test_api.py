@@ -142,9 +142,11 @@ def test_every_shipped_campaign_file_loads_and_its_tasks_validate(path):
 def test_backend_names_match_the_backend_registry():
     """The settings list the MPC backends without importing them; the registry must agree."""
     from fri_mpc.config.settings import BACKEND_NAMES
-    from fri_mpc.mpc.backends import BACKENDS
+    from fri_mpc.mpc import backends
 
-    assert sorted(BACKEND_NAMES) == sorted(BACKENDS)
+    builtin = {cls.name for cls in (backends.CasadiBackend, backends.DAQPBackend, backends.OSQPBackend,
+                                    backends.QPSolversBackend)}
+    assert set(BACKEND_NAMES) == builtin
 
 
 def test_every_package_directory_is_listed_in_pyproject():

@@ -115,9 +115,13 @@ def test_push_bound_closed_form():
     assert push_bound_N(NAO, 0.1, 100.0) == pytest.approx(5.18 * w2 * 0.1, rel=1e-9)
 
 
-@pytest.mark.parametrize("controller", ["sfc", "sfc_ude", "preview", "preview_ude", "mpc", "mpc_ude", "oracle_dcm"])
+@pytest.mark.parametrize("controller", ["sfc", "sfc_ude", "preview", "preview_ude", "mpc", "mpc_ude"])
 def test_push_beyond_the_capture_bound_fells_every_controller(run_config, controller):
-    """A lateral push 1.3x the closed-form bound (double support, rigid feet) makes every controller fall."""
+    """A lateral push 1.3x the closed-form bound (double support, rigid feet) makes every realisable controller fall.
+
+    The bound assumes the push is not seen coming. ``oracle_dcm`` knows d(t) for the whole run and leans into
+    the push before it starts, which can beat that bound, so it is not among the controllers here.
+    """
     from fri_mpc.bench.capability import push_bound_N
 
     force = 1.3 * push_bound_N(NAO, 0.100, 0.1)  # the hull's +y edge is 0.100 m from the CoM

@@ -54,6 +54,9 @@ StageProgress = Callable[[int, "int | None", str], None]
 #: the speed stage: ``stage(out_dir, quick, progress) -> (speed_markdown, peers_markdown)``
 SpeedStage = Callable[[Path, bool, StageProgress], "tuple[str | None, str | None]"]
 
+#: the override that makes MPC runs independent of the machine's load (no solve abandoned at its deadline)
+REPRODUCIBLE = "controller.enforce_deadline=false"
+
 #: controllers whose cost the speed tables measure (the MPC step-time table times ``mpc_ude``)
 SPEED_CONTROLLERS = ("mpc", "mpc_ude")
 
@@ -71,6 +74,8 @@ class BenchOptions:
     speed: bool = True
     engines: bool = True
     progress: bool | None = None
+    #: where the scenario matrix runs: "local" (process pool) or "dask" (a loopback LocalCluster)
+    engine: str = "local"
     #: the speed stage; None: the repository scripts (:func:`script_speed_stage`)
     speed_stage: SpeedStage | None = None
 
@@ -168,9 +173,11 @@ def run_bench(opts: BenchOptions) -> int:
         if c not in controller_names():
             raise UnknownNameError("--controllers", c, controller_names())
     scenarios = discover_scenarios(opts.scenario_dir, opts.scenarios)
-    overrides: tuple[str, ...] = ()
+    # every solve finishes, so the tables are reproducible on a loaded machine; the deadline itself is measured
+    # by the speed tables and benchmarks/soak.py (late solves are still counted: mpc.deadline_overruns)
+    overrides: tuple[str, ...] = (REPRODUCIBLE,)
     if opts.quick:
-        overrides = (f"simulation.duration_s={QUICK_DURATION_S}",)
+        overrides += (f"simulation.duration_s={QUICK_DURATION_S}",)
     cells = [Cell(s, c, overrides) for s in scenarios for c in ctrls]
     check_output_dir(opts.out, "--out")  # an impossible --out is refused at once, before the checks below
     _check_with_progress(cells, opts.progress)  # every refusal before anything runs
@@ -180,6 +187,7 @@ def run_bench(opts: BenchOptions) -> int:
         "machine": machine_description(),
         "versions": versions(),
         "quick": opts.quick,
+        "engine": opts.engine,
         "controllers": ctrls,
         "scenarios": [s.name for s in scenarios],
     }
@@ -206,7 +214,7 @@ def run_bench(opts: BenchOptions) -> int:
     if skip_speed is None:
         print("bench: the speed tables (MPC step time per backend, peers) follow the runs and take about two "
               "minutes; --no-speed skips them", flush=True)
-    result = run_matrix(cells, jobs=opts.jobs, on_record=collect)
+    result = run_matrix(cells, jobs=opts.jobs, on_record=collect, engine=opts.engine)
     bar.close()
     records = result.records
     header["interrupted"] = result.interrupted
@@ -235,6 +243,7 @@ def run_bench(opts: BenchOptions) -> int:
     payload = {"header": header, "records": [dict(r, plot=None) for r in records]}
     if capability:
         payload["capability"] = capability
+    payload["dominance"] = _dominance(records)
     if ude_sweep:
         payload["ude_sweep"] = ude_sweep
     if engines:
@@ -255,7 +264,8 @@ def run_bench(opts: BenchOptions) -> int:
     fig_bar.update(1)
     fig_bar.close()
     text = report.write_markdown(out / "results.md", records, scenarios, ctrls, header, capability, ude_sweep, speed_md,
-                                 peers_md, engines_md=engines["markdown"] if engines else None)
+                                 peers_md, engines_md=engines["markdown"] if engines else None,
+                                 dominance=payload["dominance"])
     summary_start = text.index("## Summary")
     summary_end = text.index("\n## ", summary_start + 5) if "\n## " in text[summary_start + 5:] else len(text)
     print(text[summary_start:summary_end].rstrip())
@@ -279,36 +289,51 @@ def _engines(opts: BenchOptions, scenarios, ctrls: Sequence[str], overrides: Seq
 
 
 def _capability(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict:
+    """The capability sweeps: each disturbance shape beside its closed-form bound and the oracle; then MuJoCo."""
+    from .capability import SWEEPS, sweep_capability
+    from .engines import capability_on_mujoco
+
     path = capability_file(opts.scenario_dir)
     params, sole = model_and_sole(path)
     bound = closed_form_bound_mps2(params, sole)
-    # quick: the binding instant of d_y = A cos t is t = 0, so 3 s runs see it
+    # quick: 3 s runs (every sweep binds within its first second) and coarser bisections
     tol = 0.1 if opts.quick else 0.01
-    extra = [f"simulation.duration_s={QUICK_DURATION_S}"] if opts.quick else []
+    extra = [REPRODUCIBLE] + ([f"simulation.duration_s={QUICK_DURATION_S}"] if opts.quick else [])
     names = list(ctrls) + (["oracle_dcm"] if "oracle_dcm" not in ctrls else [])
-    bar = progress_bar(len(names), "capability sweep", enabled=opts.progress, unit="controller")
-    results = {}
-    job = partial(bisect_capability, path, low=0.0, high=4.0, tol=tol, overrides=tuple(extra))
-    for r in pool_map(job, names, opts.jobs):
-        results[r.controller] = r
-        bar.update(1)
-    bar.close()
-    rows = []
-    for c in names:
-        r = results[c]
-        rows.append({"controller": c, "amplitude_mps2": r.amplitude_mps2, "upper_mps2": r.upper_mps2, "runs": r.runs,
-                     "saturated": r.saturated})
+    progress = fraction_callback("capability sweeps", enabled=opts.progress)
+    records = sweep_capability(path, names, tuple(SWEEPS), tol=tol, overrides=tuple(extra), jobs=opts.jobs,
+                               progress=lambda f, label: progress(f))
+    rows = [{"controller": r["controller"], "amplitude_mps2": r["amplitude_mps2"], "upper_mps2": r["upper_mps2"],
+             "runs": r["runs"], "saturated": r["saturated"]} for r in records if r["sweep"] == "sine"]
     cap = {
-        "description": (f"Largest A of d = A (sin t, cos t) survived with the foot flat (no fall, demanded CoP never "
-                        f"outside the NAO left sole), rigid foot, from rest at the origin; bisection to {tol} m/s^2. "
-                        f"Closed-form bound A_max = y_edge (w2 + 1) = {bound:.4f} m/s^2 (docs/formulation.md, section 9, Capture bounds); "
-                        f"oracle_dcm knows d exactly and realises it."),
+        "description": (f"Largest A of each disturbance shape survived with the foot flat (no fall, demanded CoP never "
+                        f"outside the NAO left sole), rigid foot, from rest at the origin; bisection to {tol} m/s^2 "
+                        f"on [0, 2 x bound]. Closed-form bounds from the DCM integral (docs/formulation.md, section 9 "
+                        f"(Capture bounds)): for the paper's shape A_max = y_edge (w2 + 1) = {bound:.4f} m/s^2; "
+                        "oracle_dcm knows d(t) for the whole run and realises the physical limit."),
         "bound_mps2": bound,
         "tolerance_mps2": tol,
         "controllers": rows,
+        "sweeps": records,
     }
     report.plot_capability(cap, out / "capability.png")
+    if opts.engines:
+        mj = capability_on_mujoco(names, jobs=opts.jobs, tol=tol, overrides=extra,
+                                  progress=fraction_callback("capability on MuJoCo", enabled=opts.progress))
+        cap["mujoco"] = mj
     return cap
+
+
+def _dominance(records: Sequence[dict]) -> dict:
+    """Per scenario: does mpc_ude survive flat-footed everything another (non-oracle) controller survives?"""
+    from .capability import dominance
+
+    survived: dict[str, dict[str, bool]] = {}
+    for r in records:
+        m = r["metrics"]
+        out_m = m["support"]["cop_outside_max_m"]
+        survived.setdefault(r["scenario"], {})[r["controller"]] = (not m["fell"]) and (out_m is None or out_m <= 1e-6)
+    return dominance(survived)
 
 
 def _ude_sweep(opts: BenchOptions, out: Path) -> dict:
@@ -422,6 +447,9 @@ def add_parser(sub) -> None:
     b.add_argument("--no-capability", action="store_true", help="skip the disturbance capability sweep")
     b.add_argument("--no-ude-sweep", action="store_true", help="skip the UDE frequency sweep")
     b.add_argument("--no-engines", action="store_true", help="skip the LIPM-vs-MuJoCo section")
+    b.add_argument("--engine", choices=("local", "dask"), default="local",
+                   help="where the scenario matrix runs: a local process pool (default) or a loopback Dask cluster "
+                        "of --jobs workers")
     b.add_argument("--no-speed", action="store_true",
                    help="skip the MPC step-time and peers tables (about two minutes; also left out by --quick and "
                         "when --controllers names no MPC controller)")
@@ -443,6 +471,7 @@ def cmd_bench(args) -> int:
         capability=not args.no_capability,
         ude_sweep=not args.no_ude_sweep,
         engines=not args.no_engines,
+        engine=args.engine,
         speed=not args.no_speed,
         progress=False if args.quiet else None,
     )

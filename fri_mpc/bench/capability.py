@@ -1,6 +1,6 @@
 """Disturbance capability: the largest amplitude each controller survives with the foot flat.
 
-The scenario (``benchmarks/capability.toml``) is a single NAO sole with a
+The scenario (``benchmarks/scenarios/capability/sinusoid.toml``) is a single NAO sole with a
 rigid foot, from rest at the origin. A run *survives with the foot flat* when
 it does not fall and its demanded CoP never leaves the sole by more than
 ``FLAT_TOL_M``. Survival is taken to be monotone in the amplitude ``A`` and
@@ -36,6 +36,7 @@ from ..build import build_run
 from ..config import load_config
 from ..model import LIPMParameters
 from ..support import SupportPolygon
+from .runner import pool_map
 
 FLAT_TOL_M = 1e-6
 
@@ -187,6 +188,7 @@ def sweep_capability(
     tol: float = 0.01,
     overrides: Sequence[str] = (),
     progress: Callable[[float, str], None] | None = None,
+    jobs: int = 1,
 ) -> list[dict]:
     """Capability of each controller on each disturbance shape, beside the closed-form bound and the oracle.
 
@@ -201,20 +203,19 @@ def sweep_capability(
     """
     names = list(controllers) + ([] if "oracle_dcm" in controllers else ["oracle_dcm"])
     params, sole = model_and_sole(path, robot_overrides)
-    records, total, done = [], len(sweeps) * len(names), 0
+    bounds = {sw: SWEEPS[sw].bound(params, sole) for sw in sweeps}
+    jobs_list = [(path, sw, c, 2.0 * bounds[sw], tol, (*robot_overrides, *overrides)) for sw in sweeps for c in names]
+    results: dict[tuple[str, str], CapabilityResult] = {}
+    for sw_name, r in pool_map(_bisect_job, jobs_list, jobs):
+        results[(sw_name, r.controller)] = r
+        if progress is not None:
+            progress(len(results) / len(jobs_list), f"{sw_name} {r.controller}")
+    records = []
     for sw_name in sweeps:
-        sw = SWEEPS[sw_name]
-        bound = sw.bound(params, sole)
-        by_name = {}
+        sw, bound = SWEEPS[sw_name], bounds[sw_name]
+        oracle = results[(sw_name, "oracle_dcm")].amplitude_mps2
         for c in names:
-            r = bisect_capability(path, c, 0.0, 2.0 * bound, tol, (*robot_overrides, *overrides), shape=sw.overrides)
-            by_name[c] = r
-            done += 1
-            if progress is not None:
-                progress(done / total, f"{sw_name} {c}")
-        oracle = by_name["oracle_dcm"].amplitude_mps2
-        for c in names:
-            r = by_name[c]
+            r = results[(sw_name, c)]
             records.append({
                 "sweep": sw_name, "description": sw.description, "robot": robot, "controller": c,
                 "amplitude_mps2": r.amplitude_mps2, "upper_mps2": r.upper_mps2, "bound_mps2": bound,
@@ -223,6 +224,12 @@ def sweep_capability(
                 "runs": r.runs, "saturated": r.saturated,
             })
     return records
+
+
+def _bisect_job(job: tuple) -> tuple[str, CapabilityResult]:
+    """One (sweep, controller) bisection; module-level so that a worker process can run it."""
+    path, sw_name, controller, high, tol, overrides = job
+    return sw_name, bisect_capability(path, controller, 0.0, high, tol, overrides, shape=SWEEPS[sw_name].overrides)
 
 
 def dominance(survived: dict[str, dict[str, bool]], candidate: str = "mpc_ude",

@@ -178,6 +178,21 @@ def summary_table(records: Sequence[dict], scenarios: Sequence[str], controllers
     return lines
 
 
+def dominance_lines(dominance: dict) -> list[str]:
+    """One line per scenario: whether mpc_ude dominated, and the exceptions."""
+    out = []
+    for scenario, d in dominance.items():
+        if d["dominates"] is None:
+            out.append(f"- {scenario}: mpc_ude did not run")
+        elif d["dominates"]:
+            out.append(f"- {scenario}: yes")
+        else:
+            out.append(f"- {scenario}: **no**, survived flat-footed by " + ", ".join(d["exceptions"]) + " but not mpc_ude")
+    exceptions = [s for s, d in dominance.items() if d["dominates"] is False]
+    out.append(f"- exceptions: {', '.join(exceptions) if exceptions else 'none'}")
+    return out
+
+
 def write_markdown(
     path: Path,
     records: Sequence[dict],
@@ -189,6 +204,7 @@ def write_markdown(
     speed_md: str | None = None,
     peers_md: str | None = None,
     engines_md: str | None = None,
+    dominance: dict | None = None,
 ) -> str:
     """Write results.md; returns its text."""
     from ..io import atomic_write_text
@@ -205,6 +221,10 @@ def write_markdown(
             "FRI tracking error (RMS of the worse axis, mm, after the transient); CoP out: the largest distance "
             "of the demanded CoP outside the support polygon in mm (the foot would rotate).", ""]
     out += summary_table(records, names, controllers)
+    if dominance:
+        out += ["", "Dominance: in each scenario, does `mpc_ude` survive with the foot flat (no fall, demanded CoP on "
+                "the sole) everything another non-oracle controller survives flat-footed?", ""]
+        out += dominance_lines(dominance)
     out += ["", "In the tables per scenario below: " + BOLD_RULE]
     for s in scenarios:
         recs = [r for r in records if r["scenario"] == s.name]
@@ -228,6 +248,23 @@ def write_markdown(
             out.append(f"| {row['controller']} | {amp(row['amplitude_mps2'])} | {up} | {row['runs']} |")
         out.append(f"| closed-form bound | {capability['bound_mps2']:.{nd + 1}f} | | |")
         out += ["", "![capability](capability.png)"]
+        if capability.get("sweeps"):
+            out += ["", "### Every disturbance shape", "",
+                    "Largest amplitude survived flat-footed, against the closed-form bound of that shape and against "
+                    "`oracle_dcm` (which knows d(t) for the whole run: the physical limit).", "",
+                    "| shape | controller | largest A [m/s^2] | bound [m/s^2] | A / bound | A / oracle |",
+                    "|---|---|---|---|---|---|"]
+            for r in capability["sweeps"]:
+                ratio_o = "-" if r["ratio_to_oracle"] != r["ratio_to_oracle"] else f"{r['ratio_to_oracle']:.3f}"
+                out.append(f"| {r['sweep']} | {r['controller']} | {amp(r['amplitude_mps2'])} | {r['bound_mps2']:.3f} | "
+                           f"{r['ratio_to_bound']:.3f} | {ratio_o} |")
+        if capability.get("mujoco"):
+            mj = capability["mujoco"]
+            out += ["", "### The paper's shape on MuJoCo", "", mj["description"], "",
+                    "| controller | largest A, LIPM [m/s^2] | largest A, MuJoCo [m/s^2] |", "|---|---|---|"]
+            lipm = {row["controller"]: row["amplitude_mps2"] for row in capability["controllers"]}
+            for row in mj["controllers"]:
+                out.append(f"| {row['controller']} | {amp(lipm.get(row['controller']))} | {amp(row['amplitude_mps2'])} |")
     if ude_sweep:
         out += ["", "## UDE estimation error against frequency", "",
                 "Relative amplitude of `d - dhat` for `A sin(om t)`: closed form `|1 - Gf(j om)|` and closed-loop "

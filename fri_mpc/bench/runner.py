@@ -222,9 +222,12 @@ def run_matrix(
     cells: Sequence[Cell],
     jobs: int = 1,
     on_record: Callable[[dict, int, int], None] | None = None,
+    engine: str = "local",
 ) -> MatrixResult:
-    """Run every cell (``jobs`` worker processes); ``on_record(record, done, total)`` after each.
+    """Run every cell (``jobs`` workers); ``on_record(record, done, total)`` after each.
 
+    ``engine``: ``"local"`` (a process pool) or ``"dask"`` (a loopback-only
+    Dask ``LocalCluster`` of ``jobs`` workers, :mod:`fri_mpc.campaign.engines`).
     Ctrl-C stops the workers; the records already complete are returned with
     ``interrupted = True``.
     """
@@ -242,19 +245,29 @@ def run_matrix(
             on_record(rec, done, total)
 
     try:
-        for rec in pool_map(run_cell, cells, jobs):
+        for rec in pool_map(run_cell, cells, jobs, engine):
             _accept(rec)
     except KeyboardInterrupt:
         result.interrupted = True
     return result
 
 
-def pool_map(fn: Callable, items: Sequence, jobs: int):
+def pool_map(fn: Callable, items: Sequence, jobs: int, engine: str = "local"):
     """Yield ``fn(item)`` for each item as it finishes, in ``jobs`` worker processes.
 
     Workers ignore SIGINT; on Ctrl-C in the parent they are terminated at once
-    (not left to finish their runs) and the KeyboardInterrupt propagates.
+    (not left to finish their runs) and the KeyboardInterrupt propagates. With
+    ``engine = "dask"`` the items run on a Dask ``LocalCluster`` instead (the
+    campaign's engine; a worker that dies has its item rerun).
     """
+    if engine == "dask":
+        from ..campaign.engines import map_tasks
+
+        for _, ok, value in map_tasks(fn, items, engine="dask", workers=max(1, jobs)):
+            if not ok:
+                raise RuntimeError(f"a benchmark run failed on Dask: {value}")
+            yield value
+        return
     if jobs <= 1:
         for item in items:
             yield fn(item)

@@ -22,6 +22,7 @@ text are made from, so the two cannot disagree.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from typing import Annotated, Any, Callable, Sequence
 
@@ -177,9 +178,19 @@ def _filter_names() -> list[str]:
     return sorted(ude.FILTERS)
 
 
-#: QP backends the MPC knows (which of them have a solver installed is checked when an MPC is built);
-#: a test keeps this list equal to the backend registry of :mod:`fri_mpc.mpc.backends`
+#: the built-in QP backends of the MPC (which have a solver installed is checked when an MPC is built);
+#: a test keeps this list equal to the built-in backends of :mod:`fri_mpc.mpc.backends`
 BACKEND_NAMES = ("casadi", "daqp", "osqp", "qpsolvers")
+
+
+def _backend_names() -> list[str]:
+    """The built-in backends, and any a plugin registered (``fri_mpc.mpc.backends.register_backend``).
+
+    The backend registry is consulted only if something already imported it:
+    validating a configuration never loads the MPC's solver stack.
+    """
+    registry = sys.modules.get("fri_mpc.mpc.backends")
+    return sorted(set(BACKEND_NAMES) | set(getattr(registry, "BACKENDS", {})))
 
 
 class Settings(BaseModel):
@@ -396,7 +407,7 @@ class HorizonSettings(Settings):
 class MPCSettings(HorizonSettings):
     """The constrained MPC (``mpc``, ``mpc_ude``): cost, constraints and QP backend."""
 
-    backend: choice(BACKEND_NAMES) = Field(
+    backend: choice(_backend_names) = Field(
         "daqp", description="QP backend of the MPC (daqp: dual active set, fastest here)")
     solver: Text = Field("auto", description="solver of the backend ('auto': its default; checked against what is installed)")
     fri_weight: real(0.0, 1e12, low_open=True, unit="1/m^2") = Field(
@@ -418,6 +429,9 @@ class MPCSettings(HorizonSettings):
     deadline_s: real(0.0, 1.0, unit="s") = Field(
         0.0, description="MPC: a step whose solve is not done this long after the step began is abandoned, the "
         "previous plan applied and the step counted in mpc.deadline_misses (0: the control period)")
+    enforce_deadline: Flag = Field(
+        True, description="MPC: abandon a late solve (a robot's timing; results then depend on the machine's load). "
+        "false: every solve finishes (deterministic results) and late ones are counted in mpc.deadline_overruns")
     mpc_first_period_s: real(0.0, 1.0, unit="s") = Field(
         0.0, description="MPC: duration of the first predicted sample, the one applied (0: the control period; "
         "= mpc_period_s for a uniform grid)")

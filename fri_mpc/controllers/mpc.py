@@ -56,7 +56,6 @@ from ..mpc.problem import MPCProblem
 from ..mpc.solver import MPCSolver
 from ..mpc.timing import LatencyHistogram
 from ..mpc.window import HorizonWindow, padded_halfplanes
-from ..model import torque_from_cop
 from .base import Controller, ControllerContext, Measurement, register
 
 #: slack above this counts as a slack step, in [m]
@@ -81,6 +80,7 @@ class _MPCController(Controller):
         #: how long after the step began a plan may arrive, in [s] (0 in the settings: the control period)
         self.deadline_s = float(s.deadline_s) if s.deadline_s > 0 else float(context.control_period_s)
         self._deadline_ns = int(round(self.deadline_s * 1e9))
+        self.enforce_deadline = bool(s.enforce_deadline)
         self.window = HorizonWindow(
             context.reference,
             context.support,
@@ -110,6 +110,7 @@ class _MPCController(Controller):
     def _reset_counters(self) -> None:
         self.fallback_steps = 0
         self.deadline_misses = 0
+        self.deadline_overruns = 0
         self.slack_steps = 0
         self.slack_max_m = 0.0
         self.cop_projected_steps = 0
@@ -142,7 +143,10 @@ class _MPCController(Controller):
         t = measurement.time_s
         window = self.window.at(t)
         forecast = self.predictor.forecast(dhat)
-        plan = self.solver.solve(t, x0, forecast, self._cop_prev, window, t0 + self._deadline_ns)
+        deadline_ns = t0 + self._deadline_ns
+        plan = self.solver.solve(t, x0, forecast, self._cop_prev, window, deadline_ns if self.enforce_deadline else None)
+        if not self.enforce_deadline and time.perf_counter_ns() > deadline_ns:
+            self.deadline_overruns += 1  # would have been abandoned on a robot; kept here so the run is reproducible
         poly = window.current_polygon
         if plan.ok:
             self._plan = plan
@@ -169,13 +173,15 @@ class _MPCController(Controller):
         self.timer.add((time.perf_counter_ns() - t0) / 1e3)
         self.cpu_timer.add((time.thread_time_ns() - c0) / 1e3)
         self._cop_prev = np.array(cop, dtype=float)
-        return torque_from_cop(self.model, cop)
+        return self._torque_from_cop(cop)  # the ground CoP at the measured CoM (ankle height aware)
 
     def report(self) -> dict[str, Any]:
         out = super().report()
         out["mpc"] = {
             "fallback_steps": int(self.fallback_steps),
             "deadline_misses": int(self.deadline_misses),
+            "deadline_overruns": int(self.deadline_overruns),
+            "deadline_enforced": self.enforce_deadline,
             "deadline_s": self.deadline_s,
             "slack_steps": int(self.slack_steps),
             "slack_max_m": float(self.slack_max_m),

@@ -53,7 +53,7 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from ..errors import ParameterError, check_positive
-from ..model import LIPMParameters, torque_from_cop
+from ..model import LIPMParameters
 from ..mpc.window import HorizonWindow
 from .base import Controller, ControllerContext, Measurement, register
 
@@ -194,7 +194,7 @@ class _Preview(Controller):
         zmp_planned = g.C @ X_next  # planned ZMP (= eq.-(9) FRI) at the next sample
         cop = zmp_planned + dhat / m.omega2
         self._cop_prev = cop
-        return torque_from_cop(m, cop)
+        return self._torque_from_cop(cop)  # the ground CoP at the measured CoM (ankle height aware)
 
     def report(self) -> dict[str, Any]:
         out = super().report()

@@ -144,8 +144,8 @@ def formulate(problem: MPCProblem) -> Formulation:
     N, R = problem.horizon, problem.max_polygon_edges
     model, wts = problem.model, problem.weights
     w, w2 = model.omega, model.omega2
-    disc = discretise(model, problem.period_s)
-    disc0 = discretise(model, problem.first_s)  # sample 0 lasts T_0 (problem.py, "First sample")
+    disc = discretise(model, problem.period_s, form="cop")  # the QP's input is the ground CoP
+    disc0 = discretise(model, problem.first_s, form="cop")  # sample 0 lasts T_0 (problem.py, "First sample")
     steps = [(ca.DM(d.Ad), ca.DM(d.Bcop), ca.DM(d.Ed)) for d in (disc0, disc)]
 
     layout = ThetaLayout(N, R)

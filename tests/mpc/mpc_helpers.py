@@ -12,7 +12,9 @@ from fri_mpc.mpc.problem import MPCProblem
 from fri_mpc.mpc.qp import PAD_OFFSET_M
 from fri_mpc.mpc.window import Window, inradius, padded_halfplanes
 from fri_mpc.reference import PaperReference, Reference, ReferenceSample
-from fri_mpc.simulation import SimulationSettings, Simulator
+from fri_mpc.config import SimulationSettings
+from fri_mpc.plants.lipm import LIPMPlant
+from fri_mpc.simulation import Simulator
 from fri_mpc.support import SupportPolygon, SupportSchedule
 
 MODEL = LIPMParameters()
@@ -69,7 +71,9 @@ def simulate(ctrl, polygon: SupportPolygon, disturbance: Disturbance, duration_s
     """Closed loop on the project's simulator (exact ZOH plant, ideal contact)."""
     ref = reference or ctrl.context.reference
     settings = SimulationSettings(duration_s=duration_s, transient_s=0.0)
-    return Simulator(MODEL, ctrl, ref, disturbance, SupportSchedule(polygon), settings).run()
+    support = SupportSchedule(polygon)
+    plant = LIPMPlant(MODEL, disturbance, support, settings.control_period_s, settings.plant_step_s)
+    return Simulator(plant, MODEL, ctrl, ref, support, disturbance, settings).run()
 
 
 def fri_rms(log, t0_s: float, t1_s: float) -> np.ndarray:

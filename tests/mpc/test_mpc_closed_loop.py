@@ -74,7 +74,7 @@ def test_mpc_without_estimate_loses_the_heel(paper_double_support):
 
 @pytest.mark.slow
 def test_single_foot_paper_disturbance_reports_slack_without_raising():
-    """On one NAO foot 2 cos t needs a CoP at 0.063 m > 0.050 m (formulation note 7): slack, no exception."""
+    """On one NAO foot 2 cos t needs a CoP at 0.063 m > 0.050 m (docs/formulation.md, section 9 (Capture bounds)): slack, no exception."""
     ctrl = controller("mpc_ude", FOOT, backend="daqp")
     log = simulate(ctrl, FOOT, Disturbance.paper(), 2.0)
     rep = ctrl.report()

@@ -15,7 +15,7 @@ from fri_mpc.controllers.oracle import dcm_offset_m
 from fri_mpc.disturbance import Disturbance, Push
 from fri_mpc.support import nao_sole
 
-CAPABILITY = Path(__file__).resolve().parents[2] / "benchmarks" / "capability.toml"
+CAPABILITY = Path(__file__).resolve().parents[2] / "benchmarks" / "scenarios" / "capability" / "sinusoid.toml"
 
 
 @pytest.mark.parametrize("t", [0.0, 0.3, 1.05, 2.0])

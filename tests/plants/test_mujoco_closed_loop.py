@@ -73,12 +73,7 @@ def _double_support(controller, ankle_height_m):
         "plant.engine": "mujoco", "plant.ankle_height_m": ankle_height_m, "controller.name": controller}).metrics
 
 
-MPC_WITH_ANKLE = pytest.mark.xfail(
-    raises=ConfigError, strict=True,
-    reason="the MPC's QP still discretises the torque form (mpc/qp.py: discretise(..., form='cop') pending)")
-
-
-@pytest.mark.parametrize("ankle_height_m", [0.0, pytest.param(0.045, marks=MPC_WITH_ANKLE)])
+@pytest.mark.parametrize("ankle_height_m", [0.0, 0.045])
 def test_paper_double_support_mpc_ude_keeps_the_foot_flat(ankle_height_m):
     """(5a) mpc_ude in the paper's double-support scenario: stands, tilt under 0.02 rad (issue 13).
 
