@@ -57,6 +57,9 @@ SpeedStage = Callable[[Path, bool, StageProgress], "tuple[str | None, str | None
 #: the override that makes MPC runs independent of the machine's load (no solve abandoned at its deadline)
 REPRODUCIBLE = "controller.enforce_deadline=false"
 
+#: the backends the benchmark's speed section times (benchmarks/mpc_step.py times every installed one)
+BENCH_SPEED_BACKENDS = ("daqp", "osqp", "qpsolvers", "casadi/qpoases", "casadi/daqp")
+
 #: controllers whose cost the speed tables measure (the MPC step-time table times ``mpc_ude``)
 SPEED_CONTROLLERS = ("mpc", "mpc_ude")
 
@@ -93,7 +96,7 @@ def machine_description() -> str:
     return f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores, {cpu}, Python {platform.python_version()}"
 
 
-def _stage_progress(desc: str, enabled: bool | None) -> tuple[StageProgress, Callable[[], None]]:
+def _stage_progress(desc: str, enabled: bool | None, unit: str = "case") -> tuple[StageProgress, Callable[[], None]]:
     """A ``progress(done, total, text)`` for a stage, and its ``close``.
 
     With a known total it is :func:`fri_mpc.progress.progress_bar`; while the
@@ -109,11 +112,11 @@ def _stage_progress(desc: str, enabled: bool | None) -> tuple[StageProgress, Cal
         bar = state["bar"]
         if bar is None:
             if total is not None:
-                bar = progress_bar(total, desc, enabled=enabled, unit="case")
+                bar = progress_bar(total, desc, enabled=enabled, unit=unit)
             elif tty:
                 from tqdm import tqdm
 
-                bar = tqdm(total=None, desc=desc, unit="case", file=sys.stderr, dynamic_ncols=True)
+                bar = tqdm(total=None, desc=desc, unit=unit, file=sys.stderr, dynamic_ncols=True)
             state["bar"] = bar
         if bar is None:  # plain lines, total unknown
             print(f"{desc}: {done} done after {time.perf_counter() - state['t0']:.0f} s; {text}",
@@ -230,8 +233,9 @@ def run_bench(opts: BenchOptions) -> int:
             if opts.engines:
                 engines = _engines(opts, scenarios, ctrls, overrides, out)
             if skip_speed is None:
-                stage = opts.speed_stage or script_speed_stage(opts.scenario_dir)
-                progress, close = _stage_progress("speed tables", opts.progress)
+                stage = opts.speed_stage or package_speed_stage(opts.scenario_dir)
+                progress, close = _stage_progress("speed tables", opts.progress,
+                                                  unit="%" if opts.speed_stage is None else "case")
                 try:
                     speed_md, peers_md = stage(out, opts.quick, progress)
                 finally:
@@ -369,6 +373,35 @@ def _ude_sweep(opts: BenchOptions, out: Path) -> dict:
     bar.close()
     data["filter_table"] = rows
     return data
+
+
+def package_speed_stage(scenario_dir: Path | None = None) -> SpeedStage:
+    """The speed stage of an installed package: :func:`fri_mpc.bench.speed.speed_tables`, then peers if present.
+
+    The MPC step-time tables run in this process (``mpc_step.json`` beside
+    results.json); the peers table (qpmpc, do-mpc) is a repository script with
+    its own extra and is left out when the script or the extra is missing.
+    """
+    bdir = benchmarks_dir(scenario_dir)
+
+    def stage(out: Path, quick: bool, progress: StageProgress) -> tuple[str | None, str | None]:
+        from . import speed
+
+        steps = 100  # percent
+
+        def tick(fraction: float, label: str) -> None:
+            progress(int(round(fraction * steps)), steps, label)
+
+        # every direct backend, and CasADi's two fastest plugins on a short budget: a CasADi conic call sets its
+        # solver up again over every row (tens of ms a step; README, "The CasADi route"), and its osqp and highs
+        # plugins take seconds on the active case; benchmarks/mpc_step.py times them all
+        result = speed.speed_tables(quick=quick, backends=list(BENCH_SPEED_BACKENDS), case_budget_s=5.0, progress=tick)
+        write_json(out / "mpc_step.json", {"records": result.records, "markdown": result.markdown})
+        md = "\n".join("##" + line if line.startswith("#") else line for line in result.markdown.splitlines())
+        peers = _script_table(bdir / "peers.py", out, quick, progress, optional=True)
+        return md, peers
+
+    return stage
 
 
 def script_speed_stage(scenario_dir: Path | None = None) -> SpeedStage:
