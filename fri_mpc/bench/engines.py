@@ -273,5 +273,6 @@ def plot_tilt(records: Sequence[dict], path: str | Path) -> bool:
     ax.set_ylabel("foot tilt [deg]")
     ax.set_title(f"MuJoCo foot tilt, {series[0]['scenario']}")
     ax.legend(fontsize=8)
+    fig.tight_layout()
     save_figure(fig, path)
     return True

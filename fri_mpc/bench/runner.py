@@ -125,7 +125,8 @@ def discover_scenarios(directory: Path | None = None, names: Sequence[str] | Non
 def versions() -> dict[str, str]:
     """Versions of the package, its solvers and the interpreter."""
     out = {"python": platform.python_version()}
-    for pkg in ("fri-mpc", "numpy", "scipy", "casadi", "osqp", "qpsolvers", "daqp", "proxsuite", "clarabel", "piqp"):
+    for pkg in ("fri-mpc", "numpy", "scipy", "casadi", "osqp", "qpsolvers", "daqp", "mujoco", "pydantic", "dask",
+                "distributed", "proxsuite", "clarabel", "piqp"):
         try:
             out[pkg] = importlib.metadata.version(pkg)
         except importlib.metadata.PackageNotFoundError:
