@@ -66,6 +66,11 @@ def check_output_dir(path: str | Path, key: str = "--out") -> Path:
         raise ConfigError(key, str(path), f"a folder that can be created ({parent} is a file)")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise ConfigError(key, str(path), f"a folder where files can be written ({parent} is not writable)")
+    if not p.exists():  # prove the folder can be made there (/proc refuses though root may write), leaving nothing
+        try:
+            os.rmdir(tempfile.mkdtemp(prefix=".fri-mpc-probe.", dir=parent))
+        except OSError as exc:
+            raise ConfigError(key, str(path), f"a folder that can be created ({exc.strerror or exc})") from None
     return p
 
 

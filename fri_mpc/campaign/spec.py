@@ -386,7 +386,10 @@ def load_spec(
         raise ConfigError("campaign", str(p), f"valid TOML ({exc})") from None
     for k in raw:
         if k != "campaign":
-            raise ConfigError(k, raw[k], "only a [campaign] table (with [campaign.sample], [campaign.fixed], [campaign.tls])")
+            hint = (" (this is a run configuration: run it with fri-mpc run FILE, or name it as campaign.base)"
+                    if "campaign" not in raw else "")
+            raise ConfigError(k, "[section]", "only a [campaign] table (with [campaign.sample], [campaign.fixed], "
+                              f"[campaign.tls]){hint}")
     c = raw.get("campaign")
     if not isinstance(c, dict):
         raise ConfigError("campaign", c, "a [campaign] table")
