@@ -25,7 +25,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..errors import SolverError
+from ..errors import ParameterError, SolverError
 from .backends import make_backend
 from .plan import Plan
 from .problem import MPCProblem
@@ -85,6 +85,18 @@ class MPCSolver:
     def solver_name(self) -> str:
         return self.backend.solver
 
+    def _check_shapes(self, x0, dhat, cop_prev, window: Window) -> None:
+        N = self.problem.horizon
+        if np.shape(x0) != (4,):
+            raise ParameterError("x0", np.shape(x0), "a state [x, y, xdot, ydot] of shape (4,)")
+        if np.shape(dhat) not in ((2,), (N, 2)):
+            raise ParameterError("dhat", np.shape(dhat), f"a disturbance estimate of shape (2,) or a forecast ({N}, 2)")
+        if np.shape(cop_prev) != (2,):
+            raise ParameterError("cop_prev", np.shape(cop_prev), "the last CoP [x, y] of shape (2,)")
+        if np.shape(window.fri_ref_m) != (N, 2) or np.shape(window.poly_b)[0] != N + 1:
+            raise ParameterError("window", f"a window of {np.shape(window.fri_ref_m)[0]} samples",
+                                 f"a window of this problem's horizon, {N} samples (HorizonWindow with horizon={N})")
+
     def solve(self, time_s: float, x0, dhat, cop_prev, window: Window, deadline_ns: int | None = None) -> Plan:
         """Plan from the state ``x0 = [x, y, xdot, ydot]``, ``dhat``, last CoP and window.
 
@@ -92,7 +104,12 @@ class MPCSolver:
         solve gets at most the time left until then as its time limit (for
         backends that take one), and an answer that arrives after it is
         abandoned: the plan comes back failed with status ``"deadline"``.
+
+        A state, estimate, CoP or window of the wrong shape (a window built
+        for another horizon, say) raises :class:`~fri_mpc.errors.ParameterError`
+        naming the argument.
         """
+        self._check_shapes(x0, dhat, cop_prev, window)
         qp = self.qp
         if qp.set_polygons(window.poly_A, window.poly_b, window.poly_token, window.uniform, window.reserve_m):
             self._skip_fast = 0
