@@ -123,3 +123,23 @@ def test_cli_refuses_a_broken_toml_file(tmp_path):
     bad.write_text("[plant\nmass_kg = 1\n")
     proc = subprocess.run([sys.executable, "-m", "fri_mpc.cli", "run", str(bad)], capture_output=True, text=True)
     assert proc.returncode == 2 and "valid TOML" in proc.stderr
+
+
+def test_a_start_outside_the_polygon_is_refused_before_the_run():
+    """The initial DCM 0.2 m beyond the toe (0.110 m) is past the 0.10 m fall distance: the run would end at 0 s."""
+    exc = _refused("plant.initial_com_m=[0.31, 0.0]")
+    assert exc.name == "plant.initial_com_m" and "outside" in exc.expected and "0.2 m" in exc.expected
+
+
+def test_origin_is_refused_where_it_would_be_ignored():
+    """support.origin_m moves a NAO sole; with explicit vertices, or no sole at all, a non-zero one is refused."""
+    exc = _refused("support.kind=polygon", "support.vertices_m=[[0,0],[0.1,0],[0.1,0.1],[0,0.1]]",
+                   "support.origin_m=[0.05, 0.0]")
+    assert exc.name == "support.origin_m" and "world coordinates" in exc.expected
+    assert _refused("support.kind=unbounded", "support.origin_m=[0.05, 0.0]").name == "support.origin_m"
+
+
+def test_explain_labels_a_min_max_pair_as_such():
+    """random_push_force_N is [min, max], not [x, y]."""
+    line = next(l for l in explain().splitlines() if l.strip().startswith("random_push_force_N"))
+    assert "[min, max], each in" in line and "[x, y]" not in line
