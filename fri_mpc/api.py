@@ -23,6 +23,7 @@ import numpy as np
 from .build import Run, build_run
 from .config import Config, load_config, to_toml
 from .errors import ConfigError
+from .io import column_layout
 from .simulation import SimulationLog
 
 
@@ -37,12 +38,8 @@ class SignalTable(Mapping):
 
     def __init__(self, log: SimulationLog) -> None:
         self._signals = log.signals
-        self._columns: dict[str, tuple[str, int]] = {}
-        for name, data in self._signals.items():
-            if np.ndim(data) == 2:
-                stem, _, unit = name.rpartition("_")
-                for i, axis in enumerate("xy"):
-                    self._columns[f"{stem}_{axis}_{unit}"] = (name, i)
+        self._layout = column_layout(log)
+        self._columns = {name: (sig, axis) for name, sig, axis in self._layout if axis is not None}
 
     def __getitem__(self, key: str) -> np.ndarray:
         if key in self._signals:
@@ -60,11 +57,8 @@ class SignalTable(Mapping):
 
     @property
     def columns(self) -> list[str]:
-        """The column names of ``log.csv``."""
-        out = []
-        for name, data in self._signals.items():
-            out += [c for c, (n, _) in self._columns.items() if n == name] if np.ndim(data) == 2 else [name]
-        return out
+        """The column names of ``log.csv``, in its order."""
+        return [name for name, _, _ in self._layout]
 
 
 @dataclass

@@ -143,20 +143,28 @@ def write_json(path: str | Path, obj: Any) -> None:
     atomic_write_text(path, json.dumps(_jsonable(obj), indent=2, allow_nan=False) + "\n")
 
 
-def log_columns(log: SimulationLog) -> tuple[list[str], np.ndarray]:
-    """Column names (with units) and the data matrix of a log."""
-    names, cols = [], []
-    for name in (*SIGNALS, *log.extra_signals):  # the engine's own signals (MuJoCo: foot tilt, ...) last
-        data = log.signals[name]
-        if data.ndim == 1:
-            names.append(name)
-            cols.append(data)
+def column_layout(log: SimulationLog) -> list[tuple[str, str, int | None]]:
+    """``(column name, signal, axis)`` of every ``log.csv`` column, in order.
+
+    A per-axis signal ``com_m`` becomes ``com_x_m`` and ``com_y_m`` (axis 0
+    and 1); a scalar signal keeps its name (axis None). The engine's own
+    signals (MuJoCo: foot tilt, ...) come last.
+    """
+    out: list[tuple[str, str, int | None]] = []
+    for name in (*SIGNALS, *log.extra_signals):
+        if log.signals[name].ndim == 1:
+            out.append((name, name, None))
         else:
             stem, _, unit = name.rpartition("_")
-            for i, axis in enumerate("xy"):
-                names.append(f"{stem}_{axis}_{unit}")
-                cols.append(data[:, i])
-    return names, np.column_stack(cols)
+            out += [(f"{stem}_{axis}_{unit}", name, i) for i, axis in enumerate("xy")]
+    return out
+
+
+def log_columns(log: SimulationLog) -> tuple[list[str], np.ndarray]:
+    """Column names (with units) and the data matrix of a log."""
+    layout = column_layout(log)
+    cols = [log.signals[sig] if axis is None else log.signals[sig][:, axis] for _, sig, axis in layout]
+    return [name for name, _, _ in layout], np.column_stack(cols)
 
 
 def write_log_csv(path: str | Path, log: SimulationLog) -> None:

@@ -1,9 +1,10 @@
 """The benchmark suite: every controller on every scenario, side by side, in one command.
 
-``fri-mpc bench`` runs the matrix (:mod:`.runner`), the disturbance capability
-sweep (:mod:`.capability`), the UDE frequency sweep
-(:mod:`fri_mpc.ude_response`), the speed stage (the MPC step-time table,
-``benchmarks/mpc_step.py``, and when the ``peers`` extra is installed
+``fri-mpc bench`` runs the matrix (:mod:`.runner`, on a process pool or Dask),
+the capability sweeps of every disturbance shape (:mod:`.capability`), the UDE
+frequency sweep (:mod:`fri_mpc.ude_response`), the LIPM-vs-MuJoCo section
+(:mod:`.engines`), the speed stage (the MPC step-time tables of
+:mod:`.speed`, and when the ``peers`` extra is installed
 ``benchmarks/peers.py``); then writes ``results.json``, ``results.md`` and the
 figures (:mod:`.report`).
 
@@ -79,7 +80,7 @@ class BenchOptions:
     progress: bool | None = None
     #: where the scenario matrix runs: "local" (process pool) or "dask" (a loopback LocalCluster)
     engine: str = "local"
-    #: the speed stage; None: the repository scripts (:func:`script_speed_stage`)
+    #: the speed stage; None: :func:`package_speed_stage` (the package's tables, then peers if present)
     speed_stage: SpeedStage | None = None
 
 
@@ -400,25 +401,6 @@ def package_speed_stage(scenario_dir: Path | None = None) -> SpeedStage:
         md = "\n".join("##" + line if line.startswith("#") else line for line in result.markdown.splitlines())
         peers = _script_table(bdir / "peers.py", out, quick, progress, optional=True)
         return md, peers
-
-    return stage
-
-
-def script_speed_stage(scenario_dir: Path | None = None) -> SpeedStage:
-    """The speed stage through the repository scripts ``benchmarks/mpc_step.py`` and ``peers.py``.
-
-    Each script's per-case lines on stderr are its progress. A script that is
-    absent (an installed package without the repository) leaves its table out.
-    """
-    bdir = benchmarks_dir(scenario_dir)
-
-    def stage(out: Path, quick: bool, progress: StageProgress) -> tuple[str | None, str | None]:
-        if not (bdir / "mpc_step.py").exists():
-            return ("The MPC step-time table comes from `benchmarks/mpc_step.py`, which is in the repository "
-                    "but not in an installed package; run it from a checkout."), None
-        speed = _script_table(bdir / "mpc_step.py", out, quick, progress)
-        peers = _script_table(bdir / "peers.py", out, quick, progress, optional=True)
-        return speed, peers
 
     return stage
 
