@@ -19,9 +19,7 @@ from __future__ import annotations
 import importlib.metadata
 import os
 import platform
-import signal
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Sequence
@@ -254,41 +252,25 @@ def run_matrix(
 
 
 def pool_map(fn: Callable, items: Sequence, jobs: int, engine: str = "local"):
-    """Yield ``fn(item)`` for each item as it finishes, in ``jobs`` worker processes.
+    """Yield ``fn(item)`` for each item as it finishes, on ``jobs`` workers (in this process for one job).
 
-    Workers ignore SIGINT; on Ctrl-C in the parent they are terminated at once
-    (not left to finish their runs) and the KeyboardInterrupt propagates. With
-    ``engine = "dask"`` the items run on a Dask ``LocalCluster`` instead (the
-    campaign's engine; a worker that dies has its item rerun).
+    The workers are the campaign's engines (:mod:`fri_mpc.campaign.engines`):
+    ``"local"`` a process pool whose workers ignore SIGINT, are terminated at
+    once on Ctrl-C in the parent (the KeyboardInterrupt propagates) and are
+    replaced if one dies; ``"dask"`` a loopback ``LocalCluster``. An item whose
+    function raised is a :class:`RuntimeError` naming it: a benchmark run
+    never fails silently.
     """
-    if engine == "dask":
-        from ..campaign.engines import map_tasks
-
-        for _, ok, value in map_tasks(fn, items, engine="dask", workers=max(1, jobs)):
-            if not ok:
-                raise RuntimeError(f"a benchmark run failed on Dask: {value}")
-            yield value
-        return
-    if jobs <= 1:
+    if jobs <= 1 and engine == "local":
         for item in items:
             yield fn(item)
         return
-    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_sigint)
-    futures = [pool.submit(fn, item) for item in items]
-    try:
-        for fut in as_completed(futures):
-            yield fut.result()
-    except BaseException:
-        for proc in list(getattr(pool, "_processes", {}).values()):
-            proc.terminate()
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown()
+    from ..campaign.engines import map_tasks
 
-
-def _ignore_sigint() -> None:
-    """Worker initialiser: Ctrl-C is the parent's to handle."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for _, ok, value in map_tasks(fn, items, engine=engine, workers=max(1, jobs)):
+        if not ok:
+            raise RuntimeError(f"a benchmark run failed on the {engine} engine: {value}")
+        yield value
 
 
 def default_jobs() -> int:
