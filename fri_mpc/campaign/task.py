@@ -37,7 +37,7 @@ import time
 import traceback
 from typing import Any, Mapping
 
-from .spec import CampaignSpec, _thaw, override_lines
+from .spec import CampaignSpec, _thaw
 
 def task_engine(task: Mapping[str, Any]) -> str:
     """The plant engine a task runs on: a sampled or fixed ``plant.engine``, else the base's, else the default."""
@@ -109,25 +109,23 @@ def task_overrides(task: Mapping[str, Any]) -> dict[str, Any]:
             **task["params"]}
 
 
-def simulate(base: Mapping[str, Any], source: str, overrides: Mapping[str, Any]) -> dict[str, Any]:
-    """The one call into the simulator core: the metrics.json dict of the base with ``overrides``.
-
-    The base travels as plain data (a worker on another machine needs no file);
-    ``source`` names it in the metrics.
-    """
-    from ..build import build_run
+def resolve(base: Mapping[str, Any], source: str, overrides: Mapping[str, Any]):
+    """The task's configuration: the base (travelling as plain data: a remote worker needs no file) with ``overrides``."""
     from ..config import validate
 
-    cfg = validate(base, overrides, source=source)
+    return validate(base, overrides, source=source)
+
+
+def simulate(cfg) -> dict[str, Any]:
+    """The one call into the simulator core: the metrics.json dict of a resolved configuration."""
+    from ..build import build_run
+
     _, metrics = build_run(cfg).simulate()
     return metrics
 
 
-def _push_figures(base: Mapping[str, Any], source: str, overrides: Mapping[str, Any]) -> tuple[float, float, float]:
+def _push_figures(cfg) -> tuple[float, float, float]:
     """(impulse [N s], peak force [N], direction [rad]) of the push and pulse of the resolved configuration."""
-    from ..config import validate
-
-    cfg = validate(base, override_lines(overrides), source=source)
     d = cfg.disturbance
     impulse = peak = 0.0
     if d.push_force_N > 0:
@@ -152,8 +150,9 @@ def run_task(task: Mapping[str, Any]) -> str:
                params=task["params"])
     t0, c0 = time.perf_counter(), time.process_time()
     try:
-        impulse, peak, direction = _push_figures(task["base"], task["base_name"], overrides)
-        m = simulate(task["base"], task["base_name"], overrides)
+        cfg = resolve(task["base"], task["base_name"], overrides)
+        impulse, peak, direction = _push_figures(cfg)
+        m = simulate(cfg)
         sup = m["support"]
         rot = sup.get("foot_rotation_time_s", sup.get("cop_outside_time_s"))
         rec.update(
