@@ -405,7 +405,7 @@ class DoMpcPeer:
         return fri, dcm, term
 
     def _fill_documented(self):
-        st, tp, R = self.current, self.template, self.R
+        st, tp = self.current, self.template
         fri, dcm, term = self._stage_rows(st)
         for k in range(self.N + 1):
             kk = min(k, self.N)

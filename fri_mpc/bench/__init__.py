@@ -26,7 +26,6 @@ import sys
 import threading
 import time
 from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -35,7 +34,7 @@ from ..errors import ConfigError, UnknownNameError
 from ..io import check_output_dir, prepare_output_dir, write_json
 from ..progress import fraction_callback, progress_bar
 from . import report
-from .capability import bisect_capability, closed_form_bound_mps2, model_and_sole
+from .capability import closed_form_bound_mps2, model_and_sole
 from .runner import (
     QUICK_DURATION_S,
     Cell,
@@ -44,7 +43,6 @@ from .runner import (
     check_cells,
     default_jobs,
     discover_scenarios,
-    pool_map,
     run_matrix,
     versions,
 )

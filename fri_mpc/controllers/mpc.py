@@ -42,13 +42,11 @@ velocity, torque)`` records the torque held over the period.
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError
 from ..mpc.backends import check_backend
 from ..mpc.plan import Plan
 from ..mpc.predictor import DisturbancePredictor, estimator_lag_s

@@ -13,7 +13,6 @@ from scipy.integrate import quad
 from fri_mpc.bench.capability import SWEEPS, bisect_capability, dominance, model_and_sole, ray_to_edge_m
 from fri_mpc.controllers.oracle import dcm_offset_m
 from fri_mpc.disturbance import Disturbance, Push
-from fri_mpc.support import nao_sole
 
 CAPABILITY = Path(__file__).resolve().parents[2] / "benchmarks" / "scenarios" / "capability" / "sinusoid.toml"
 

@@ -36,7 +36,6 @@ half-planes; building them through CasADi and scipy took 1.1 ms per change).
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from ...errors import SolverError
 from ..qp import QPStructure, QPUpdate
