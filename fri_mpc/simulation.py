@@ -181,25 +181,31 @@ class Simulator:
         sensor.reset(state)  # the first sample is measured again, inside the loop
         fell, fall_time, reason, last = False, None, None, n - 1
         report_every = max(1, n // 100)
+        # the recorded arrays, bound once (the loop's cost is per-call overhead, not arithmetic)
+        com, vel, acc = sig["com_m"], sig["com_velocity_mps"], sig["com_acceleration_mps2"]
+        u_dem_rec, u_app_rec, cop_app_rec = sig["torque_demanded_Nm"], sig["torque_applied_Nm"], sig["cop_applied_m"]
+        dhat_rec, step_rec = sig["disturbance_estimate_mps2"], sig["controller_step_us"]
+        measure, control, advance, check, plant_fall = (sensor.measure, self._control, self.plant.advance,
+                                                        falls.check, self.plant.fall_reason)
+        clock = time.perf_counter_ns
         for k in range(n):
             t = k * T
-            meas = sensor.measure(k, t, state)
-            t0 = time.perf_counter_ns()
-            cmd, u_dem = self._control(meas)
-            step_us = (time.perf_counter_ns() - t0) / 1e3
-            out = self.plant.advance(t, u_dem)
-            sig["com_m"][k] = state.com_m
-            sig["com_velocity_mps"][k] = state.com_velocity_mps
-            sig["com_acceleration_mps2"][k] = out.com_acceleration_mps2
-            sig["torque_demanded_Nm"][k] = u_dem
-            sig["torque_applied_Nm"][k] = out.torque_applied_Nm
-            sig["cop_applied_m"][k] = out.cop_applied_m
+            meas = measure(k, t, state)
+            t0 = clock()
+            cmd, u_dem = control(meas)
+            step_rec[k] = (clock() - t0) / 1e3
+            out = advance(t, u_dem)
+            com[k] = state.com_m
+            vel[k] = state.com_velocity_mps
+            acc[k] = out.com_acceleration_mps2
+            u_dem_rec[k] = u_dem
+            u_app_rec[k] = out.torque_applied_Nm
+            cop_app_rec[k] = out.cop_applied_m
             if cmd.disturbance_estimate_mps2 is not None:
-                sig["disturbance_estimate_mps2"][k] = cmd.disturbance_estimate_mps2
-            sig["controller_step_us"][k] = step_us
+                dhat_rec[k] = cmd.disturbance_estimate_mps2
             if out.extra:
                 rec.record_extra(k, out.extra)
-            reason = "dcm" if falls.check(k, t, state.com_m, state.com_velocity_mps) else self.plant.fall_reason()
+            reason = "dcm" if check(k, t, state.com_m, state.com_velocity_mps) else plant_fall()
             if reason is not None:
                 fell, fall_time, last = True, t, k
                 break

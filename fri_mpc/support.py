@@ -48,11 +48,18 @@ class SupportPolygon:
     b: np.ndarray = field(repr=False)
     _edges: np.ndarray = field(repr=False, compare=False, default=None)
     _edge_len2: np.ndarray = field(repr=False, compare=False, default=None)
+    _rows: tuple = field(repr=False, compare=False, default=None)
 
     def __post_init__(self) -> None:
         edges = np.roll(self.vertices_m, -1, axis=0) - self.vertices_m
         object.__setattr__(self, "_edges", edges)
         object.__setattr__(self, "_edge_len2", np.einsum("mk,mk->m", edges, edges))
+        object.__setattr__(self, "_rows", tuple(zip(self.A[:, 0].tolist(), self.A[:, 1].tolist(), self.b.tolist())))
+
+    @property
+    def halfplane_rows(self) -> tuple[tuple[float, float, float], ...]:
+        """The half-planes as plain floats ``(a_x, a_y, b)``: for tests on one point in a hot loop."""
+        return self._rows
 
     # -- construction -----------------------------------------------------
 
@@ -133,6 +140,10 @@ class SupportPolygon:
         if not self.is_bounded:
             return np.full(p.shape[:-1], -np.inf)
         return np.max(p @ self.A.T - self.b, axis=-1)
+
+    def contains_xy(self, x_m: float, y_m: float) -> bool:
+        """Whether the one point ``(x_m, y_m)`` lies inside (plain floats; :meth:`contains` for arrays)."""
+        return all(a0 * x_m + a1 * y_m <= b for a0, a1, b in self._rows)
 
     def contains(self, points_m, tol_m: float = 0.0) -> np.ndarray:
         """Whether each point lies inside (within ``tol_m``)."""

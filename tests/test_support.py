@@ -80,3 +80,13 @@ def test_unbounded_support_never_excludes():
     assert u.A.shape == (0, 2)
     assert u.distance_outside([5.0, -3.0]) == 0.0
     np.testing.assert_allclose(u.project([5.0, -3.0]), [5.0, -3.0])
+
+
+@pytest.mark.parametrize("poly", [LEFT, nao_double_support(0.1), LEFT.transformed((0.02, -0.01), 0.4)], ids=["left", "double", "yawed"])
+def test_contains_xy_agrees_with_the_array_test(poly):
+    """The one-point float test and the vectorised one decide the same for points on a grid around the sole."""
+    xs, ys = np.meshgrid(np.linspace(-0.2, 0.25, 61), np.linspace(-0.2, 0.25, 61))
+    pts = np.column_stack([xs.ravel(), ys.ravel()])
+    expected = poly.contains(pts)
+    assert 0 < expected.sum() < len(pts)  # the grid straddles the sole
+    assert [poly.contains_xy(x, y) for x, y in pts.tolist()] == expected.tolist()

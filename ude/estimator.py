@@ -347,9 +347,18 @@ class DiscreteUDE:
             model_acceleration: ``f(x) + b u`` averaged over ``[t_k, t_k + T)``
                 per channel, in [unit of x]/[s^2].
         """
+        self.hold_values(self._channels("model_acceleration", model_acceleration))
+
+    def hold_values(self, model_acceleration: list[float]) -> None:
+        """:meth:`hold` for a hot loop: one plain float per channel, in a list the estimator may keep.
+
+        The same checks as :meth:`hold` (usage, non-finite input), without the
+        conversion of arrays and scalars.
+        """
         if not self._is_reset:
             raise EstimatorUsageError("DiscreteUDE.hold() called before reset()")
-        self._a = self._channels("model_acceleration", model_acceleration)
+        self._check_values("model_acceleration", model_acceleration)
+        self._a = model_acceleration
         self._has_hold = True
 
     def _channels(self, name: str, value: object) -> list[float]:
@@ -357,10 +366,17 @@ class DiscreteUDE:
         arr = np.asarray(value, dtype=float)
         if arr.shape != (self._n_channels,):
             arr = _channel_vector(name, value, self._n_channels)
-        out = arr.tolist()
-        if not all(map(_isfinite, out)):
-            raise NonFiniteInputError(name, value)
-        return out
+        return arr.tolist()
+
+    def _check_values(self, name: str, values: list[float]) -> None:
+        """Refuse anything but ``n_channels`` finite reals, before any state changes."""
+        try:
+            if len(values) == self._n_channels and all(map(_isfinite, values)):
+                return
+        except TypeError:  # not a sequence of reals
+            pass
+        _channel_vector(name, values, self._n_channels)  # names a non-finite entry or a wrong shape
+        raise InvalidParameterError(name, values, f"a list of {self._n_channels} finite floats")
 
     def update(self, velocity: object) -> np.ndarray:
         """Advance one sample with the velocity measured now; return ``dhat``.
@@ -372,24 +388,40 @@ class DiscreteUDE:
             The new estimate (a new array of shape (n_channels,)), clipped if
             a bound is set.
         """
+        return np.array(self.update_values(self._channels("velocity", velocity)))
+
+    def update_values(self, velocity: list[float]) -> list[float]:
+        """:meth:`update` for a hot loop: one plain float per channel in, a new list of floats out.
+
+        The same checks and arithmetic as :meth:`update`, without the array
+        conversions (which cost more than the update itself for a few channels).
+        """
         if not self._has_hold:
             if not self._is_reset:
                 raise EstimatorUsageError("DiscreteUDE.update() called before reset()")
             raise EstimatorUsageError(
                 "DiscreteUDE.update() called twice without hold() in between"
             )
-        v = self._channels("velocity", velocity)
-        m = self._order
+        self._check_values("velocity", velocity)
+        v_prev, acc, qs = self._v_prev, self._a, self._q
         raw = []
-        for ch in range(self._n_channels):
-            z = (*self._q[ch], v[ch] - self._v_prev[ch], self._a[ch])
-            new = [sum(map(mul, row, z)) for row in self._rows]
-            self._q[ch] = new[:m]
-            raw.append(new[m])
-        self._v_prev = v
+        if self._order == 1:  # the paper's filter: two rows of three, written out
+            (s00, s01, s02), (s10, s11, s12) = self._rows
+            for ch in range(self._n_channels):
+                q, dv, a = qs[ch][0], velocity[ch] - v_prev[ch], acc[ch]
+                qs[ch] = [s00 * q + s01 * dv + s02 * a]
+                raw.append(s10 * q + s11 * dv + s12 * a)
+        else:
+            m = self._order
+            for ch in range(self._n_channels):
+                z = (*qs[ch], velocity[ch] - v_prev[ch], acc[ch])
+                new = [sum(map(mul, row, z)) for row in self._rows]
+                qs[ch] = new[:m]
+                raw.append(new[m])
+        self._v_prev = list(velocity)
         self._has_hold = False
         self._store_estimate(raw)
-        return np.array(self._estimate)
+        return list(self._estimate)
 
     def _store_estimate(self, raw: list[float], count: bool = True) -> None:
         if self._bounds is None:

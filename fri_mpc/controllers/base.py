@@ -21,6 +21,7 @@ disturbance through a separate keyword, and reports mark it as privileged.
 from __future__ import annotations
 
 import math
+from math import isfinite
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any
@@ -54,10 +55,12 @@ class Measurement:
     com_velocity_mps: np.ndarray
 
     def __post_init__(self) -> None:
-        for name in ("com_m", "com_velocity_mps"):
-            v = getattr(self, name)
-            if np.shape(v) != (2,):
-                raise ParameterError(f"Measurement.{name}", v, "[x, y]: an array of shape (2,)")
+        x, v = self.com_m, self.com_velocity_mps
+        if type(x) is np.ndarray and type(v) is np.ndarray and x.shape == v.shape == (2,):
+            return  # the simulator's case, checked at the cost of two attribute reads
+        for name, value in (("com_m", x), ("com_velocity_mps", v)):
+            if np.shape(value) != (2,):
+                raise ParameterError(f"Measurement.{name}", value, "[x, y]: an array of shape (2,)")
 
     @property
     def is_finite(self) -> bool:
@@ -139,18 +142,20 @@ class Controller(ABC):
 
     def step(self, measurement: Measurement) -> ControlCommand:
         """Command for the period that starts at ``measurement.time_s``."""
-        if not measurement.is_finite:
+        x, v = measurement.com_m, measurement.com_velocity_mps
+        x0, x1, v0, v1 = float(x[0]), float(x[1]), float(v[0]), float(v[1])  # plain floats: cheaper than numpy here
+        if not (isfinite(x0) and isfinite(x1) and isfinite(v0) and isfinite(v1) and isfinite(measurement.time_s)):
             self.bad_measurement_steps += 1
             return self._last
-        self._com_now_m = measurement.com_m
+        self._com_now_m = x
         est = self.estimator
         if est is None:
             torque = np.asarray(self._control(measurement, self._zero_estimate), dtype=float)
             self._last = ControlCommand(torque, None)
             return self._last
-        dhat = est.update(measurement.com_velocity_mps)  # paper eq. (21)
+        dhat = np.array(est.update_values([v0, v1]))  # paper eq. (21)
         torque = np.asarray(self._control(measurement, dhat), dtype=float)
-        est.hold(measurement.com_m, measurement.com_velocity_mps, torque)
+        est.hold_values([x0, x1], [v0, v1], [float(torque[0]), float(torque[1])])
         self._last = ControlCommand(torque, dhat)
         return self._last
 

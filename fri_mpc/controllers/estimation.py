@@ -75,8 +75,7 @@ class LIPMDisturbanceEstimator:
             self._estimators = [ude.DiscreteUDE(filters[0], period_s, n_channels=2, estimate_bound=bound)]
         else:
             self._estimators = [ude.DiscreteUDE(f, period_s, n_channels=1, estimate_bound=bound) for f in filters]
-        self._dhat = np.zeros(2)
-        self._acc = np.zeros(2)
+        self._single = self._estimators[0] if len(self._estimators) == 1 else None
         self._at_reset_sample = True
 
     def reset(self, velocity_mps) -> None:
@@ -87,32 +86,36 @@ class LIPMDisturbanceEstimator:
         else:
             for axis, est in enumerate(self._estimators):
                 est.reset(v[axis : axis + 1])
-        self._dhat = np.zeros(2)
         self._at_reset_sample = True
 
     def update(self, velocity_mps) -> np.ndarray:
         """Estimate ``dhat`` (both axes) from the velocity measured now, in [m/s^2]."""
+        return np.array(self.update_values([float(velocity_mps[0]), float(velocity_mps[1])]))
+
+    def update_values(self, velocity_mps: list[float]) -> list[float]:
+        """:meth:`update` on plain floats ``[vx, vy]``; a new list ``[dhat_x, dhat_y]``."""
         if self._at_reset_sample:  # no interval has elapsed since reset
             self._at_reset_sample = False
-            return self._dhat.copy()
-        v = np.asarray(velocity_mps, dtype=float)
-        if len(self._estimators) == 1:
-            self._dhat = self._estimators[0].update(v)
-        else:
-            for axis, est in enumerate(self._estimators):
-                self._dhat[axis] = est.update(v[axis : axis + 1])[0]
-        return self._dhat.copy()
+            return [0.0, 0.0]
+        if self._single is not None:
+            return self._single.update_values(velocity_mps)
+        return [est.update_values(velocity_mps[axis : axis + 1])[0] for axis, est in enumerate(self._estimators)]
 
     def hold(self, position_m, velocity_mps, torque_Nm) -> None:
         """Record the held torque: the model's mean acceleration over the period."""
-        acc = self._acc
-        for a in (0, 1):
-            acc[a] = self._ax * float(position_m[a]) + self._av * float(velocity_mps[a]) + self._au * float(torque_Nm[a])
-        if len(self._estimators) == 1:
-            self._estimators[0].hold(acc)
+        self.hold_values([float(position_m[0]), float(position_m[1])], [float(velocity_mps[0]), float(velocity_mps[1])],
+                         [float(torque_Nm[0]), float(torque_Nm[1])])
+
+    def hold_values(self, position_m: list[float], velocity_mps: list[float], torque_Nm: list[float]) -> None:
+        """:meth:`hold` on plain floats, ``[x, y]`` each."""
+        ax, av, au = self._ax, self._av, self._au
+        acc = [ax * position_m[0] + av * velocity_mps[0] + au * torque_Nm[0],
+               ax * position_m[1] + av * velocity_mps[1] + au * torque_Nm[1]]
+        if self._single is not None:
+            self._single.hold_values(acc)
         else:
             for axis, est in enumerate(self._estimators):
-                est.hold(acc[axis : axis + 1])
+                est.hold_values(acc[axis : axis + 1])
 
     @property
     def clip_count(self) -> int:

@@ -138,15 +138,13 @@ class _StateFeedback(Controller):
         return ref.com_acceleration_mps2 + self._kd * ref.com_velocity_mps + self._kp * ref.com_m
 
     def _control(self, measurement: Measurement, dhat_mps2: np.ndarray) -> np.ndarray:
-        x, xd = measurement.com_m, measurement.com_velocity_mps
         k = self._reference.index_of(measurement.time_s) if self._feedforward is not None else None
-        f = self._feedforward[k] if k is not None else self._reference_term(self._reference.sample(measurement.time_s))
-        kp, kd, w2, b = self._kp_list, self._kd_list, self._omega2, self._b
+        f = self._feedforward[k] if k is not None else self._reference_term(self._reference.sample(measurement.time_s)).tolist()
+        (kp0, kp1), (kd0, kd1), w2, b = self._kp_list, self._kd_list, self._omega2, self._b
+        (x0, x1), (v0, v1), (d0, d1) = measurement.com_m.tolist(), measurement.com_velocity_mps.tolist(), dhat_mps2.tolist()
         # eq. (13): v = xdd_des + Kd (xdot_des - xdot) + Kp (x_des - x); u_a = -w2 x; u_d = -dhat (eq. (16), 0 for sfc)
-        return np.array([
-            (f[a] - kd[a] * xd[a] - kp[a] * x[a] - w2 * x[a] - dhat_mps2[a]) / b  # eq. (11) / (15)
-            for a in (0, 1)
-        ])
+        return np.array([(f[0] - kd0 * v0 - kp0 * x0 - w2 * x0 - d0) / b,  # eq. (11) / (15)
+                         (f[1] - kd1 * v1 - kp1 * x1 - w2 * x1 - d1) / b])
 
     def report(self):
         out = super().report()

@@ -45,7 +45,7 @@ class RigidFoot:
     name = "rigid_foot"
 
     def applied_cop(self, cop_demanded_m: np.ndarray, polygon: SupportPolygon) -> np.ndarray:
-        if not polygon.is_bounded or polygon.contains(cop_demanded_m):
+        if not polygon.is_bounded or polygon.contains_xy(float(cop_demanded_m[0]), float(cop_demanded_m[1])):
             return cop_demanded_m
         return polygon.project(cop_demanded_m)
 

@@ -88,6 +88,7 @@ class LIPMPlant:
         self.disturbance = disturbance
         self.support = support
         self.contact = contact or IdealContact()
+        self._ideal = isinstance(self.contact, IdealContact)  # every demand applied: no polygon to look up
         self.period_s = float(control_period_s)
         substeps = int(round(control_period_s / plant_step_s))
         Phi, Gamma, self._W = period_map(params, plant_step_s, substeps)
@@ -121,23 +122,27 @@ class LIPMPlant:
         k = int(round(time_s / self.period_s))
         d, w = self._inputs(k)
         x, v = self._x, self._v
+        u0, u1 = float(torque_Nm[0]), float(torque_Nm[1])
         if self._h_a == 0.0:
-            cop_dem = np.array([-float(torque_Nm[0]) / self._weight, -float(torque_Nm[1]) / self._weight])
+            cop_dem = np.array([-u0 / self._weight, -u1 / self._weight])
         else:
-            cop_dem = ground_cop_from_torque(self.params, np.array(torque_Nm, dtype=float), np.array(x))
-        cop_app = self.contact.applied_cop(cop_dem, self.support.polygon_at(time_s))
-        if cop_app is cop_dem:
-            u = (float(torque_Nm[0]), float(torque_Nm[1]))
-        elif self._h_a == 0.0:
-            u = (-self._weight * float(cop_app[0]), -self._weight * float(cop_app[1]))
+            cop_dem = ground_cop_from_torque(self.params, np.array([u0, u1]), np.array(x))
+        if self._ideal:
+            cop_app = cop_dem
         else:
-            u = tuple(torque_from_ground_cop(self.params, cop_app, np.array(x)).tolist())
-        acc = [self._w2 * x[a] + self._b * u[a] + d[a] for a in (0, 1)]
-        for a in (0, 1):
-            xa, va = x[a], v[a]
-            x[a] = self._p00 * xa + self._p01 * va + self._g0 * u[a] + w[a][0]
-            v[a] = self._p10 * xa + self._p11 * va + self._g1 * u[a] + w[a][1]
-        return PlantStep(np.array(u), cop_app, np.array(acc))
+            cop_app = self.contact.applied_cop(cop_dem, self.support.polygon_at(time_s))
+        if cop_app is not cop_dem:
+            if self._h_a == 0.0:
+                u0, u1 = -self._weight * float(cop_app[0]), -self._weight * float(cop_app[1])
+            else:
+                u0, u1 = torque_from_ground_cop(self.params, cop_app, np.array(x)).tolist()
+        w2, b = self._w2, self._b
+        acc = np.array([w2 * x[0] + b * u0 + d[0], w2 * x[1] + b * u1 + d[1]])
+        p00, p01, p10, p11, g0, g1 = self._p00, self._p01, self._p10, self._p11, self._g0, self._g1
+        (x0, x1), (v0, v1), (w0, w1) = x, v, w
+        self._x = [p00 * x0 + p01 * v0 + g0 * u0 + w0[0], p00 * x1 + p01 * v1 + g0 * u1 + w1[0]]
+        self._v = [p10 * x0 + p11 * v0 + g1 * u0 + w0[1], p10 * x1 + p11 * v1 + g1 * u1 + w1[1]]
+        return PlantStep(np.array([u0, u1]), cop_app, acc)
 
     def fall_reason(self) -> str | None:
         return None  # the pendulum has no foot of its own to tip; the simulator's DCM test decides

@@ -321,3 +321,43 @@ def test_wrong_input_shape_is_refused():
         ude.update([0.0, 0.0, 0.0])
     out = ude.update(T_S)  # scalar velocity for both channels
     assert out.shape == (2,) and out[0] == out[1]
+
+
+@pytest.mark.parametrize("filt", FILTERS_UNDER_TEST, ids=repr)
+def test_float_list_route_equals_the_array_route(filt):
+    """update_values/hold_values are update/hold without the array conversions: the same numbers, bit for bit.
+
+    Independent route: the array methods, whose arithmetic is checked against closed forms above.
+    """
+    rng = np.random.default_rng(3)
+    arrays = DiscreteUDE(filt, T_S, n_channels=2, estimate_bound=0.5)
+    floats = DiscreteUDE(filt, T_S, n_channels=2, estimate_bound=0.5)
+    arrays.reset([0.1, -0.2])
+    floats.reset([0.1, -0.2])
+    for _ in range(300):
+        a, v = rng.normal(size=2), rng.normal(size=2) * 1e-2
+        arrays.hold(a)
+        floats.hold_values(a.tolist())
+        out = floats.update_values(v.tolist())
+        assert isinstance(out, list)
+        np.testing.assert_array_equal(arrays.update(v), out)
+    assert arrays.clip_count == floats.clip_count > 0  # the bound of 0.5 is reached by the random input
+
+
+def test_float_list_route_refuses_what_the_array_route_refuses():
+    """A wrong length, a non-number or a NaN is refused before the state changes (the next result is unchanged)."""
+    ude = DiscreteUDE(FirstOrderFilter(TAU_S), T_S, n_channels=2)
+    twin = DiscreteUDE(FirstOrderFilter(TAU_S), T_S, n_channels=2)
+    for est in (ude, twin):
+        est.reset([0.0, 0.0])
+        est.hold_values([0.5, -0.5])
+    with pytest.raises(InvalidParameterError) as info:
+        ude.update_values([0.01])  # a scalar broadcasts in update(); a list for a hot loop must be complete
+    assert info.value.name == "velocity"
+    with pytest.raises(InvalidParameterError):
+        ude.update_values(["a", "b"])
+    with pytest.raises(NonFiniteInputError):
+        ude.update_values([float("nan"), 0.0])
+    with pytest.raises(NonFiniteInputError):
+        ude.hold_values([0.5, float("inf")])
+    assert ude.update_values([0.01, 0.02]) == twin.update_values([0.01, 0.02])
