@@ -27,25 +27,25 @@ class DCMFallTest:
         self.support = support
         self.reference_dcm_m = reference_dcm_m
         self.distance_m = distance_m
-        self._rows: dict[int, list[tuple[float, float, float]]] = {}
-
-    def _halfplanes(self, poly) -> list[tuple[float, float, float]]:
-        rows = self._rows.get(id(poly))
-        if rows is None:
-            rows = self._rows[id(poly)] = [(float(a[0]), float(a[1]), float(b)) for a, b in zip(poly.A, poly.b)]
-        return rows
+        self._inv_omega = 1.0 / omega
+        self._reference_dcm = None  # the rows as floats, made on the first sample that needs them
+        # a support that never changes: its polygon, looked up once
+        self._constant = support.polygon_at(0.0) if support.is_constant else None
 
     def check(self, k: int, time_s: float, com_m, com_velocity_mps) -> bool:
-        xi0 = float(com_m[0]) + float(com_velocity_mps[0]) / self.omega
-        xi1 = float(com_m[1]) + float(com_velocity_mps[1]) / self.omega
+        (x0, x1), (v0, v1) = com_m.tolist(), com_velocity_mps.tolist()
+        # the same arithmetic as x + xdot / w, on plain floats
+        xi0, xi1 = x0 + v0 / self.omega, x1 + v1 / self.omega
         if not (math.isfinite(xi0) and math.isfinite(xi1)):
             return True
-        poly = self.support.polygon_at(time_s)
+        poly = self._constant if self._constant is not None else self.support.polygon_at(time_s)
         if poly.is_bounded:
             # inside every edge line: inside the polygon. Outside, the edge-line margin is a lower bound of the
             # Euclidean distance, so the exact distance is computed only then
-            if all(a0 * xi0 + a1 * xi1 <= b for a0, a1, b in self._halfplanes(poly)):
+            if poly.contains_xy(xi0, xi1):
                 return False
             return float(poly.distance_outside(np.array([xi0, xi1]))) > self.distance_m
-        ref = self.reference_dcm_m[k]
-        return math.hypot(xi0 - ref[0], xi1 - ref[1]) > self.distance_m
+        if self._reference_dcm is None:
+            self._reference_dcm = np.asarray(self.reference_dcm_m, dtype=float).tolist()
+        r0, r1 = self._reference_dcm[k]
+        return math.hypot(xi0 - r0, xi1 - r1) > self.distance_m

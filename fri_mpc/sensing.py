@@ -27,6 +27,7 @@ class Sensor:
         self._noise = rng.standard_normal((n_samples, 2, 2)) * scale  # (sample, axis, [position, velocity])
         self._noisy = bool(np.any(scale > 0))
         self._history: deque[PlantState] = deque()
+        self._exact = not self._noisy and settings.delay_steps == 0  # the state itself, measured now
 
     def reset(self, state: PlantState) -> None:
         """Before the first sample: the states not yet seen are the initial one."""
@@ -34,6 +35,8 @@ class Sensor:
 
     def measure(self, k: int, time_s: float, state: PlantState) -> Measurement:
         """The measurement of sample ``k`` (the true state ``delay_steps`` samples ago, plus noise)."""
+        if self._exact:
+            return Measurement(time_s, state.com_m, state.com_velocity_mps)
         self._history.append(state)
         seen = self._history.popleft()
         if not self._noisy:

@@ -61,6 +61,7 @@ class Measurement:
         for name, value in (("com_m", x), ("com_velocity_mps", v)):
             if np.shape(value) != (2,):
                 raise ParameterError(f"Measurement.{name}", value, "[x, y]: an array of shape (2,)")
+            object.__setattr__(self, name, np.asarray(value, dtype=float))  # a list or tuple: held as an array
 
     @property
     def is_finite(self) -> bool:
@@ -143,7 +144,7 @@ class Controller(ABC):
     def step(self, measurement: Measurement) -> ControlCommand:
         """Command for the period that starts at ``measurement.time_s``."""
         x, v = measurement.com_m, measurement.com_velocity_mps
-        x0, x1, v0, v1 = float(x[0]), float(x[1]), float(v[0]), float(v[1])  # plain floats: cheaper than numpy here
+        (x0, x1), (v0, v1) = x.tolist(), v.tolist()  # plain floats: cheaper than numpy here
         if not (isfinite(x0) and isfinite(x1) and isfinite(v0) and isfinite(v1) and isfinite(measurement.time_s)):
             self.bad_measurement_steps += 1
             return self._last

@@ -34,6 +34,7 @@ The "4 / (zeta wn)" rule is the envelope rule of an underdamped pair; the true
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -83,6 +84,7 @@ def _step_response(t, wn, zeta):
     return 1.0 + (s2 * np.exp(s1 * t) - s1 * np.exp(s2 * t)) / (s1 - s2)
 
 
+@functools.lru_cache(maxsize=256)  # a pure function of its arguments, asked for by every run's report
 def settling_time_2pct(natural_frequency_radps: float, damping_ratio: float, band: float = 0.02) -> float:
     """True settling time of a second-order step response into ``+/- band``, in [s].
 
