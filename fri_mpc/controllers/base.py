@@ -24,7 +24,7 @@ import math
 from math import isfinite
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -70,8 +70,7 @@ class Measurement:
                 and math.isfinite(v[0]) and math.isfinite(v[1]))
 
 
-@dataclass(frozen=True)
-class ControlCommand:
+class ControlCommand(NamedTuple):  # immutable; made every control period, cheaper than a frozen dataclass
     """Output of one controller step.
 
     Attributes
