@@ -143,7 +143,10 @@ class SupportPolygon:
 
     def contains_xy(self, x_m: float, y_m: float) -> bool:
         """Whether the one point ``(x_m, y_m)`` lies inside (plain floats; :meth:`contains` for arrays)."""
-        return all(a0 * x_m + a1 * y_m <= b for a0, a1, b in self._rows)
+        for a0, a1, b in self._rows:
+            if not a0 * x_m + a1 * y_m <= b:  # written so that a NaN is outside, as in contains()
+                return False
+        return True
 
     def contains(self, points_m, tol_m: float = 0.0) -> np.ndarray:
         """Whether each point lies inside (within ``tol_m``)."""

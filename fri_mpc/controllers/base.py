@@ -155,7 +155,7 @@ class Controller(ABC):
             return self._last
         dhat = np.array(est.update_values([v0, v1]))  # paper eq. (21)
         torque = np.asarray(self._control(measurement, dhat), dtype=float)
-        est.hold_values([x0, x1], [v0, v1], [float(torque[0]), float(torque[1])])
+        est.hold_values([x0, x1], [v0, v1], torque.tolist())
         self._last = ControlCommand(torque, dhat)
         return self._last
 

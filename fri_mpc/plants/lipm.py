@@ -120,9 +120,13 @@ class LIPMPlant:
 
     def advance(self, time_s: float, torque_Nm) -> PlantStep:
         k = int(round(time_s / self.period_s))
-        d, w = self._inputs(k)
+        start = self._block_start
+        if start is not None and start <= k < start + BLOCK:  # the usual case, without a call
+            d, w = self._d_now[k - start], self._w_block[k - start]
+        else:
+            d, w = self._inputs(k)
         x, v = self._x, self._v
-        u0, u1 = float(torque_Nm[0]), float(torque_Nm[1])
+        u0, u1 = (torque_Nm.tolist() if type(torque_Nm) is np.ndarray else (float(torque_Nm[0]), float(torque_Nm[1])))
         if self._h_a == 0.0:
             cop_dem = np.array([-u0 / self._weight, -u1 / self._weight])
         else:
