@@ -3,7 +3,8 @@
 A campaign's cost is this cost times the number of runs, so it is measured
 here, as a benchmark (never in a timed unit test). Each case is one full run
 of the configuration (10 s simulated unless a fall ends it), repeated
-``--repeats`` times in this process; the table gives the median and the best
+``--repeats`` times, each repeat in a fresh process after one untimed warm-up
+run (as a campaign worker runs task after task); the table gives the median and the best
 wall time and the real-time factor ``simulated time / wall time``.
 
 ``--baseline DIR`` times the same cases, in the same run, with the package
@@ -30,9 +31,13 @@ import time
 from pathlib import Path
 
 #: (config, controller): the paper scenario with the paper's controller, and the MPC where it stands for 10 s
+#: (on one sole, the ``paper`` config, the MPC falls at 0.43 s: the paper's disturbance is beyond that sole;
+#: ``paper_unbounded`` is the paper's own setting, without a foot, and ``paper_double_support`` the same
+#: disturbance on two rigid soles, where the MPC's constraints bind)
 CASES = (
     ("paper", "sfc_ude"),
     ("paper", "sfc"),
+    ("paper_unbounded", "mpc_ude"),
     ("paper_double_support", "sfc_ude"),
     ("paper_double_support", "mpc_ude"),
     ("walk", "mpc_ude"),
@@ -51,6 +56,7 @@ for cfg, ctrl in cases:
     if not path.exists():
         path = ROOT / "benchmarks" / "scenarios" / f"{cfg}.toml"
     walls = []
+    build_run(load_config(path, [f"controller.name={ctrl}"])).simulate()  # warm-up: imports, caches (untimed)
     for _ in range(repeats):
         run = build_run(load_config(path, [f"controller.name={ctrl}"]))
         t0 = time.perf_counter()
@@ -70,6 +76,12 @@ def measure(root: Path, cases, repeats: int) -> list[dict]:
     if proc.returncode != 0:
         raise RuntimeError(f"timing {root} failed:\n{proc.stderr[-2000:]}")
     return json.loads(proc.stdout)
+
+
+def _merge(records) -> dict:
+    """One case's records of several single-repeat measurements, as one record with all their wall times."""
+    first = records[0]
+    return dict(first, walls_s=[w for r in records for w in r["walls_s"]])
 
 
 def _row(rec: dict) -> dict:
@@ -94,8 +106,14 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     t0 = time.perf_counter()
     print(f"timing {len(CASES)} cases x {args.repeats} runs{' on both checkouts' if base else ''} ...", file=sys.stderr)
-    now = [_row(r) for r in measure(here, CASES, args.repeats)]
-    old = [_row(r) for r in measure(base, CASES, args.repeats)] if base else None
+    # the repeats of the two checkouts alternate, so that a change of the machine's load hits both alike
+    now_runs, old_runs = [], []
+    for _ in range(args.repeats):
+        now_runs.append(measure(here, CASES, 1))
+        if base is not None:
+            old_runs.append(measure(base, CASES, 1))
+    now = [_row(_merge(recs)) for recs in zip(*now_runs)]
+    old = [_row(_merge(recs)) for recs in zip(*old_runs)] if base else None
     lines = ["| config | controller | simulated [s] | median wall [s] | best wall [s] | real-time factor |"
              + (" baseline factor | speed-up |" if old else ""),
              "|---|---|---|---|---|---|" + ("---|---|" if old else "")]
