@@ -11,7 +11,9 @@ for a choice of strictly proper, unity-DC-gain filters ``Gf``:
   :data:`FILTERS` and :func:`make_filter`;
 * :mod:`ude.estimator` -- :class:`ContinuousUDE` (for ODE integrators) and
   :class:`DiscreteUDE` (sampled controller, exact zero-order-hold
-  discretisation);
+  discretisation; ``update``/``hold`` take arrays or scalars, and
+  ``update_values``/``hold_values`` the same on a list of floats, for a
+  control loop where numpy's per-call cost would exceed the update's);
 * :mod:`ude.exceptions` -- the exceptions raised.
 
 Example: a 2 kg mass pushed by an unknown 0.6 N force, 1 kHz loop::
