@@ -98,11 +98,12 @@ class _MPCController(Controller):
         self.predictor = DisturbancePredictor(s.disturbance_model, self.problem.sample_offsets_s, context.model.omega,
                                               context.control_period_s, s.disturbance_frequency_radps,
                                               s.disturbance_rate_time_constant_s, lag)
+        # the window's horizon is checked once, here, not in every step
+        self.solver.check_window(self.window.at(0.0))
+        #: wall time of each step. (No per-step CPU-time clock: reading the thread's CPU
+        #: clock is a system call that itself took over 0.5 ms on 0.07 % of the calls on
+        #: this machine's VM, twice per step; benchmarks/soak.py reports the run's CPU share.)
         self.timer = LatencyHistogram()
-        #: the same steps in CPU time of this thread: what the step costs, without the
-        #: time the OS gave to other processes (the two differ on a loaded machine)
-        self.cpu_timer = LatencyHistogram()
-        self._x0 = np.zeros(4)
         self._reset_counters()
 
     def _reset_counters(self) -> None:
@@ -117,7 +118,6 @@ class _MPCController(Controller):
         self.statuses: dict[str, int] = {}
         self._plan: Plan | None = None
         self.timer.reset()
-        self.cpu_timer.reset()
         self.solver.reset()
         self.predictor.reset()
 
@@ -132,45 +132,46 @@ class _MPCController(Controller):
         return self._plan
 
     def _control(self, measurement: Measurement, dhat: np.ndarray) -> np.ndarray:
-        x, xd = measurement.com_m, measurement.com_velocity_mps
+        # the arguments' shapes were checked at build (the window's horizon) or are the
+        # base class's (measurement and estimate: (2,) float arrays): no per-step checks
         t0 = time.perf_counter_ns()
-        c0 = time.thread_time_ns()
-        x0 = self._x0
-        x0[:2] = x
-        x0[2:] = xd
         t = measurement.time_s
         window = self.window.at(t)
         forecast = self.predictor.forecast(dhat)
         deadline_ns = t0 + self._deadline_ns
-        plan = self.solver.solve(t, x0, forecast, self._cop_prev, window, deadline_ns if self.enforce_deadline else None)
+        plan = self.solver.solve_step(t, measurement.com_m, measurement.com_velocity_mps, forecast, self._cop_prev,
+                                      window, deadline_ns if self.enforce_deadline else None)
         if not self.enforce_deadline and time.perf_counter_ns() > deadline_ns:
             self.deadline_overruns += 1  # would have been abandoned on a robot; kept here so the run is reproducible
-        poly = window.current_polygon
         if plan.ok:
             self._plan = plan
             cop = plan.first_cop_m
             if plan.slack_m > SLACK_TOL_M:
                 self.slack_steps += 1
                 self.slack_max_m = max(self.slack_max_m, plan.slack_m)
-            if (window.poly_A[0] @ cop - window.poly_b[0]).max() > ROUNDING_M and poly.is_bounded:
-                projected = poly.project(cop)
-                moved = float(np.hypot(*(projected - cop)))
-                if moved > PROJECTION_TOL_M:
-                    self.cop_projected_steps += 1
-                self.cop_projected_max_m = max(self.cop_projected_max_m, moved)
-                cop = projected
+            # a fast-path plan passed the same rows (A_0 p_0 <= b_0 exactly): the guard is for backend answers
+            if not plan.fast_path and (window.poly_A[0] @ cop - window.poly_b[0]).max() > ROUNDING_M:
+                poly = window.current_polygon
+                if poly.is_bounded:
+                    projected = poly.project(cop)
+                    moved = float(np.hypot(*(projected - cop)))
+                    if moved > PROJECTION_TOL_M:
+                        self.cop_projected_steps += 1
+                    self.cop_projected_max_m = max(self.cop_projected_max_m, moved)
+                    cop = projected
         else:
             if plan.status == "deadline":
                 self.deadline_misses += 1  # a late answer: counted apart from solver failures
             else:
                 self.fallback_steps += 1
+            poly = window.current_polygon
             cop = self._plan.cop_at(t) if self._plan is not None else self._cop_prev
             cop = poly.project(cop) if poly.is_bounded else np.array(cop, dtype=float)
-        self.statuses[plan.status] = self.statuses.get(plan.status, 0) + 1
-        self.last_status = plan.status
-        self.timer.add((time.perf_counter_ns() - t0) / 1e3)
-        self.cpu_timer.add((time.thread_time_ns() - c0) / 1e3)
-        self._cop_prev = np.array(cop, dtype=float)
+        status = plan.status
+        self.statuses[status] = self.statuses.get(status, 0) + 1
+        self.last_status = status
+        self.timer.add((time.perf_counter_ns() - t0) * 1e-3)
+        self._cop_prev = cop = np.array(cop, dtype=float)
         return self._torque_from_cop(cop)  # the ground CoP at the measured CoM (ankle height aware)
 
     def report(self) -> dict[str, Any]:
@@ -187,7 +188,6 @@ class _MPCController(Controller):
             "solve_p99_9_us": self.timer.percentile(99.9),
             "solve_share_over_500us": self.timer.share_above(500.0),
             "solve_share_over_1ms": self.timer.share_above(1000.0),
-            "solve_cpu_us": {**self.cpu_timer.summary(), "p99_9": self.cpu_timer.percentile(99.9)},
             "backend": self.solver.backend_name,
             "solver": self.solver.solver_name,
             "fast_path_steps": int(self.solver.fast_path_steps),

@@ -447,6 +447,7 @@ class CondensedQP:
         self._poly_A = np.zeros((N + 1, R, 2))
         self._poly_b = np.full((N + 1, R), PAD_OFFSET_M)
         self._check_At = self._check_B = None
+        self._check_buf = np.empty((N + 1, R))  # [cops; q_N] @ A0' - b of the fast path's check
 
     # ------------------------------------------------------------------
     # the polygon window
@@ -491,6 +492,8 @@ class CondensedQP:
         if uniform:  # one check for every row of the fast path: [cops; q_N] @ A0' <= b
             self._check_At = np.ascontiguousarray(A[0].T)
             self._check_B = b
+        else:  # per-sample normals, per axis: A[k, r, 0] px_k + A[k, r, 1] py_k <= b[k, r]
+            self._A0, self._A1 = np.ascontiguousarray(A[:, :, 0]), np.ascontiguousarray(A[:, :, 1])
         self._h[: N * R] = b[:-1].ravel()
         self._G_version += 1
         self._constraints = ConstraintWindow(self._G_version, A, b, self.structure)
@@ -525,23 +528,50 @@ class CondensedQP:
         T[2 * N + 4 :] = dcm_ref
         return T
 
+    def prepare_window(self, com_m, com_velocity_mps, dhat, cop_prev, window) -> np.ndarray:
+        """:meth:`prepare` from the state's two halves and a :class:`~fri_mpc.mpc.window.Window`.
+
+        The same parameters; the window's FRI reference is copied from its
+        sample 0 and its (strided) samples ``1..N-1`` without being joined first.
+        """
+        T = self._Theta
+        N = self.horizon
+        T[0] = com_m
+        T[1] = com_velocity_mps
+        T[2 : N + 3] = dhat
+        T[N + 3] = cop_prev
+        T[N + 4] = window.fri_head_m
+        T[N + 5 : 2 * N + 4] = window.fri_tail_m
+        T[2 * N + 4 :] = window.dcm_ref_m
+        return T
+
     def theta(self, x0, dhat, cop_prev, fri_ref, dcm_ref) -> np.ndarray:
         """Flat ``theta`` for the CasADi Functions (current polygon window)."""
         return self.layout.pack(x0, fri_ref, dcm_ref, dhat, cop_prev, self._poly_A, self._poly_b)
+
+    def theta_of_stack(self, stack: np.ndarray, poly_A: np.ndarray, poly_b: np.ndarray) -> np.ndarray:
+        """Flat ``theta`` from a per-axis stack ``Theta`` (:meth:`prepare`) and a polygon window."""
+        N = self.horizon
+        x0 = np.concatenate([stack[0], stack[1]])
+        return self.layout.pack(x0, stack[N + 4 : 2 * N + 4], stack[2 * N + 4 :], stack[2 : N + 3], stack[N + 3],
+                                poly_A, poly_b)
 
     def unconstrained(self):
         """Fast path: ``(cops (N, 2), q_N (2,), feasible)`` of the unconstrained minimiser, ``s = 0``.
 
         ``feasible`` is True when it satisfies every polygon row and the
-        terminal rows with zero slack: it is then the exact optimum.
+        terminal rows with zero slack: it is then the exact optimum. The
+        returned arrays are views of a new array (safe to keep).
         """
         P = self._K_ext @ self._Theta  # [cops (N rows); q_N]
         N = self.horizon
         if self._uniform:
-            ok = (P @ self._check_At - self._check_B).max() <= 0.0
+            r = self._check_buf
+            np.dot(P, self._check_At, out=r)
+            r -= self._check_B
+            ok = r.max() <= 0.0
         else:
-            A, b = self._poly_A, self._poly_b
-            ok = (A[:, :, 0] * P[:, :1] + A[:, :, 1] * P[:, 1:] - b).max() <= 0.0
+            ok = (self._A0 * P[:, :1] + self._A1 * P[:, 1:] - self._poly_b).max() <= 0.0
         return P[:N], P[N], bool(ok)
 
     def update(self) -> QPUpdate:

@@ -73,6 +73,7 @@ class MPCSolver:
     def reset(self) -> None:
         """Forget the warm start and the counters."""
         self._warm: np.ndarray | None = None
+        self._warm_cops: np.ndarray | None = None  # (N, 2) of a fast-path plan, joined into _warm when needed
         self._skip_fast = 0
         self.fast_path_steps = 0
         self.backend_solves = 0
@@ -110,23 +111,35 @@ class MPCSolver:
         naming the argument.
         """
         self._check_shapes(x0, dhat, cop_prev, window)
+        x0 = np.array(x0, dtype=float)
+        return self.solve_step(time_s, x0[:2], x0[2:], np.array(dhat, dtype=float), np.array(cop_prev, dtype=float),
+                               window, deadline_ns)
+
+    def check_window(self, window: Window) -> None:
+        """Refuse a window built for another horizon (:class:`~fri_mpc.errors.ParameterError`)."""
+        self._check_shapes(np.zeros(4), np.zeros(2), np.zeros(2), window)
+
+    def solve_step(self, time_s: float, com_m: np.ndarray, com_velocity_mps: np.ndarray, dhat: np.ndarray,
+                   cop_prev: np.ndarray, window: Window, deadline_ns: int | None = None) -> Plan:
+        """:meth:`solve` without the checks, for a caller that validated once at build (the controller).
+
+        ``com_m``, ``com_velocity_mps``, ``cop_prev``: float ``(2,)`` arrays;
+        ``dhat``: float ``(2,)`` or ``(N + 1, 2)``; ``window`` of this
+        problem's horizon (:meth:`check_window`). They are copied into the
+        QP's parameters and not kept.
+        """
         qp = self.qp
         if qp.set_polygons(window.poly_A, window.poly_b, window.poly_token, window.uniform, window.reserve_m):
             self._skip_fast = 0
-        fri, dcm = window.fri_ref_m, window.dcm_ref_m
-        x0 = np.array(x0, dtype=float)
-        dhat = np.array(dhat, dtype=float)
-        cop_prev = np.array(cop_prev, dtype=float)
-        qp.prepare(x0, dhat, cop_prev, fri, dcm)
+        theta = qp.prepare_window(com_m, com_velocity_mps, dhat, cop_prev, window)
         period, name, solver = self.problem.period_s, self.backend.name, self.backend.solver
         if self.fast_path and self._skip_fast <= 0:
             cops, q_N, ok = qp.unconstrained()
             if ok:
                 self.fast_path_steps += 1
-                z = qp.join(cops)
-                self._warm = z
-                return Plan(time_s, period, cops, 0.0, "optimal", 0, True, name, solver,
-                            q_N.copy(), self._objective(z, x0, dhat, cop_prev, fri, dcm), self.problem.first_s)
+                self._warm, self._warm_cops = None, cops  # the decision vector is joined only if a backend asks
+                return Plan(time_s, period, cops, 0.0, "optimal", 0, True, name, solver, q_N,
+                            self._objective(None, theta, cops), self.problem.first_s)
         self._skip_fast -= 1
         update = qp.update()
         if deadline_ns is not None:
@@ -136,6 +149,8 @@ class MPCSolver:
             limit = left_s if self.time_limit_s <= 0.0 else min(left_s, self.time_limit_s)
             self.backend.set_time_limit(limit)
         self.backend_solves += 1
+        if self._warm is None and self._warm_cops is not None:
+            self._warm = qp.join(self._warm_cops)
         try:
             res = self.backend.solve(update, self._warm)
         except SolverError:
@@ -152,16 +167,17 @@ class MPCSolver:
         # minimiser is infeasible too: skip the (exact but wasted) check for a
         # few steps; never when the backend cannot say
         self._skip_fast = FAST_PATH_SKIP_STEPS if res.active_rows else 0
-        self._warm = res.z
+        self._warm, self._warm_cops = res.z, None
         cops, slack = qp.split(res.z)
         return Plan(time_s, period, cops, max(slack, 0.0), "optimal", res.iterations, False, name, solver,
-                    qp.terminal_capture_point(cops), self._objective(res.z, x0, dhat, cop_prev, fri, dcm),
-                    self.problem.first_s)
+                    qp.terminal_capture_point(cops), self._objective(res.z, theta), self.problem.first_s)
 
-    def _objective(self, z, x0, dhat, cop_prev, fri, dcm):
+    def _objective(self, z, theta_stack, cops=None):
+        """The plan's cost, computed only if asked (from a copy of this step's parameters; ``z`` or ``cops``)."""
         qp, (A, b) = self.qp, self.qp.polygon_window
+        stack = theta_stack.copy()
 
         def objective() -> float:
-            return qp.objective(z, qp.layout.pack(x0, fri, dcm, dhat, cop_prev, A, b))
+            return qp.objective(qp.join(cops) if z is None else z, qp.theta_of_stack(stack, A, b))
 
         return objective

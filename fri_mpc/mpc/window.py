@@ -19,8 +19,6 @@ lattice, the window samples directly.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from scipy.optimize import linprog
 
@@ -65,18 +63,53 @@ def inradius(polygon: SupportPolygon) -> float:
     return float(res.x[2]) if res.success else 0.0
 
 
-@dataclass
 class Window:
-    """One horizon window (arrays may be views; do not modify)."""
+    """One horizon window (arrays may be views; do not modify).
 
-    fri_ref_m: np.ndarray  # (N, 2), samples 0..N-1
-    dcm_ref_m: np.ndarray  # (N, 2), samples 1..N
-    poly_A: np.ndarray  # (N+1, R, 2)
-    poly_b: np.ndarray  # (N+1, R)
-    poly_token: tuple | int  # equal exactly when the polygon window is
-    uniform: bool  # all samples share the normals A (one polygon)
-    current_polygon: SupportPolygon  # polygon in force at sample 0
-    reserve_m: np.ndarray  # (N+1,) CoP reserve of each sample's polygon
+    Attributes
+    ----------
+    fri_ref_m:
+        ``(N, 2)`` FRI reference at samples ``0..N-1``, in [m].
+    dcm_ref_m:
+        ``(N, 2)`` DCM reference at samples ``1..N``, in [m].
+    poly_A, poly_b:
+        ``(N+1, R, 2)`` and ``(N+1, R)`` padded half-planes of samples ``0..N``.
+    poly_token:
+        Equal exactly when the polygon window is.
+    uniform:
+        All samples share the normals ``A`` (one polygon).
+    current_polygon:
+        The polygon in force at sample 0.
+    reserve_m:
+        ``(N+1,)`` CoP reserve of each sample's polygon, in [m].
+
+    On the control lattice the FRI reference is held as its sample 0 and a
+    strided view of samples ``1..N-1`` (:attr:`fri_head_m`,
+    :attr:`fri_tail_m`): the MPC copies the two into its parameters, and the
+    joined ``(N, 2)`` array is built only when :attr:`fri_ref_m` is read.
+    """
+
+    __slots__ = ("_fri", "fri_head_m", "fri_tail_m", "dcm_ref_m", "poly_A", "poly_b", "poly_token", "uniform",
+                 "current_polygon", "reserve_m")
+
+    def __init__(self, fri_ref_m, dcm_ref_m, poly_A, poly_b, poly_token, uniform, current_polygon, reserve_m,
+                 fri_tail_m=None) -> None:
+        if fri_tail_m is None:  # the whole (N, 2) reference
+            self._fri = fri_ref_m
+            self.fri_head_m, self.fri_tail_m = fri_ref_m[0], fri_ref_m[1:]
+        else:  # sample 0 (2,) and samples 1..N-1 (N-1, 2)
+            self._fri = None
+            self.fri_head_m, self.fri_tail_m = fri_ref_m, fri_tail_m
+        self.dcm_ref_m = dcm_ref_m
+        self.poly_A, self.poly_b, self.poly_token = poly_A, poly_b, poly_token
+        self.uniform, self.current_polygon, self.reserve_m = uniform, current_polygon, reserve_m
+
+    @property
+    def fri_ref_m(self) -> np.ndarray:
+        """``(N, 2)`` FRI reference at samples ``0..N-1``, in [m]."""
+        if self._fri is None:
+            self._fri = np.concatenate([self.fri_head_m[None], self.fri_tail_m])
+        return self._fri
 
 
 class HorizonWindow:
@@ -136,6 +169,9 @@ class HorizonWindow:
             self.stride = 0
         #: lattice offsets of samples 0..N (when the sample times lie on the control lattice)
         self._offsets = np.concatenate([[0], first + self.stride * np.arange(self.N)]) if self.stride else None
+        self._first = first
+        self._idx = np.empty(self.N + 1, dtype=np.int64)  # lattice indices of samples 0..N, relative to the block
+        self._last_poly = (None, None)  # (ids token, polygon part of the window) of the last lattice window
         self._block_len = max(int(round(block_s / self.dt)), 1)
         self._j0 = None  # lattice index of the first cached sample
         self._polys: list[SupportPolygon] = []
@@ -195,9 +231,8 @@ class HorizonWindow:
 
     def _window(self, fri, dcm, ids: np.ndarray) -> Window:
         token = ids.tobytes()
-        uniform = bool(np.all(ids == ids[0]))
-        cur = self._polys[int(ids[0])]
-        return Window(fri, dcm, self._table_A[ids], self._table_b[ids], token, uniform, cur, self._table_r[ids])
+        A, B, uniform, cur, reserve = self._polygon_part(ids, token)
+        return Window(fri, dcm, A, B, token, uniform, cur, reserve)
 
     # -- sampling ----------------------------------------------------------
 
@@ -221,7 +256,14 @@ class HorizonWindow:
         self._j0 = j
 
     def at(self, time_s: float) -> Window:
-        """The window that starts at ``time_s``."""
+        """The window that starts at ``time_s``.
+
+        On the lattice: the references are views into the cached block (no
+        copy; :class:`Window`), and the polygon part (stacked half-planes,
+        token, reserve) is reused as long as the ids of the samples' polygons
+        are those of the previous window, so a step without a polygon change
+        costs a few slice operations.
+        """
         t = float(time_s)
         if self.stride == 0:
             return self._direct(t)
@@ -230,9 +272,24 @@ class HorizonWindow:
             return self._direct(t)
         if self._j0 is None or not (0 <= j - self._j0 < self._block_len):
             self._fill_block(j)
-        idx = (j - self._j0) + self._offsets  # samples 0..N
-        fri = self._fri[idx[:-1]]
-        dcm = self._dcm[idx[1:]]
+        b = j - self._j0
+        N, s, f = self.N, self.stride, self._first
+        # samples 0..N sit at b + [0, f, f + s, .., f + (N - 1) s] of the block
+        dcm = self._dcm[b + f : b + f + (N - 1) * s + 1 : s]
+        fri_head, fri_tail = self._fri[b], self._fri[b + f : b + f + (N - 2) * s + 1 : s]
         if self._constant:
-            return Window(fri, dcm, self._const_A, self._const_b, 0, True, self._polys[0], self._const_r)
-        return self._window(fri, dcm, self._ids[idx])
+            return Window(fri_head, dcm, self._const_A, self._const_b, 0, True, self._polys[0], self._const_r, fri_tail)
+        idx = np.add(self._offsets, b, out=self._idx)
+        ids = self._ids.take(idx)
+        token = ids.tobytes()
+        last_token, part = self._last_poly
+        if token != last_token:
+            part = self._polygon_part(ids, token)
+            self._last_poly = (token, part)
+        A, B, uniform, cur, reserve = part
+        return Window(fri_head, dcm, A, B, token, uniform, cur, reserve, fri_tail)
+
+    def _polygon_part(self, ids: np.ndarray, token: bytes) -> tuple:
+        uniform = bool(np.all(ids == ids[0]))
+        cur = self._polys[int(ids[0])]
+        return self._table_A[ids], self._table_b[ids], uniform, cur, self._table_r[ids]
