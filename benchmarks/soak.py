@@ -5,12 +5,23 @@ drift of the disturbance estimate (the mean of ``d - dhat`` over each
 interval: the UDE integrates velocity and must not wander), and at the end
 the controller's fault and solver counters, which must account for every
 event. A benchmark script, not a test: ``python benchmarks/soak.py
-[--controller NAME] [--minutes M] [--json PATH]``.
+[--controller NAME] [--minutes M] [--gc on|off|freeze] [--json PATH]``.
+
+Where the tail comes from (an MPC controller): every step's MPC time is
+recorded with what happened in it (fast path or backend solve, a new polygon
+window, a new DAQP workspace, solver iterations) and every pause of CPython's
+cyclic garbage collector (``gc.callbacks``) with the step it fell in; the
+steps over 0.5 ms are then broken down by cause. ``--gc off`` runs the loop
+with the collector disabled and ``--gc freeze`` moves everything built before
+the loop to the permanent generation (``gc.freeze()``), for comparison. The
+process's CPU time over the run against its wall time shows how much of the
+run the OS gave to other processes.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import os
@@ -36,15 +47,88 @@ def rss_mib() -> float:
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
+class StepDiagnostics:
+    """Per MPC step: its time and what happened in it; per GC pause: its length and step (preallocated)."""
+
+    def __init__(self, controller, steps: int) -> None:
+        self.solver = getattr(controller, "solver", None)
+        self.n = 0
+        self.step_us = np.full(steps, np.nan)
+        self.flags = np.full(steps, 0, dtype=np.int8)  # 1 fast path, 2 new window, 4 new workspace
+        self.iters = np.full(steps, -1, dtype=np.int32)
+        self.gc = []  # (step, generation, pause in us): a few hundred over a soak
+        self._gc_start = 0
+        gc.callbacks.append(self._on_gc)
+        if self.solver is not None and hasattr(self.solver, "solve_step"):
+            self._wrap()
+
+    def _wrap(self) -> None:
+        solver, inner = self.solver, self.solver.solve_step
+
+        def solve_step(*a, **k):
+            version, model = solver.qp.G_version, getattr(solver.backend, "_model", None)
+            t = time.perf_counter_ns()
+            plan = inner(*a, **k)
+            i = self.n
+            if i < len(self.step_us):
+                self.step_us[i] = (time.perf_counter_ns() - t) / 1e3
+                self.flags[i] = (plan.fast_path * 1 + (solver.qp.G_version != version) * 2
+                                 + (getattr(solver.backend, "_model", None) is not model) * 4)
+                self.iters[i] = plan.iterations
+            self.n = i + 1
+            return plan
+
+        solver.solve_step = solve_step
+
+    def _on_gc(self, phase: str, info: dict) -> None:
+        if phase == "start":
+            self._gc_start = time.perf_counter_ns()
+        else:
+            self.gc.append((self.n, info.get("generation", -1), (time.perf_counter_ns() - self._gc_start) / 1e3))
+
+    def close(self) -> None:
+        if self._on_gc in gc.callbacks:
+            gc.callbacks.remove(self._on_gc)
+
+    def summary(self) -> dict:
+        n = min(self.n, len(self.step_us))
+        t, f, it = self.step_us[:n], self.flags[:n], self.iters[:n]
+        slow = np.flatnonzero(t > 500.0)
+        gc_steps = {s for s, _, _ in self.gc}
+        pauses = np.array([p for _, _, p in self.gc]) if self.gc else np.zeros(0)
+        gens = {}
+        for _, g, _ in self.gc:
+            gens[g] = gens.get(g, 0) + 1
+        back = slow[(f[slow] & 1) == 0]
+        return {
+            "steps": int(n),
+            "over_500us": int(len(slow)),
+            "with_gc": int(sum(1 for s in slow if s in gc_steps)),
+            "window_change": int(np.count_nonzero(f[slow] & 2)),
+            "new_workspace": int(np.count_nonzero(f[slow] & 4)),
+            "fast_path": int(np.count_nonzero(f[slow] & 1)),
+            "backend": int(len(back)),
+            "iterations_median": float(np.median(it[back])) if len(back) else 0.0,
+            "gc_pauses": len(self.gc),
+            "gc_total_ms": float(pauses.sum() / 1e3),
+            "gc_max_us": float(pauses.max()) if len(pauses) else 0.0,
+            "gc_over_500us": int(np.count_nonzero(pauses > 500.0)),
+            "gc_by_generation": gens,
+            "gc_over_500us_at": [(int(st), int(g), round(float(p), 1)) for st, g, p in self.gc if p > 500.0][:20],
+        }
+
+
 def main(argv=None) -> int:
     from fri_mpc.build import build_run
     from fri_mpc.config import load_config
-    from fri_mpc.controllers import CONTROLLERS
+    from fri_mpc.controllers.registry import controller_names
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    default = "mpc_ude" if "mpc_ude" in CONTROLLERS else "sfc_ude"
+    default = "mpc_ude" if "mpc_ude" in controller_names() else "sfc_ude"  # the registry imports lazily
     ap.add_argument("--controller", default=default)
     ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--gc", choices=("on", "off", "freeze"), default="on",
+                    help="CPython's cyclic collector during the loop: on (default), off, or freeze what was built")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
 
@@ -62,8 +146,15 @@ def main(argv=None) -> int:
         "disturbance.random_push_seed=2026",
     ]
     run = build_run(load_config(ROOT / "configs" / "walk.toml", overrides))
+    diag = StepDiagnostics(run.controller, int(round(duration / 1e-3)) + 2)
     samples = []
+    if args.gc == "freeze":
+        gc.collect()
+        gc.freeze()
+    elif args.gc == "off":
+        gc.disable()
     t0 = time.perf_counter()
+    cpu0 = time.process_time()
 
     def progress(frac: float) -> None:
         samples.append((frac, time.perf_counter() - t0, rss_mib()))
@@ -74,6 +165,9 @@ def main(argv=None) -> int:
           f"{int(duration // 10)} random pushes, rigid feet, 1 kHz control")
     log, metrics = run.simulate(progress)
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - cpu0
+    gc.enable()
+    diag.close()
 
     t = log["time_s"]
     err = log["disturbance_mps2"] - log["disturbance_estimate_mps2"]
@@ -96,6 +190,9 @@ def main(argv=None) -> int:
         "mpc": metrics.get("mpc"),
         "cop_outside_max_m": metrics["support"]["cop_outside_max_m"],
         "controller_step_us": metrics["controller_step_us"],
+        "gc_mode": args.gc,
+        "cpu_share_of_wall": cpu / wall,
+        "tail": diag.summary(),
     }
     print(f"simulated {out['simulated_s']:.0f} s in {wall:.0f} s wall (x{out['real_time_factor']:.1f} real time); "
           f"fell: {out['fell']}")
@@ -108,7 +205,7 @@ def main(argv=None) -> int:
     print(f"faults: {out['faults']}")
     if out["mpc"]:
         mp = out["mpc"]
-        su, cu = mp["solve_us"], mp["solve_cpu_us"]
+        su = mp["solve_us"]
         steps = int(round(out["simulated_s"] / 1e-3)) + 1
         print(f"MPC: solver-failure fallbacks {mp['fallback_steps']}, deadline misses {mp['deadline_misses']} "
               f"({100 * mp['deadline_misses'] / steps:.4f} % of {steps} steps, deadline {1e3 * mp['deadline_s']:g} ms), "
@@ -116,8 +213,14 @@ def main(argv=None) -> int:
         print(f"  solve wall us: median {su['median']:.1f}, p99 {su['p99']:.1f}, p99.9 {mp['solve_p99_9_us']:.1f}, "
               f"max {su['max']:.0f}; over 0.5 ms {100 * mp['solve_share_over_500us']:.3f} %, "
               f"over 1 ms {100 * mp['solve_share_over_1ms']:.3f} %")
-        print(f"  solve CPU us (this thread's CPU time: without the OS's preemption): median {cu['median']:.1f}, "
-              f"p99 {cu['p99']:.1f}, p99.9 {cu['p99_9']:.1f}, max {cu['max']:.0f}")
+        tail = out["tail"]
+        print(f"  steps over 0.5 ms: {tail['over_500us']} ({tail['with_gc']} with a GC pause, {tail['window_change']} with a "
+              f"new polygon window, {tail['new_workspace']} with a new DAQP workspace, {tail['backend']} backend solves, "
+              f"{tail['fast_path']} fast path); iterations of their backend solves: median {tail['iterations_median']}")
+        print(f"  GC (--gc {args.gc}): {tail['gc_pauses']} pauses, total {tail['gc_total_ms']:.1f} ms, "
+              f"max {tail['gc_max_us']:.0f} us, {tail['gc_over_500us']} over 0.5 ms (by generation {tail['gc_by_generation']}; "
+              f"(step, generation, us) of those: {tail['gc_over_500us_at']})")
+        print(f"  process CPU time / wall time over the run: {out['cpu_share_of_wall']:.3f}")
         print(f"  load average during the run: {os.getloadavg()[0]:.2f} (1 min), {os.cpu_count()} CPUs")
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))

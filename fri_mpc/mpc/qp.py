@@ -206,14 +206,17 @@ class ConstraintWindow:
         ``(m,)`` mask of the rows that are padding (``0 z <= 1``, never active).
     """
 
-    def __init__(self, version: int, poly_A: np.ndarray, poly_b: np.ndarray, structure: "QPStructure") -> None:
+    def __init__(self, version: int, poly_A: np.ndarray, poly_b: np.ndarray, structure: "QPStructure",
+                 padded: np.ndarray | None = None, sample_ids: np.ndarray | None = None) -> None:
         self.version = version
         self._structure = structure
         self.poly_A, self.poly_b = poly_A, poly_b
         poly_A.setflags(write=False)
         poly_b.setflags(write=False)
-        self.padded = np.all(poly_A == 0.0, axis=-1).ravel()
+        self.padded = np.all(poly_A == 0.0, axis=-1).ravel() if padded is None else padded
         self.padded.setflags(write=False)
+        #: ``(N+1,)`` polygon id of each sample when known (equal ids: equal half-planes), else ``None``
+        self.sample_ids = sample_ids
         self._values = None
 
     @property
@@ -497,6 +500,35 @@ class CondensedQP:
         self._h[: N * R] = b[:-1].ravel()
         self._G_version += 1
         self._constraints = ConstraintWindow(self._G_version, A, b, self.structure)
+        return True
+
+    def set_window(self, window) -> bool:
+        """:meth:`set_polygons` from a :class:`~fri_mpc.mpc.window.Window`; return whether it changed.
+
+        A window from :class:`~fri_mpc.mpc.window.HorizonWindow` brings the
+        tightened offsets and the padding mask, read off its per-polygon tables
+        (the same numbers :meth:`set_polygons` computes); its arrays are
+        read-only and are used without a copy. Another window goes through
+        :meth:`set_polygons`.
+        """
+        token = window.poly_token
+        if self._G_version and token is not None and token == self._poly_token:
+            return False
+        if window.poly_b_used is None:
+            return self.set_polygons(window.poly_A, window.poly_b, token, window.uniform, window.reserve_m)
+        N, R = self.horizon, self.rows
+        A, b = window.poly_A, window.poly_b_used
+        self._poly_token = token
+        self._poly_A, self._poly_b, self._poly_b_full = A, b, window.poly_b
+        self._uniform = uniform = window.uniform
+        if uniform:
+            self._check_At = np.ascontiguousarray(A[0].T)
+            self._check_B = b
+        else:
+            self._A0, self._A1 = np.ascontiguousarray(A[:, :, 0]), np.ascontiguousarray(A[:, :, 1])
+        self._h[: N * R] = b[:-1].ravel()
+        self._G_version += 1
+        self._constraints = ConstraintWindow(self._G_version, A, b, self.structure, window.padded, window.sample_ids)
         return True
 
     @property

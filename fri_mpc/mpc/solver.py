@@ -129,7 +129,7 @@ class MPCSolver:
         QP's parameters and not kept.
         """
         qp = self.qp
-        if qp.set_polygons(window.poly_A, window.poly_b, window.poly_token, window.uniform, window.reserve_m):
+        if qp.set_window(window):
             self._skip_fast = 0
         theta = qp.prepare_window(com_m, com_velocity_mps, dhat, cop_prev, window)
         period, name, solver = self.problem.period_s, self.backend.name, self.backend.solver

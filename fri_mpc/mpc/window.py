@@ -83,6 +83,13 @@ class Window:
     reserve_m:
         ``(N+1,)`` CoP reserve of each sample's polygon, in [m].
 
+    From a :class:`HorizonWindow` it also carries what the QP derives from
+    the polygons, read off per-polygon tables instead of being recomputed
+    when the window changes: :attr:`poly_b_used` (``b`` as the QP uses it,
+    tightened by the reserve on samples ``1..N-1``), :attr:`padded` (the
+    padding rows) and :attr:`sample_ids` (which polygon each sample has);
+    ``None`` on a window built by hand.
+
     On the control lattice the FRI reference is held as its sample 0 and a
     strided view of samples ``1..N-1`` (:attr:`fri_head_m`,
     :attr:`fri_tail_m`): the MPC copies the two into its parameters, and the
@@ -90,10 +97,10 @@ class Window:
     """
 
     __slots__ = ("_fri", "fri_head_m", "fri_tail_m", "dcm_ref_m", "poly_A", "poly_b", "poly_token", "uniform",
-                 "current_polygon", "reserve_m")
+                 "current_polygon", "reserve_m", "poly_b_used", "padded", "sample_ids")
 
     def __init__(self, fri_ref_m, dcm_ref_m, poly_A, poly_b, poly_token, uniform, current_polygon, reserve_m,
-                 fri_tail_m=None) -> None:
+                 fri_tail_m=None, derived=None) -> None:
         if fri_tail_m is None:  # the whole (N, 2) reference
             self._fri = fri_ref_m
             self.fri_head_m, self.fri_tail_m = fri_ref_m[0], fri_ref_m[1:]
@@ -103,6 +110,7 @@ class Window:
         self.dcm_ref_m = dcm_ref_m
         self.poly_A, self.poly_b, self.poly_token = poly_A, poly_b, poly_token
         self.uniform, self.current_polygon, self.reserve_m = uniform, current_polygon, reserve_m
+        self.poly_b_used, self.padded, self.sample_ids = derived if derived is not None else (None, None, None)
 
     @property
     def fri_ref_m(self) -> np.ndarray:
@@ -179,10 +187,12 @@ class HorizonWindow:
         self._table_A = np.zeros((0, self.rows, 2))
         self._table_b = np.zeros((0, self.rows))
         self._table_r = np.zeros(0)
+        self._table_bt = np.zeros((0, self.rows))  # b tightened by the polygon's reserve on its real rows
+        self._table_pad = np.zeros((0, self.rows), dtype=bool)  # padding rows
         self._polygons = bool(polygons)
         self._constant = support.is_constant or not self._polygons
         if not self._polygons:  # references only (e.g. the preview controller)
-            self._const_A = self._const_b = self._const_r = None
+            self._const_part = self._polygon_part(None, 0)
             self._polys = [None]
         elif not self._constant:
             # intern every polygon of the schedule now: a new polygon costs an LP (its
@@ -192,10 +202,8 @@ class HorizonWindow:
                 self._intern(polygon)
         if self._polygons and self._constant:
             self._intern(support.polygon_at(0.0))
-            A, b = self._table_A[0], self._table_b[0]
-            self._const_A = np.broadcast_to(A, (self.N + 1, self.rows, 2)).copy()
-            self._const_b = np.broadcast_to(b, (self.N + 1, self.rows)).copy()
-            self._const_r = np.full(self.N + 1, self._table_r[0])
+            ids = np.zeros(self.N + 1, dtype=np.int64)
+            self._const_part = self._polygon_part(ids, 0)
 
     # -- polygons ----------------------------------------------------------
 
@@ -211,6 +219,9 @@ class HorizonWindow:
             self._table_b = np.concatenate([self._table_b, b[None]])
             reserve = min(self._reserve, 0.5 * inradius(polygon)) if self._reserve > 0 else 0.0
             self._table_r = np.append(self._table_r, reserve)
+            real = np.any(A != 0.0, axis=-1)
+            self._table_bt = np.concatenate([self._table_bt, (b - np.where(real, reserve, 0.0))[None]])
+            self._table_pad = np.concatenate([self._table_pad, (~real)[None]])
         return i
 
     def _intern_all(self, polygons) -> np.ndarray:
@@ -231,8 +242,7 @@ class HorizonWindow:
 
     def _window(self, fri, dcm, ids: np.ndarray) -> Window:
         token = ids.tobytes()
-        A, B, uniform, cur, reserve = self._polygon_part(ids, token)
-        return Window(fri, dcm, A, B, token, uniform, cur, reserve)
+        return self._assemble(fri, None, dcm, token, self._polygon_part(ids, token))
 
     # -- sampling ----------------------------------------------------------
 
@@ -241,7 +251,7 @@ class HorizonWindow:
         ref = self.reference.sample(times)
         dcm = ref.com_m + ref.com_velocity_mps / self.omega
         if self._constant:
-            return Window(ref.fri_m[:-1], dcm[1:], self._const_A, self._const_b, 0, True, self._polys[0], self._const_r)
+            return self._assemble(ref.fri_m[:-1], None, dcm[1:], 0, self._const_part)
         ids = self._intern_all(self.support.polygons_over(times))
         return self._window(ref.fri_m[:-1], dcm[1:], ids)
 
@@ -278,7 +288,7 @@ class HorizonWindow:
         dcm = self._dcm[b + f : b + f + (N - 1) * s + 1 : s]
         fri_head, fri_tail = self._fri[b], self._fri[b + f : b + f + (N - 2) * s + 1 : s]
         if self._constant:
-            return Window(fri_head, dcm, self._const_A, self._const_b, 0, True, self._polys[0], self._const_r, fri_tail)
+            return self._assemble(fri_head, fri_tail, dcm, 0, self._const_part)
         idx = np.add(self._offsets, b, out=self._idx)
         ids = self._ids.take(idx)
         token = ids.tobytes()
@@ -286,10 +296,23 @@ class HorizonWindow:
         if token != last_token:
             part = self._polygon_part(ids, token)
             self._last_poly = (token, part)
-        A, B, uniform, cur, reserve = part
-        return Window(fri_head, dcm, A, B, token, uniform, cur, reserve, fri_tail)
+        return self._assemble(fri_head, fri_tail, dcm, token, part)
 
-    def _polygon_part(self, ids: np.ndarray, token: bytes) -> tuple:
+    @staticmethod
+    def _assemble(fri, fri_tail, dcm, token, part) -> Window:
+        A, B, uniform, cur, reserve, derived = part
+        return Window(fri, dcm, A, B, token, uniform, cur, reserve, fri_tail, derived)
+
+    def _polygon_part(self, ids: np.ndarray, token) -> tuple:
+        """The polygon fields of the window whose samples have polygons ``ids`` (``(N+1,)``), from the tables."""
+        if not self._polygons:
+            return None, None, True, None, None, None
         uniform = bool(np.all(ids == ids[0]))
         cur = self._polys[int(ids[0])]
-        return self._table_A[ids], self._table_b[ids], uniform, cur, self._table_r[ids]
+        A, b = self._table_A[ids], self._table_b[ids]
+        used = self._table_bt[ids]  # samples 1..N-1 keep the reserve; 0 (applied now) and N (terminal) do not
+        used[0], used[-1] = b[0], b[-1]
+        padded = self._table_pad[ids].ravel()
+        for a in (A, b, used, padded):
+            a.setflags(write=False)  # shared by every window with these polygons and by the QP
+        return A, b, uniform, cur, self._table_r[ids], (used, padded, ids)

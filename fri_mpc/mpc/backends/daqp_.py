@@ -145,7 +145,12 @@ class DAQPBackend(Backend):
         qp = self.structure
         N, R = qp.horizon, qp.rows
         A, b = cons.poly_A, cons.poly_b
-        change = np.any(A[1:N] != A[: N - 1], axis=(1, 2)) | np.any(b[1:N] != b[: N - 1], axis=1)
+        ids = cons.sample_ids
+        if ids is not None:  # equal polygon ids: equal half-planes; sample 0 keeps the full polygon (no reserve)
+            change = ids[1:N] != ids[: N - 1]
+            change[0] = True
+        else:
+            change = np.any(A[1:N] != A[: N - 1], axis=(1, 2)) | np.any(b[1:N] != b[: N - 1], axis=1)
         starts = np.concatenate([[0], np.flatnonzero(change) + 1, [N]])
         lengths = np.diff(starts)
         parts = [self._split_one(A[k], b[k]) for k in starts[:-1]]
