@@ -13,7 +13,9 @@ window, a new DAQP workspace, solver iterations) and every pause of CPython's
 cyclic garbage collector (``gc.callbacks``) with the step it fell in; the
 steps over 0.5 ms are then broken down by cause. ``--gc off`` runs the loop
 with the collector disabled and ``--gc freeze`` moves everything built before
-the loop to the permanent generation (``gc.freeze()``), for comparison. The
+the loop to the permanent generation (``gc.collect(); gc.freeze()`` after the
+loop's first step, from the progress callback, outside any step's timing), for
+comparison. The
 process's CPU time over the run against its wall time shows how much of the
 run the OS gave to other processes.
 """
@@ -148,15 +150,17 @@ def main(argv=None) -> int:
     run = build_run(load_config(ROOT / "configs" / "walk.toml", overrides))
     diag = StepDiagnostics(run.controller, int(round(duration / 1e-3)) + 2)
     samples = []
-    if args.gc == "freeze":
-        gc.collect()
-        gc.freeze()
-    elif args.gc == "off":
+    if args.gc == "off":
         gc.disable()
+    frozen = []
     t0 = time.perf_counter()
     cpu0 = time.process_time()
 
     def progress(frac: float) -> None:
+        if args.gc == "freeze" and not frozen:  # the loop's first step: everything the run built is set up
+            gc.collect()
+            gc.freeze()
+            frozen.append(True)
         samples.append((frac, time.perf_counter() - t0, rss_mib()))
         if len(samples) % 10 == 0 or frac >= 1.0:
             print(f"  {100 * frac:5.1f} %  wall {samples[-1][1]:7.1f} s  RSS {samples[-1][2]:7.1f} MiB", flush=True)
@@ -167,6 +171,8 @@ def main(argv=None) -> int:
     wall = time.perf_counter() - t0
     cpu = time.process_time() - cpu0
     gc.enable()
+    if frozen:
+        gc.unfreeze()
     diag.close()
 
     t = log["time_s"]

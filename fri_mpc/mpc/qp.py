@@ -451,6 +451,7 @@ class CondensedQP:
         self._poly_b = np.full((N + 1, R), PAD_OFFSET_M)
         self._check_At = self._check_B = None
         self._check_buf = np.empty((N + 1, R))  # [cops; q_N] @ A0' - b of the fast path's check
+        self._q_free = None  # dq3 @ Theta[:N + 3] of the prepared step, once update() has formed it
 
     # ------------------------------------------------------------------
     # the polygon window
@@ -552,6 +553,7 @@ class CondensedQP:
         """
         T = self._Theta
         N = self.horizon
+        self._q_free = None
         T[0] = x0[:2]
         T[1] = x0[2:]
         T[2 : N + 3] = dhat  # (2,): held over the horizon; (N + 1, 2): a forecast
@@ -568,6 +570,7 @@ class CondensedQP:
         """
         T = self._Theta
         N = self.horizon
+        self._q_free = None
         T[0] = com_m
         T[1] = com_velocity_mps
         T[2 : N + 3] = dhat
@@ -611,15 +614,19 @@ class CondensedQP:
         N, R = self.horizon, self.rows
         T = self._Theta
         g = np.empty(self.n)
-        g[: 2 * N] = (T.T @ self._Q1T).ravel()  # [g_x (N), g_y (N)]
+        np.matmul(T.T, self._Q1T, out=g[: 2 * N].reshape(2, N))  # [g_x (N), g_y (N)]
         g[2 * N] = self._g_slack
         h = self._h
-        h[N * R :] = self._poly_b[-1] - self._poly_A[-1] @ (self._dq3 @ T[: N + 3])
+        self._q_free = q = self._dq3 @ T[: N + 3]  # the capture point's part that does not depend on the plan
+        h[N * R :] = self._poly_b[-1] - self._poly_A[-1] @ q
         return QPUpdate(g, h.copy(), self._constraints)
 
     def terminal_capture_point(self, cops: np.ndarray) -> np.ndarray:
         """``q_N = xi_N + d_term / w2`` of ``cops`` under the prepared step, in [m]."""
-        return self._cq @ cops + self._dq3 @ self._Theta[: self.horizon + 3]
+        q = self._q_free
+        if q is None:
+            q = self._dq3 @ self._Theta[: self.horizon + 3]
+        return self._cq @ cops + q
 
     # ------------------------------------------------------------------
     # constraint matrix and helpers
