@@ -90,8 +90,9 @@ class MPCSolver:
         N = self.problem.horizon
         if np.shape(x0) != (4,):
             raise ParameterError("x0", np.shape(x0), "a state [x, y, xdot, ydot] of shape (4,)")
-        if np.shape(dhat) not in ((2,), (N, 2)):
-            raise ParameterError("dhat", np.shape(dhat), f"a disturbance estimate of shape (2,) or a forecast ({N}, 2)")
+        if np.shape(dhat) not in ((2,), (N + 1, 2)):  # a forecast: samples 0..N-1 and the terminal equivalent
+            raise ParameterError("dhat", np.shape(dhat),
+                                 f"a disturbance estimate of shape (2,) or a forecast ({N + 1}, 2)")
         if np.shape(cop_prev) != (2,):
             raise ParameterError("cop_prev", np.shape(cop_prev), "the last CoP [x, y] of shape (2,)")
         if np.shape(window.fri_ref_m) != (N, 2) or np.shape(window.poly_b)[0] != N + 1:

@@ -11,11 +11,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from mpc_helpers import ESTIMATOR, MODEL, controller
 
 from fri_mpc.config import validate
 from fri_mpc.controllers import ControllerContext, Measurement, make_controller
 from fri_mpc.controllers.mpc import ROUNDING_M
+from fri_mpc.errors import ParameterError
 from fri_mpc.mpc.qp import build_qp
 from fri_mpc.mpc.timing import LatencyHistogram
 from fri_mpc.support import nao_double_support
@@ -114,3 +116,19 @@ def test_a_fast_path_plan_needs_no_polygon_guard():
             assert margin <= ROUNDING_M
             near += margin > -0.01  # first CoP within 1 cm of an edge
     assert fast > 0 and near > 0 and fast < 300  # the sample exercised the fast path, near edges, and the backend
+
+
+def test_solve_takes_the_predictors_forecast_shape():
+    """The harmonic predictor's forecast is (N + 1, 2) (samples 0..N-1 and d_term); solve accepts it, and a held forecast
+    of the same value gives the plan of the held estimate (the QP broadcasts a (2,) estimate to those N + 1 rows)."""
+    ctrl = controller("mpc_ude", nao_double_support(), horizon=20, disturbance_model="harmonic")
+    forecast = ctrl.predictor.forecast(np.array([0.4, -0.3]))
+    assert forecast.shape == (21, 2)
+    w = ctrl.window.at(0.0)
+    held = np.array([0.4, -0.3])
+    a = ctrl.solver.solve(0.0, np.zeros(4), np.broadcast_to(held, (21, 2)), np.zeros(2), w)
+    b = ctrl.solver.solve(0.0, np.zeros(4), held, np.zeros(2), w)
+    assert a.ok and b.ok
+    np.testing.assert_array_equal(a.cops_m, b.cops_m)
+    with pytest.raises(ParameterError, match=r"^dhat = \(20, 2\)"):
+        ctrl.solver.solve(0.0, np.zeros(4), np.zeros((20, 2)), np.zeros(2), w)
