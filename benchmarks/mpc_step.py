@@ -10,6 +10,16 @@ wrapped by a timer, which adds well under a microsecond per call): DAQP's own
 ``update`` and ``solve`` (C), the rest of the backend, the QP's vectors, the
 window, the estimator and the controller around them, as medians and as
 microseconds per step.
+
+``--split-probe`` measures, on the active case (``tight``), what solving the
+two axes as separate QPs would give (not used by the controller): each axis
+keeps its own slack, and the pair is the exact optimum of the joint QP when at
+most one axis needs slack and the other's terminal rows are inactive (or,
+with no slack on either, when ``e^{w N T}`` times the sum of the terminal
+multipliers stays below ``rho_1``): KKT of the joint QP then holds with the
+per-axis multipliers. It prints how often that holds, the largest CoP
+difference to the joint solve, and DAQP's update + solve time of the pair
+against the joint QP on the same recorded steps.
 """
 
 from __future__ import annotations
@@ -98,6 +108,99 @@ def budget(scenario: str, steps: int) -> str:
     return "\n".join(lines)
 
 
+def split_probe(steps: int) -> str:
+    """Per-axis DAQP solves of the recorded ``tight`` steps against the joint solve (see the module docstring)."""
+    import time
+
+    import daqp
+    import numpy as np
+
+    from fri_mpc.bench import speed
+    from fri_mpc.mpc.backends import daqp_
+
+    recorded, inner = [], daqp_.DAQPBackend.solve
+
+    def record(self, update, warm=None):
+        res = inner(self, update, warm)
+        recorded.append((update.g.copy(), update.h.copy(), self._lb.copy(), self._ub.copy(), res.z, self))
+        return res
+
+    daqp_.DAQPBackend.solve = record
+    try:
+        speed.closed_loop("daqp", "daqp", "tight", steps)
+    finally:
+        daqp_.DAQPBackend.solve = inner
+    backend = recorded[0][5]
+    st = backend.structure
+    N, R, n, growth, cq, rho1 = st.horizon, st.rows, st.n, st.terminal_growth, st._cq, st._g_slack
+    A_N = backend._cons.poly_A[N]
+    term = np.flatnonzero(np.any(A_N != 0.0, axis=1))
+    if np.any(np.all(A_N[term] != 0.0, axis=1)):
+        return "split probe: the terminal polygon has a diagonal edge; the axes do not separate"
+    inf = daqp_.DAQP_INF
+    H_axis = np.zeros((N + 1, N + 1))
+    H_axis[:N, :N], H_axis[N, N] = st.H[:N, :N], st.H[2 * N, 2 * N]
+    rows = [np.array([r for r in term if A_N[r, 1 - a] == 0.0]) for a in (0, 1)]
+    G_axis = []
+    for a in (0, 1):
+        Ga = np.zeros((len(rows[a]), N + 1))
+        Ga[:, :N] = A_N[rows[a], a][:, None] * cq
+        Ga[:, N] = -growth
+        G_axis.append(Ga)
+    G_joint = np.zeros((len(term), n))
+    G_joint[:, :N] = A_N[term, 0][:, None] * cq
+    G_joint[:, N : 2 * N] = A_N[term, 1][:, None] * cq
+    G_joint[:, 2 * N] = -growth
+    models, joint = [None, None], None
+    exact = both = 0
+    diffs, t_pair, t_joint = [], [], []
+    for g, h, lb, ub, z, _ in recorded:
+        if z is None:
+            continue
+        sol, dt = [], 0
+        for a in (0, 1):
+            ga = np.concatenate([g[a * N : (a + 1) * N], [g[2 * N]]])
+            bu = np.concatenate([np.minimum(ub[a * N : (a + 1) * N], inf), [inf], h[N * R + rows[a]]])
+            bl = np.concatenate([np.maximum(lb[a * N : (a + 1) * N], -inf), [0.0], np.full(len(rows[a]), -inf)])
+            t = time.perf_counter_ns()
+            if models[a] is None:
+                models[a] = daqp.Model()
+                models[a].setup(H_axis.copy(), ga, G_axis[a].copy(), bu, bl)
+            else:
+                models[a].update(f=ga, bupper=bu, blower=bl)
+            x, _, _, info = models[a].solve()
+            dt += time.perf_counter_ns() - t
+            sol.append((np.array(x), np.array(info["lam"][N + 1 :])))
+        t_pair.append(dt)
+        bu = np.concatenate([np.minimum(ub, inf), h[N * R + term]])
+        bl = np.concatenate([np.maximum(lb, -inf), np.full(len(term), -inf)])
+        t = time.perf_counter_ns()
+        if joint is None:
+            joint = daqp.Model()
+            joint.setup(np.array(st.H), g, G_joint.copy(), bu, bl)
+        else:
+            joint.update(f=g, bupper=bu, blower=bl)
+        joint.solve()
+        t_joint.append(time.perf_counter_ns() - t)
+        (xx, lx), (xy, ly) = sol
+        sx, sy = xx[N], xy[N]
+        if sx > 0 and sy > 0:
+            both += 1
+            ok = False
+        elif sx > 0 or sy > 0:
+            ok = not np.any(ly if sx > 0 else lx)
+        else:
+            ok = growth * (np.abs(lx).sum() + np.abs(ly).sum()) <= rho1
+        if ok:
+            exact += 1
+            diffs.append(max(np.abs(xx[:N] - z[:N]).max(), np.abs(xy[:N] - z[N : 2 * N]).max()))
+    total = len(t_pair)
+    return (f"split probe (tight, {total} recorded backend steps): the per-axis pair is the joint optimum on {exact} "
+            f"({100 * exact / total:.0f} %); both axes needing slack on {both}; largest CoP difference to the joint "
+            f"solve {max(diffs) if diffs else float('nan'):.1e} m; DAQP update + solve median: pair "
+            f"{np.median(t_pair) / 1e3:.1f} us, joint {np.median(t_joint) / 1e3:.1f} us (same steps, same run)")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, help="steps of the long run (memory; default 100 000, --quick 20 000)")
@@ -109,7 +212,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", metavar="PATH", help="write the numbers to PATH")
     ap.add_argument("--budget", metavar="SCENARIO", choices=("rare", "tight", "rare_no_fast_path"),
                     help="time the parts of the DAQP step in SCENARIO instead of the tables")
+    ap.add_argument("--split-probe", action="store_true",
+                    help="what per-axis QPs would give on the active case (how often exact, DAQP time)")
     args = ap.parse_args(argv)
+    if args.split_probe:
+        print(split_probe(args.case_steps or 2000))
+        return 0
     if args.budget:
         print(budget(args.budget, args.case_steps or 3000))
         return 0
