@@ -206,14 +206,17 @@ class ConstraintWindow:
         ``(m,)`` mask of the rows that are padding (``0 z <= 1``, never active).
     """
 
-    def __init__(self, version: int, poly_A: np.ndarray, poly_b: np.ndarray, structure: "QPStructure") -> None:
+    def __init__(self, version: int, poly_A: np.ndarray, poly_b: np.ndarray, structure: "QPStructure",
+                 padded: np.ndarray | None = None, sample_ids: np.ndarray | None = None) -> None:
         self.version = version
         self._structure = structure
         self.poly_A, self.poly_b = poly_A, poly_b
         poly_A.setflags(write=False)
         poly_b.setflags(write=False)
-        self.padded = np.all(poly_A == 0.0, axis=-1).ravel()
+        self.padded = np.all(poly_A == 0.0, axis=-1).ravel() if padded is None else padded
         self.padded.setflags(write=False)
+        #: ``(N+1,)`` polygon id of each sample when known (equal ids: equal half-planes), else ``None``
+        self.sample_ids = sample_ids
         self._values = None
 
     @property
@@ -447,6 +450,8 @@ class CondensedQP:
         self._poly_A = np.zeros((N + 1, R, 2))
         self._poly_b = np.full((N + 1, R), PAD_OFFSET_M)
         self._check_At = self._check_B = None
+        self._check_buf = np.empty((N + 1, R))  # [cops; q_N] @ A0' - b of the fast path's check
+        self._q_free = None  # dq3 @ Theta[:N + 3] of the prepared step, once update() has formed it
 
     # ------------------------------------------------------------------
     # the polygon window
@@ -491,9 +496,40 @@ class CondensedQP:
         if uniform:  # one check for every row of the fast path: [cops; q_N] @ A0' <= b
             self._check_At = np.ascontiguousarray(A[0].T)
             self._check_B = b
+        else:  # per-sample normals, per axis: A[k, r, 0] px_k + A[k, r, 1] py_k <= b[k, r]
+            self._A0, self._A1 = np.ascontiguousarray(A[:, :, 0]), np.ascontiguousarray(A[:, :, 1])
         self._h[: N * R] = b[:-1].ravel()
         self._G_version += 1
         self._constraints = ConstraintWindow(self._G_version, A, b, self.structure)
+        return True
+
+    def set_window(self, window) -> bool:
+        """:meth:`set_polygons` from a :class:`~fri_mpc.mpc.window.Window`; return whether it changed.
+
+        A window from :class:`~fri_mpc.mpc.window.HorizonWindow` brings the
+        tightened offsets and the padding mask, read off its per-polygon tables
+        (the same numbers :meth:`set_polygons` computes); its arrays are
+        read-only and are used without a copy. Another window goes through
+        :meth:`set_polygons`.
+        """
+        token = window.poly_token
+        if self._G_version and token is not None and token == self._poly_token:
+            return False
+        if window.poly_b_used is None:
+            return self.set_polygons(window.poly_A, window.poly_b, token, window.uniform, window.reserve_m)
+        N, R = self.horizon, self.rows
+        A, b = window.poly_A, window.poly_b_used
+        self._poly_token = token
+        self._poly_A, self._poly_b, self._poly_b_full = A, b, window.poly_b
+        self._uniform = uniform = window.uniform
+        if uniform:
+            self._check_At = np.ascontiguousarray(A[0].T)
+            self._check_B = b
+        else:
+            self._A0, self._A1 = np.ascontiguousarray(A[:, :, 0]), np.ascontiguousarray(A[:, :, 1])
+        self._h[: N * R] = b[:-1].ravel()
+        self._G_version += 1
+        self._constraints = ConstraintWindow(self._G_version, A, b, self.structure, window.padded, window.sample_ids)
         return True
 
     @property
@@ -517,6 +553,7 @@ class CondensedQP:
         """
         T = self._Theta
         N = self.horizon
+        self._q_free = None
         T[0] = x0[:2]
         T[1] = x0[2:]
         T[2 : N + 3] = dhat  # (2,): held over the horizon; (N + 1, 2): a forecast
@@ -525,23 +562,51 @@ class CondensedQP:
         T[2 * N + 4 :] = dcm_ref
         return T
 
+    def prepare_window(self, com_m, com_velocity_mps, dhat, cop_prev, window) -> np.ndarray:
+        """:meth:`prepare` from the state's two halves and a :class:`~fri_mpc.mpc.window.Window`.
+
+        The same parameters; the window's FRI reference is copied from its
+        sample 0 and its (strided) samples ``1..N-1`` without being joined first.
+        """
+        T = self._Theta
+        N = self.horizon
+        self._q_free = None
+        T[0] = com_m
+        T[1] = com_velocity_mps
+        T[2 : N + 3] = dhat
+        T[N + 3] = cop_prev
+        T[N + 4] = window.fri_head_m
+        T[N + 5 : 2 * N + 4] = window.fri_tail_m
+        T[2 * N + 4 :] = window.dcm_ref_m
+        return T
+
     def theta(self, x0, dhat, cop_prev, fri_ref, dcm_ref) -> np.ndarray:
         """Flat ``theta`` for the CasADi Functions (current polygon window)."""
         return self.layout.pack(x0, fri_ref, dcm_ref, dhat, cop_prev, self._poly_A, self._poly_b)
+
+    def theta_of_stack(self, stack: np.ndarray, poly_A: np.ndarray, poly_b: np.ndarray) -> np.ndarray:
+        """Flat ``theta`` from a per-axis stack ``Theta`` (:meth:`prepare`) and a polygon window."""
+        N = self.horizon
+        x0 = np.concatenate([stack[0], stack[1]])
+        return self.layout.pack(x0, stack[N + 4 : 2 * N + 4], stack[2 * N + 4 :], stack[2 : N + 3], stack[N + 3],
+                                poly_A, poly_b)
 
     def unconstrained(self):
         """Fast path: ``(cops (N, 2), q_N (2,), feasible)`` of the unconstrained minimiser, ``s = 0``.
 
         ``feasible`` is True when it satisfies every polygon row and the
-        terminal rows with zero slack: it is then the exact optimum.
+        terminal rows with zero slack: it is then the exact optimum. The
+        returned arrays are views of a new array (safe to keep).
         """
         P = self._K_ext @ self._Theta  # [cops (N rows); q_N]
         N = self.horizon
         if self._uniform:
-            ok = (P @ self._check_At - self._check_B).max() <= 0.0
+            r = self._check_buf
+            np.dot(P, self._check_At, out=r)
+            r -= self._check_B
+            ok = r.max() <= 0.0
         else:
-            A, b = self._poly_A, self._poly_b
-            ok = (A[:, :, 0] * P[:, :1] + A[:, :, 1] * P[:, 1:] - b).max() <= 0.0
+            ok = (self._A0 * P[:, :1] + self._A1 * P[:, 1:] - self._poly_b).max() <= 0.0
         return P[:N], P[N], bool(ok)
 
     def update(self) -> QPUpdate:
@@ -549,15 +614,19 @@ class CondensedQP:
         N, R = self.horizon, self.rows
         T = self._Theta
         g = np.empty(self.n)
-        g[: 2 * N] = (T.T @ self._Q1T).ravel()  # [g_x (N), g_y (N)]
+        np.matmul(T.T, self._Q1T, out=g[: 2 * N].reshape(2, N))  # [g_x (N), g_y (N)]
         g[2 * N] = self._g_slack
         h = self._h
-        h[N * R :] = self._poly_b[-1] - self._poly_A[-1] @ (self._dq3 @ T[: N + 3])
+        self._q_free = q = self._dq3 @ T[: N + 3]  # the capture point's part that does not depend on the plan
+        h[N * R :] = self._poly_b[-1] - self._poly_A[-1] @ q
         return QPUpdate(g, h.copy(), self._constraints)
 
     def terminal_capture_point(self, cops: np.ndarray) -> np.ndarray:
         """``q_N = xi_N + d_term / w2`` of ``cops`` under the prepared step, in [m]."""
-        return self._cq @ cops + self._dq3 @ self._Theta[: self.horizon + 3]
+        q = self._q_free
+        if q is None:
+            q = self._dq3 @ self._Theta[: self.horizon + 3]
+        return self._cq @ cops + q
 
     # ------------------------------------------------------------------
     # constraint matrix and helpers
