@@ -20,12 +20,13 @@ NAO = LIPMParameters()
 
 
 class ConstantTorque(Controller):
-    """Test controller: a fixed torque, optionally NaN every k-th step."""
+    """Test controller: a fixed torque, optionally NaN every k-th step, or raising every k-th step."""
 
-    def __init__(self, ctx, torque, nan_every=0):
+    def __init__(self, ctx, torque, nan_every=0, raise_every=0):
         super().__init__(ctx)
         self.torque = np.asarray(torque, float)
         self.nan_every = nan_every
+        self.raise_every = raise_every
         self.k = 0
 
     def _reset(self, m):
@@ -33,13 +34,26 @@ class ConstantTorque(Controller):
 
     def _control(self, m, dhat):
         self.k += 1
+        if self.raise_every and self.k % self.raise_every == 0:
+            raise ParameterError("test", self.k, "a step that does not fail")
         if self.nan_every and self.k % self.nan_every == 0:
             return np.full(2, np.nan)
         return self.torque
 
 
+class ConstantTorqueWithUDE(ConstantTorque):
+    uses_estimator = True
+
+
 def _ctx():
     return ControllerContext(NAO, PaperReference(NAO), SupportSchedule(nao_sole("left")), 1e-3, None, None)
+
+
+def _ctx_with_estimator():
+    from fri_mpc.config import EstimatorSettings
+
+    return ControllerContext(NAO, PaperReference(NAO), SupportSchedule(nao_sole("left")), 1e-3, None,
+                             EstimatorSettings())
 
 
 def test_plant_matches_an_independent_integrator(run_config):
@@ -122,6 +136,22 @@ def test_nonfinite_commands_are_replaced_and_counted():
     log = simulate(ConstantTorque(_ctx(), [0.1, 0.1], nan_every=10), duration_s=0.1)
     assert log.controller_report["faults"]["nonfinite_commands"] == 10  # steps 10, 20, ..., 100 of 101
     assert np.all(np.isfinite(log["com_m"]))
+
+
+@pytest.mark.parametrize("fault", ["nan_every", "raise_every"])
+def test_faults_of_a_control_law_with_an_estimator_are_recovered(fault):
+    """A NaN command or a raising control law, with the UDE wired in: the run goes on and each event is counted.
+
+    The estimator models the torque that is really applied (zero for a NaN command, the last command after an
+    exception), so with d = 0 and a constant torque its estimate stays zero to rounding: every applied torque
+    is the one it was told about (the NaN steps apply zero, and it is told zero).
+    """
+    ctrl = ConstantTorqueWithUDE(_ctx_with_estimator(), [0.1, 0.1], **{fault: 10})
+    log = simulate(ctrl, duration_s=0.1)  # Disturbance(): none
+    name = "nonfinite_commands" if fault == "nan_every" else "controller_exceptions"
+    assert log.controller_report["faults"][name] == 10  # steps 10, 20, ..., 100 of 101
+    assert np.all(np.isfinite(log["com_m"]))
+    assert np.max(np.abs(log["disturbance_estimate_mps2"])) < 1e-9
 
 
 def test_nan_measurement_holds_the_last_command():

@@ -154,8 +154,16 @@ class Controller(ABC):
             self._last = ControlCommand(torque, None)
             return self._last
         dhat = np.array(est.update_values([v0, v1]))  # paper eq. (21)
-        torque = np.asarray(self._control(measurement, dhat), dtype=float)
-        est.hold_values([x0, x1], [v0, v1], torque.tolist())
+        try:
+            torque = np.asarray(self._control(measurement, dhat), dtype=float)
+        except BaseException:
+            # the simulator holds the last command after a failed control law: so does the estimator's model,
+            # and the next update finds the hold it needs
+            est.hold_values([x0, x1], [v0, v1], self._last.torque_Nm.tolist())
+            raise
+        u0, u1 = torque.tolist()
+        # a non-finite command is replaced by zero torque downstream (and counted there); the estimator holds that
+        est.hold_values([x0, x1], [v0, v1], [u0, u1] if isfinite(u0) and isfinite(u1) else [0.0, 0.0])
         self._last = ControlCommand(torque, dhat)
         return self._last
 
