@@ -11,11 +11,13 @@ Where the tail comes from (an MPC controller): every step's MPC time is
 recorded with what happened in it (fast path or backend solve, a new polygon
 window, a new DAQP workspace, solver iterations) and every pause of CPython's
 cyclic garbage collector (``gc.callbacks``) with the step it fell in; the
-steps over 0.5 ms are then broken down by cause. ``--gc off`` runs the loop
-with the collector disabled and ``--gc freeze`` moves everything built before
-the loop to the permanent generation (``gc.collect(); gc.freeze()`` after the
-loop's first step, from the progress callback, outside any step's timing), for
-comparison. The
+steps over 0.5 ms are then broken down by cause. ``--gc on`` (the default)
+is the simulator's own policy: it moves what exists before its loop to the
+permanent generation (``gc.freeze()``, see ``fri_mpc/simulation.py``), so a
+full collection walks only what the loop made. ``--gc off`` runs the loop
+with the collector disabled and ``--gc freeze`` also collects and freezes
+once more after the loop's first step (from the progress callback, outside
+any step's timing), for comparison. The
 process's CPU time over the run against its wall time shows how much of the
 run the OS gave to other processes.
 """
@@ -130,7 +132,8 @@ def main(argv=None) -> int:
     ap.add_argument("--controller", default=default)
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--gc", choices=("on", "off", "freeze"), default="on",
-                    help="CPython's cyclic collector during the loop: on (default), off, or freeze what was built")
+                    help="CPython's cyclic collector during the loop: on (default: the simulator freezes what exists "
+                         "before its loop), off, or freeze (collect and freeze again after the first step)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
 

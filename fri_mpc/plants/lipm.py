@@ -107,24 +107,26 @@ class LIPMPlant:
     def state(self) -> PlantState:
         return PlantState(np.array(self._x), np.array(self._v))
 
-    def _inputs(self, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """Disturbance at sample ``k`` and its state input over period ``k``: ``(2,)`` and ``(2 axes, 2 states)``."""
-        start = self._block_start
-        if start is None or not (start <= k < start + BLOCK):
-            start = self._block_start = k
-            t = (k + np.arange(BLOCK)) * self.period_s
-            d = self.disturbance.value(t[:, None] + self._half_times[None, :])  # (BLOCK, 2M+1, 2 axes)
-            self._d_now = d[:, 0, :].tolist()
-            self._w_block = np.einsum("kja,js->kas", d, self._W).tolist()
-        return self._d_now[k - start], self._w_block[k - start]
+    def _load_block(self, k: int) -> None:
+        """The disturbance input of periods ``k .. k + BLOCK - 1``, from time alone.
+
+        Kept as flat lists of floats (index ``2 i + axis`` and ``4 i + 2 axis + state``): floats are not
+        tracked by CPython's cyclic collector, so a block adds nothing for it to walk.
+        """
+        self._block_start = k
+        t = (k + np.arange(BLOCK)) * self.period_s
+        d = self.disturbance.value(t[:, None] + self._half_times[None, :])  # (BLOCK, 2M+1, 2 axes)
+        self._d_flat = d[:, 0, :].ravel().tolist()
+        self._w_flat = np.einsum("kja,js->kas", d, self._W).ravel().tolist()
 
     def advance(self, time_s: float, torque_Nm) -> PlantStep:
         k = int(round(time_s / self.period_s))
         start = self._block_start
-        if start is not None and start <= k < start + BLOCK:  # the usual case, without a call
-            d, w = self._d_now[k - start], self._w_block[k - start]
-        else:
-            d, w = self._inputs(k)
+        if start is None or not (start <= k < start + BLOCK):
+            self._load_block(k)
+            start = k
+        i = k - start
+        d_flat, w_flat = self._d_flat, self._w_flat
         x, v = self._x, self._v
         u0, u1 = (torque_Nm.tolist() if type(torque_Nm) is np.ndarray else (float(torque_Nm[0]), float(torque_Nm[1])))
         if self._h_a == 0.0:
@@ -141,11 +143,12 @@ class LIPMPlant:
             else:
                 u0, u1 = torque_from_ground_cop(self.params, cop_app, np.array(x)).tolist()
         w2, b = self._w2, self._b
-        acc = np.array([w2 * x[0] + b * u0 + d[0], w2 * x[1] + b * u1 + d[1]])
+        acc = np.array([w2 * x[0] + b * u0 + d_flat[2 * i], w2 * x[1] + b * u1 + d_flat[2 * i + 1]])
         p00, p01, p10, p11, g0, g1 = self._p00, self._p01, self._p10, self._p11, self._g0, self._g1
-        (x0, x1), (v0, v1), (w0, w1) = x, v, w
-        self._x = [p00 * x0 + p01 * v0 + g0 * u0 + w0[0], p00 * x1 + p01 * v1 + g0 * u1 + w1[0]]
-        self._v = [p10 * x0 + p11 * v0 + g1 * u0 + w0[1], p10 * x1 + p11 * v1 + g1 * u1 + w1[1]]
+        (x0, x1), (v0, v1) = x, v
+        j = 4 * i  # w of this period: [x-axis position, x-axis velocity, y-axis position, y-axis velocity]
+        self._x = [p00 * x0 + p01 * v0 + g0 * u0 + w_flat[j], p00 * x1 + p01 * v1 + g0 * u1 + w_flat[j + 2]]
+        self._v = [p10 * x0 + p11 * v0 + g1 * u0 + w_flat[j + 1], p10 * x1 + p11 * v1 + g1 * u1 + w_flat[j + 3]]
         return PlantStep(np.array([u0, u1]), cop_app, acc)
 
     def fall_reason(self) -> str | None:
