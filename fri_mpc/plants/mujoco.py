@@ -214,6 +214,7 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings, ankle_
   </actuator>
   <sensor>
     <framelinacc name="com_acc" objtype="site" objname="com"/>
+    <framelinvel name="com_vel" objtype="site" objname="com"/>
   </sensor>
 </mujoco>
 """
@@ -289,17 +290,19 @@ class MujocoPlant:
         self._leg_qpos = np.array([m.jnt_qposadr[m.joint(n).id] for n in ("ankle_pitch", "ankle_roll", "leg")])
         self._foot_dof = m.jnt_dofadr[m.joint("foot").id]
         self._slide_dof = self._leg_dofs[2]
-        self._acc_adr = m.sensor("com_acc").adr[0]
         self._h = self.settings.timestep_s
         self._leg_length_m = params.com_height_m - self.ankle_height_m
-        self._vel6 = np.zeros(6)
         # views into MjData (fixed-size arrays: they stay valid for the life of self.data)
         d = self.data
-        self._ctrl, self._sensordata = d.ctrl, d.sensordata
+        self._ctrl = d.ctrl
+        acc, vel = m.sensor("com_acc").adr[0], m.sensor("com_vel").adr[0]
+        self._com_acc, self._com_vel = d.sensordata[acc : acc + 2], d.sensordata[vel : vel + 2]
         self._xfrc = d.xfrc_applied[self._com]
-        self._qfrc_act, self._qfrc_con = d.qfrc_actuator, d.qfrc_constraint
+        self._qfrc_act = d.qfrc_actuator
+        self._foot_wrench = d.qfrc_constraint[self._foot_dof : self._foot_dof + 6]
         self._foot_xmat, self._foot_xpos = d.xmat[self._foot], d.xpos[self._foot]
         self._com_xpos = d.xpos[self._com]
+        self._hinge_dofs = self._leg_dofs[:2]
         #: horizontal position of the foot's centre of mass in the foot frame, in [m]
         self.foot_com_m = np.array(m.body_ipos[self._foot][:2])
         self._time_s = 0.0
@@ -333,12 +336,6 @@ class MujocoPlant:
         foot_part = jacp[:, self._foot_dof : self._foot_dof + 6] @ d.qvel[self._foot_dof : self._foot_dof + 6]
         v_target = np.array([com_velocity_mps[0], com_velocity_mps[1], 0.0]) - foot_part
         d.qvel[self._leg_dofs] = np.linalg.solve(J, v_target)
-        self._update_kinematics()
-
-    def _update_kinematics(self) -> None:
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_comPos(self.model, self.data)
-        mujoco.mj_comVel(self.model, self.data)
 
     def reset(self, com_m, com_velocity_mps) -> None:
         """Foot flat on the ground at its rest penetration, CoM at ``com_m`` moving at ``com_velocity_mps``.
@@ -347,6 +344,11 @@ class MujocoPlant:
         torque ``-m g x`` so the load acts below the CoM) for
         ``SETTLE_TIMECONSTS`` contact time constants; then the CoM is placed
         exactly and given its velocity, the foot at rest.
+
+        The plant's MjData is always left after ``mj_step1`` (the position
+        and velocity stages of the next physics step): :meth:`state` reads
+        what that pass computed, and :meth:`advance` completes the step with
+        ``mj_step2`` once the torque is set, so no stage is computed twice.
         """
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
@@ -360,6 +362,7 @@ class MujocoPlant:
         d.qvel[:] = 0.0
         self._place_com(com, np.asarray(com_velocity_mps, dtype=float))
         d.time = 0.0
+        mujoco.mj_step1(m, d)
         self._time_s = 0.0
         self._diverged = False
         self._physics_steps = 0
@@ -367,8 +370,8 @@ class MujocoPlant:
     # -- the Plant protocol ------------------------------------------------
 
     def state(self) -> PlantState:
-        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self._com, self._vel6, 0)
-        return PlantState(self._com_xpos[:2].copy(), self._vel6[3:5].copy())
+        # the CoM's pose and its velocity sensor, from the mj_step1 pass that ended advance (or reset)
+        return PlantState(self._com_xpos[:2].copy(), self._com_vel.copy())
 
     def foot_tilt_rad(self) -> float:
         """Angle of the foot's normal from vertical now, in [rad]."""
@@ -395,17 +398,14 @@ class MujocoPlant:
         ``q_x = o_x - (tau_y + o_z F_x) / F_z``,
         ``q_y = o_y + (tau_x - o_z F_y) / F_z``.
         """
-        q = self._qfrc_con
-        i = self._foot_dof
-        fx, fy, fz = q[i], q[i + 1], q[i + 2]
+        fx, fy, fz, a, b, c = self._foot_wrench.tolist()  # Python floats: cheaper than NumPy scalars here
         if not fz > 0.0:
             return np.full(2, np.nan)
-        R = self._foot_xmat
-        a, b, c = q[i + 3], q[i + 4], q[i + 5]
+        R = self._foot_xmat.tolist()
         tau_x = R[0] * a + R[1] * b + R[2] * c
         tau_y = R[3] * a + R[4] * b + R[5] * c
-        o = self._foot_xpos
-        return np.array([o[0] - (tau_y + o[2] * fx) / fz, o[1] + (tau_x - o[2] * fy) / fz])
+        ox, oy, oz = self._foot_xpos.tolist()
+        return np.array([ox - (tau_y + oz * fx) / fz, oy + (tau_x - oz * fy) / fz])
 
     def _disturbance_forces(self, time_s: float) -> np.ndarray:
         """``m d`` at the middle of each physics step of the period starting at ``time_s``, shape (n_sub, 2).
@@ -430,25 +430,26 @@ class MujocoPlant:
         dist = self._disturbance_forces(time_s)
         xfrc = self._xfrc
         xfrc[:2] = dist[0]
-        mujoco.mj_step(m, d)
+        # the first physics step: its position and velocity stages ran at the end of the last call
+        mujoco.mj_step2(m, d)
         # read at the start of the period: the first step's forward pass
-        acc = self._sensordata[self._acc_adr : self._acc_adr + 2].copy()
+        acc = self._com_acc.copy()
         cop = self.measured_cop()
         tilt = self.foot_tilt_rad()
         act = self._qfrc_act
         leg_force = float(act[self._slide_dof])
-        hinge_torque = np.array([act[self._leg_dofs[0]], act[self._leg_dofs[1]]])
+        hinge_torque = act[self._hinge_dofs]
         for k in range(1, self._n_sub):
             xfrc[:2] = dist[k]
             mujoco.mj_step(m, d)
+        mujoco.mj_step1(m, d)  # the next step's position and velocity stages: the pose state() reads
         self._physics_steps += self._n_sub
         if abs(d.time - self._physics_steps * self._h) > 0.5 * self._h:
             # MuJoCo resets the state (and its clock) after a non-finite acceleration: report a fall
             self._diverged = True
-        self._update_kinematics()
         self._time_s = time_s + self.control_period_s
         extra = {"cop_measured_m": cop, "foot_tilt_rad": tilt, "leg_force_N": leg_force, "ankle_joint_torque_Nm": hinge_torque}
-        return PlantStep(u.copy(), cop, acc, extra)
+        return PlantStep(u, cop, acc, extra)
 
     def report(self) -> dict:
         """Plant figures for ``metrics.json``: MuJoCo's warnings of this run under ``faults``."""
