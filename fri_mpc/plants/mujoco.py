@@ -140,6 +140,17 @@ def _sole_vertices(polygon_vertices_m) -> np.ndarray:
     return SupportPolygon.from_vertices(polygon_vertices_m, name="support.vertices_m").vertices_m
 
 
+#: MuJoCo pipeline stages this model has nothing for, switched off (``<option><flag/>``): it has no
+#: equality, joint limit, friction loss, spring, damper or control range; one kinematic tree touches the
+#: ground (island discovery finds one island); only spheres on a plane collide (no mesh BVH midphase, no
+#: convex-convex CCD, no parent-child pairs but the world's, which MuJoCo never filters); the integrator
+#: is not Euler (its implicit damping). Each leaves the trajectory bit-identical and trims ~12 % of an
+#: ``mj_step`` (``benchmarks/mujoco_speed.py`` prints its cost).
+MODEL_LACKS = " ".join(f'{name}="disable"' for name in (
+    "island", "equality", "limit", "frictionloss", "spring", "damper", "clampctrl", "midphase", "nativeccd",
+    "multiccd", "filterparent", "eulerdamp"))
+
+
 def _fmt(values) -> str:
     return " ".join(f"{float(v):.12g}" for v in np.ravel(values))
 
@@ -181,7 +192,9 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings, ankle_
     return f"""<mujoco model="fri_mpc_lipm_multibody">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{settings.timestep_s:.12g}" gravity="0 0 {-g:.12g}" integrator="implicitfast" cone="elliptic"
-          noslip_iterations="{int(settings.noslip_iterations):d}"/>
+          noslip_iterations="{int(settings.noslip_iterations):d}">
+    <flag {MODEL_LACKS}/>
+  </option>
   <asset>
     <mesh name="sole" vertex="{_fmt(prism)}"/>
   </asset>
