@@ -94,6 +94,9 @@ from .base import PlantState, PlantStep
 #: fall thresholds: foot tilt from vertical [rad], CoM height as a fraction of Zc
 TILT_FALL_RAD = 0.3
 HEIGHT_FALL_FRACTION = 0.8
+#: a foot normal's vertical component at or above this is surely tilted less than TILT_FALL_RAD (the margin
+#: covers acos's rounding), so fall_reason skips the acos on the common path
+_COS_SURELY_UPRIGHT = math.cos(TILT_FALL_RAD) + 1e-9
 #: settling before time 0, in contact time constants (the foot sinks to its rest penetration)
 SETTLE_TIMECONSTS = 25
 
@@ -310,7 +313,7 @@ class MujocoPlant:
         self._ctrl = d.ctrl
         acc, vel = m.sensor("com_acc").adr[0], m.sensor("com_vel").adr[0]
         self._com_acc, self._com_vel = d.sensordata[acc : acc + 2], d.sensordata[vel : vel + 2]
-        self._xfrc = d.xfrc_applied[self._com]
+        self._xfrc = d.xfrc_applied[self._com, :2]  # the horizontal force on the CoM body
         self._qfrc_act = d.qfrc_actuator
         self._foot_wrench = d.qfrc_constraint[self._foot_dof : self._foot_dof + 6]
         self._foot_xmat, self._foot_xpos = d.xmat[self._foot], d.xpos[self._foot]
@@ -321,6 +324,7 @@ class MujocoPlant:
         self._time_s = 0.0
         self._chunk = None
         self._chunk_t0 = 0.0
+        self._chunk_next = (-1, math.nan)  # (row, start time) the next call is expected at
         self.reset(np.zeros(2), np.zeros(2))
 
     # -- placing the pendulum on the foot --------------------------------
@@ -369,6 +373,7 @@ class MujocoPlant:
         self._place_com(com, np.zeros(2))
         d.ctrl[:2] = -self.params.weight_N * com  # F_x = F_y = 0: the mass hangs on the leg
         d.xfrc_applied[:] = 0.0
+        self._chunk_next = (-1, math.nan)
         n_settle = int(math.ceil(SETTLE_TIMECONSTS * self.settings.contact_timeconst_s / self._h))
         for _ in range(n_settle):
             mujoco.mj_step(m, d)
@@ -427,13 +432,17 @@ class MujocoPlant:
         period by period (the simulator's order); recomputed otherwise.
         """
         T = self.control_period_s
-        k = round((time_s - self._chunk_t0) / T) if self._chunk is not None else -1
-        if not (0 <= k < len(self._chunk)) or abs(self._chunk_t0 + k * T - time_s) > 1e-9 * max(1.0, abs(time_s)):
-            self._chunk_t0 = float(time_s)
-            offsets = self._h * (np.arange(self._n_sub) + 0.5)
-            times = time_s + T * np.arange(256)[:, None] + offsets[None, :]
-            self._chunk = self.disturbance.value(times) * self.params.mass_kg
-            k = 0
+        k, t_next = self._chunk_next
+        tol = 1e-9 * max(1.0, abs(time_s))
+        if not abs(t_next - time_s) <= tol:  # not the period after the last one: find its row, or refill
+            k = round((time_s - self._chunk_t0) / T) if self._chunk is not None else -1
+            if not (0 <= k < len(self._chunk)) or abs(self._chunk_t0 + k * T - time_s) > tol:
+                self._chunk_t0 = float(time_s)
+                offsets = self._h * (np.arange(self._n_sub) + 0.5)
+                times = time_s + T * np.arange(256)[:, None] + offsets[None, :]
+                self._chunk = self.disturbance.value(times) * self.params.mass_kg
+                k = 0
+        self._chunk_next = (k + 1, self._chunk_t0 + (k + 1) * T) if k + 1 < len(self._chunk) else (-1, math.nan)
         return self._chunk[k]
 
     def advance(self, time_s: float, torque_Nm) -> PlantStep:
@@ -442,7 +451,7 @@ class MujocoPlant:
         self._ctrl[:2] = u
         dist = self._disturbance_forces(time_s)
         xfrc = self._xfrc
-        xfrc[:2] = dist[0]
+        xfrc[...] = dist[0]
         # the first physics step: its position and velocity stages ran at the end of the last call
         mujoco.mj_step2(m, d)
         # read at the start of the period: the first step's forward pass
@@ -453,7 +462,7 @@ class MujocoPlant:
         leg_force = float(act[self._slide_dof])
         hinge_torque = act[self._hinge_dofs]
         for k in range(1, self._n_sub):
-            xfrc[:2] = dist[k]
+            xfrc[...] = dist[k]
             mujoco.mj_step(m, d)
         mujoco.mj_step1(m, d)  # the next step's position and velocity stages: the pose state() reads
         self._physics_steps += self._n_sub
@@ -475,10 +484,11 @@ class MujocoPlant:
     def fall_reason(self) -> str | None:
         if self._diverged:
             return "physics diverged (MuJoCo: non-finite acceleration)"
-        tilt = self.foot_tilt_rad()
-        if not math.isfinite(tilt) or tilt > TILT_FALL_RAD:
-            return f"foot tilt {tilt:.3g} rad > {TILT_FALL_RAD} rad"
-        z = self.com_height_m()
+        if not float(self._foot_xmat[8]) >= _COS_SURELY_UPRIGHT:
+            tilt = self.foot_tilt_rad()
+            if not math.isfinite(tilt) or tilt > TILT_FALL_RAD:
+                return f"foot tilt {tilt:.3g} rad > {TILT_FALL_RAD} rad"
+        z = float(self._com_xpos[2])
         if not math.isfinite(z) or z < HEIGHT_FALL_FRACTION * self.params.com_height_m:
             return f"CoM height {z:.3g} m < {HEIGHT_FALL_FRACTION} Zc"
         return None
