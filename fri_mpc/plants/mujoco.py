@@ -97,8 +97,9 @@ HEIGHT_FALL_FRACTION = 0.8
 #: a foot normal's vertical component at or above this is surely tilted less than TILT_FALL_RAD (the margin
 #: covers acos's rounding), so fall_reason skips the acos on the common path
 _COS_SURELY_UPRIGHT = math.cos(TILT_FALL_RAD) + 1e-9
-#: settling before time 0, in contact time constants (the foot sinks to its rest penetration)
-SETTLE_TIMECONSTS = 25
+#: settling before time 0, in contact time constants: the foot sinks to its rest penetration and its tilt
+#: relaxes with a time constant of about 10 contact time constants (measured), so 100 leave ~5e-5 of it
+SETTLE_TIMECONSTS = 100
 
 
 def steps_per_period(settings, control_period_s: float) -> int:
