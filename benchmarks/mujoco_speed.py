@@ -3,19 +3,22 @@
 Speed: 10 s at 1 kHz of the paper's double-support scenario (NAO soles,
 ``d = (sin t, cos t)`` m/s^2) under an SFC + UDE law written here
 (paper eqs. (15)-(16) with a first-order UDE on the velocity increment), on
-the MuJoCo plant (default settings, and a coarser 0.5 ms setting that also
-passes every cross-validation tolerance) and on the exact LIPM map, in the
-same run: real-time factors, their ratios and percentiles of the time per
-control period (on a shared machine the median is the steadier figure).
+the MuJoCo plant (the ``[mujoco]`` defaults, and the 0.5 ms setting
+:data:`STEP_05MS` when it is not the default) and on the exact LIPM map; then
+the same through ``simulate()`` with the registered ``sfc_ude``
+(:func:`fri_mpc.bench.engines.engine_speed`). Every engine runs in
+alternation, ``--repeats`` times; the figures are medians (on a shared
+machine the steadier figure), with the cost of one ``mj_step`` timed alone.
 
-Convergence: the figures of the cross-validation tests at the default step
-and at half of it, with the change against a tolerance of a tenth of each
-test's bound (CoM RMS vs LIPM: 10 um; measured CoP error: 0.05 mm; tip onset:
-0.4 mm of the 4 mm window); and the closed-loop figures the engine comparison
-reports (``fri_mpc.bench.engines``) for paper_double_support with sfc,
-sfc_ude and mpc_ude, against :data:`CLOSED_LOOP_TOLERANCES`.
+Convergence: the figures of the cross-validation tests at each setting's
+step and at half of it, with the change against a tolerance of a tenth of
+each test's bound (CoM RMS vs LIPM: 10 um; measured CoP error: 0.05 mm; tip
+onset: 0.4 mm of the 4 mm window); and the closed-loop figures the engine
+comparison reports (``fri_mpc.bench.engines``) for paper_double_support with
+sfc, sfc_ude and mpc_ude, both ankle heights, against
+:data:`CLOSED_LOOP_TOLERANCES`.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/mujoco_speed.py [--quick]``
+Run: ``PYTHONPATH=$PWD python benchmarks/mujoco_speed.py [--quick] [--repeats N] [--speed-only]``
 """
 
 from __future__ import annotations
@@ -24,7 +27,9 @@ import argparse
 import dataclasses
 import math
 import time
+from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from fri_mpc.config.settings import MujocoSettings
@@ -59,9 +64,28 @@ class InlineSfcUde:
         return u
 
 
-#: a coarser setting that still passes every cross-validation tolerance (measured; not the default,
-#: whose figures are the converged ones): 0.5 ms step, 4 ms contact, leg correction 20 rad/s
-COARSE = MujocoSettings(timestep_s=0.0005, contact_timeconst_s=0.004, leg_natural_frequency_radps=20.0)
+#: the 0.5 ms physics step: two steps per 1 ms period instead of four. The contact keeps eight steps per
+#: time constant (4 ms, the settings' rule), its impedance 0.999 (default 0.99) cuts the rest penetration
+#: tenfold, which more than offsets the softer time constant (rest tilt 2.8 mdeg against 7.0 at the
+#: defaults), and the leg correction keeps wn * h = 0.01 (20 rad/s). Timed and checked for convergence
+#: beside the defaults (when it differs from them)
+STEP_05MS = {"timestep_s": 0.0005, "contact_timeconst_s": 0.004, "leg_natural_frequency_radps": 20.0,
+             "contact_impedance": 0.999}
+
+
+def settings_variants() -> dict[str, MujocoSettings]:
+    """The defaults, and the 0.5 ms setting unless the defaults are it."""
+    out = {"defaults": MujocoSettings()}
+    fast = MujocoSettings(**STEP_05MS)
+    if fast != out["defaults"]:
+        out["0.5 ms step"] = fast
+    return out
+
+
+def _overrides(settings: MujocoSettings) -> list[str]:
+    """``mujoco.*`` config overrides that differ from the defaults."""
+    base = MujocoSettings().model_dump()
+    return [f"mujoco.{k}={v!r}" for k, v in settings.model_dump().items() if base[k] != v]
 
 
 def _mujoco_loop(settings: MujocoSettings, dist, polygon, n: int):
@@ -80,36 +104,77 @@ def _mujoco_loop(settings: MujocoSettings, dist, polygon, n: int):
     return time.perf_counter() - t_start, per_step, tilt, plant.fall_reason()
 
 
-def speed(duration_s: float) -> None:
-    # amplitude 1 m/s^2: the UDE-compensated CoP circles d / w2 = 33 mm about the ankle midpoint,
-    # inside the hull; at the paper's 2 m/s^2 it would pass the heel (x = -47 mm) and tip the foot
-    dist = Disturbance.paper(1.0)
-    polygon = nao_double_support()
-    n = int(round(duration_s / T))
-    wall_mj, per_step, tilt, fell = _mujoco_loop(MujocoSettings(), dist, polygon, n)
-    wall_c, per_step_c, tilt_c, fell_c = _mujoco_loop(COARSE, dist, polygon, n)
-
+def _lipm_loop(dist, n: int):
     lipm = discretise(PARAMS, T)
     law = InlineSfcUde(PARAMS, T, np.zeros(2))
     s = np.zeros((2, 2))
-    per_step_l = np.empty(n)
+    per_step = np.empty(n)
     t_start = time.perf_counter()
     for k in range(n):
         t0 = time.perf_counter()
         u = law.step(s[0], s[1])
         s = lipm.Ad @ s + np.outer(lipm.Bd, u) + np.outer(lipm.Ed, dist.value(k * T + T / 2))
-        per_step_l[k] = time.perf_counter() - t0
-    wall_l = time.perf_counter() - t_start
-    print(f"speed: {duration_s:g} s at 1 kHz, double support, d = (sin t, cos t) m/s^2, inline SFC+UDE")
-    print(f"  mujoco: real-time factor {duration_s / wall_mj:7.1f}x  per period p50 {np.percentile(per_step, 50) * 1e6:6.1f} us"
-          f"  p95 {np.percentile(per_step, 95) * 1e6:6.1f} us  max tilt {math.degrees(tilt):.4f} deg  fall: {fell}")
-    print(f"  mujoco at 0.5 ms (coarse): real-time factor {duration_s / wall_c:7.1f}x  per period p50 {np.percentile(per_step_c, 50) * 1e6:6.1f} us"
-          f"  p95 {np.percentile(per_step_c, 95) * 1e6:6.1f} us  max tilt {math.degrees(tilt_c):.4f} deg  fall: {fell_c}")
-    print(f"  lipm:   real-time factor {duration_s / wall_l:7.1f}x  per period p50 {np.percentile(per_step_l, 50) * 1e6:6.1f} us"
-          f"  p95 {np.percentile(per_step_l, 95) * 1e6:6.1f} us")
-    print(f"  ratio lipm / mujoco wall time: {wall_l / wall_mj:.3f} (mujoco is {wall_mj / wall_l:.1f}x slower);"
-          f" coarse: {wall_l / wall_c:.3f}; medians per period: {np.median(per_step_l) / np.median(per_step):.3f},"
-          f" coarse {np.median(per_step_l) / np.median(per_step_c):.3f}")
+        per_step[k] = time.perf_counter() - t0
+    return time.perf_counter() - t_start, per_step
+
+
+def mj_step_cost_us(settings: MujocoSettings, n: int = 4000) -> float:
+    """Wall time of one ``mj_step`` on the settled double-support model, in [us] (one batched call of n steps)."""
+    plant = MujocoPlant(PARAMS, nao_double_support(), Disturbance(), T, settings)
+    d = mujoco.MjData(plant.model)
+    d.qpos[:], d.qvel[:], d.ctrl[:] = plant.data.qpos, plant.data.qvel, plant.data.ctrl
+    mujoco.mj_step(plant.model, d, 200)
+    t0 = time.perf_counter()
+    mujoco.mj_step(plant.model, d, n)
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+def speed(duration_s: float, repeats: int) -> None:
+    """Real-time factors of the plant loop and of fri_mpc's simulate(), MuJoCo against LIPM, medians of repeats."""
+    # amplitude 1 m/s^2: the UDE-compensated CoP circles d / w2 = 33 mm about the ankle midpoint,
+    # inside the hull; at the paper's 2 m/s^2 it would pass the heel (x = -47 mm) and tip the foot
+    dist = Disturbance.paper(1.0)
+    polygon = nao_double_support()
+    n = int(round(duration_s / T))
+    variants = settings_variants()
+    walls = {name: [] for name in (*variants, "lipm")}
+    periods = {name: [] for name in walls}
+    tilts, falls, costs = {}, {}, {name: [] for name in variants}
+    for _ in range(repeats):  # in alternation: every engine sees the same machine load
+        for name, settings in variants.items():
+            wall, per_step, tilts[name], falls[name] = _mujoco_loop(settings, dist, polygon, n)
+            walls[name].append(wall)
+            periods[name].append(np.median(per_step))
+            costs[name].append(mj_step_cost_us(settings))
+        wall, per_step = _lipm_loop(dist, n)
+        walls["lipm"].append(wall)
+        periods["lipm"].append(np.median(per_step))
+    lipm_wall = float(np.median(walls["lipm"]))
+    print(f"speed: {duration_s:g} s at 1 kHz, double support, d = (sin t, cos t) m/s^2, inline SFC+UDE, "
+          f"median of {repeats} runs in alternation")
+    for name in walls:
+        wall = float(np.median(walls[name]))
+        line = (f"  {name:12s} real-time factor {duration_s / wall:6.1f}x  per period p50 "
+                f"{np.median(periods[name]) * 1e6:6.1f} us")
+        if name != "lipm":
+            steps = round(T / variants[name].timestep_s)
+            cost = float(np.median(costs[name]))
+            line += (f"  mj_step {cost:5.2f} us x {steps} = {cost * steps:5.1f} us  wall / lipm {wall / lipm_wall:5.2f}"
+                     f"  max tilt {math.degrees(tilts[name]):.4f} deg  fall: {falls[name]}")
+        print(line)
+
+    from fri_mpc.bench.engines import engine_speed
+    from fri_mpc.bench.runner import Scenario
+    from fri_mpc.resources import scenario_paths
+
+    scenario = Scenario.from_file(Path(scenario_paths()["paper_double_support"]))
+    print(f"simulate(): sfc_ude, paper_double_support at 1 m/s^2, 10 s at 1 kHz (fri_mpc.bench.engines.engine_speed), "
+          f"median of {repeats}")
+    for name, settings in variants.items():
+        sp = engine_speed(scenario, repeats, _overrides(settings))
+        print(f"  {name:12s} mujoco {sp['mujoco']['real_time_factor']:6.1f}x (best {sp['mujoco']['best_real_time_factor']:.1f}x)"
+              f"  lipm {sp['lipm']['real_time_factor']:6.1f}x (best {sp['lipm']['best_real_time_factor']:.1f}x)"
+              f"  mujoco / lipm wall time {sp['mujoco_over_lipm_wall_time']:.2f}  fell: {sp['mujoco']['fell']}")
 
 
 def _sfc(x, v, ref, ref_v=0.0):
@@ -170,20 +235,22 @@ TOLERANCES = {"com_rms_vs_lipm_m": 10e-6, "cop_error_max_m": 0.05e-3, "tip_onset
 
 
 def convergence(duration_s: float) -> None:
-    for h_a in (0.0, 0.045):
-        base = MujocoSettings()
+    for name, base in settings_variants().items():
         half = MujocoSettings(**{**base.model_dump(), "timestep_s": base.timestep_s / 2})
-        a, b = figures(base, h_a, duration_s), figures(half, h_a, duration_s)
-        print(f"convergence, ankle height {h_a:g} m: timestep {base.timestep_s * 1e3:g} ms vs {half.timestep_s * 1e3:g} ms"
-              f" (flat-foot run {duration_s:g} s)")
-        print(f"  {'figure':32s} {'default':>10s} {'half step':>10s} {'change':>10s} {'tolerance':>10s}  ok")
-        for key in ("com_rms_vs_lipm_m", "cop_error_max_m", "tip_onset_beyond_edge_m", "tilt_max_flat_rad", "rest_tilt_rad"):
-            unit, scale = ("um", 1e6) if key.endswith("_m") else ("mdeg", 1e3 * 180 / math.pi)
-            change = abs(a[key] - b[key])
-            tol = TOLERANCES.get(key)
-            ok = "-" if tol is None else ("yes" if change <= tol else "NO")
-            tol_s = "-" if tol is None else f"{tol * scale:.2f}"
-            print(f"  {key + ' [' + unit + ']':32s} {a[key] * scale:10.3f} {b[key] * scale:10.3f} {change * scale:10.3f} {tol_s:>10s}  {ok}")
+        for h_a in (0.0, 0.045):
+            a, b = figures(base, h_a, duration_s), figures(half, h_a, duration_s)
+            print(f"convergence ({name}), ankle height {h_a:g} m: timestep {base.timestep_s * 1e3:g} ms vs "
+                  f"{half.timestep_s * 1e3:g} ms (flat-foot run {duration_s:g} s)")
+            print(f"  {'figure':32s} {'default':>10s} {'half step':>10s} {'change':>10s} {'tolerance':>10s}  ok")
+            for key in ("com_rms_vs_lipm_m", "cop_error_max_m", "tip_onset_beyond_edge_m", "tilt_max_flat_rad",
+                        "rest_tilt_rad"):
+                unit, scale = ("um", 1e6) if key.endswith("_m") else ("mdeg", 1e3 * 180 / math.pi)
+                change = abs(a[key] - b[key])
+                tol = TOLERANCES.get(key)
+                ok = "-" if tol is None else ("yes" if change <= tol else "NO")
+                tol_s = "-" if tol is None else f"{tol * scale:.2f}"
+                print(f"  {key + ' [' + unit + ']':32s} {a[key] * scale:10.3f} {b[key] * scale:10.3f} "
+                      f"{change * scale:10.3f} {tol_s:>10s}  {ok}")
 
 
 #: closed-loop figures of the engine comparison and their convergence tolerances (half step vs default):
@@ -193,45 +260,54 @@ CLOSED_LOOP_TOLERANCES = {"fri_error_rms_x_m": 10e-6, "fri_error_rms_y_m": 10e-6
 
 
 def closed_loop_convergence(duration_s: float) -> None:
-    """The engine-comparison figures of paper_double_support (sfc, sfc_ude, mpc_ude) at the default step and half of it."""
+    """The engine-comparison figures of paper_double_support (sfc, sfc_ude, mpc_ude) at each setting and half its step."""
     from fri_mpc.build import build_run
     from fri_mpc.config import load_config
     from fri_mpc.resources import scenario_paths
 
     path = scenario_paths()["paper_double_support"]
-    step = MujocoSettings().timestep_s
-    print(f"closed-loop convergence, paper_double_support on MuJoCo, {duration_s:g} s: timestep {step * 1e3:g} ms "
-          f"vs {step * 1e3 / 2:g} ms")
-    print(f"  {'controller':10s} {'figure':24s} {'default':>10s} {'half step':>10s} {'change':>10s} {'tolerance':>10s}  ok")
-    for ctl in ("sfc", "sfc_ude", "mpc_ude"):
-        figs = []
-        for h in (step, step / 2):
-            cfg = load_config(path, [f"controller.name={ctl}", "plant.engine=mujoco", f"mujoco.timestep_s={h!r}",
-                                     f"simulation.duration_s={duration_s!r}"])
-            _, m = build_run(cfg).simulate()
-            figs.append({
-                "fri_error_rms_x_m": m["axes"]["x"]["fri_error_rms_m"], "fri_error_rms_y_m": m["axes"]["y"]["fri_error_rms_m"],
-                "foot_tilt_max_deg": math.degrees(m["support"]["foot_tilt_max_rad"]),
-                "foot_rotation_time_s": m["support"]["foot_rotation_time_s"],
-                "fall_time_s": m["fall_time_s"] if m["fell"] else float("nan"),
-            })
-        for key, tol in CLOSED_LOOP_TOLERANCES.items():
-            a, b = figs[0][key], figs[1][key]
-            if math.isnan(a) and math.isnan(b):
-                continue
-            change = abs(a - b)
-            ok = "yes" if change <= tol else "NO"
-            if key.endswith("tilt_max_deg") and figs[0]["fall_time_s"] == figs[0]["fall_time_s"]:
-                ok = "- (fell: the tilt at the fall sample)"
-            print(f"  {ctl:10s} {key:24s} {a:10.5g} {b:10.5g} {change:10.3g} {tol:10.3g}  {ok}")
+    for name, settings in settings_variants().items():
+        step = settings.timestep_s
+        for h_a in (0.0, 0.045):
+            print(f"closed-loop convergence ({name}), paper_double_support on MuJoCo, ankle height {h_a:g} m, "
+                  f"{duration_s:g} s: timestep {step * 1e3:g} ms vs {step * 1e3 / 2:g} ms")
+            print(f"  {'controller':10s} {'figure':24s} {'default':>10s} {'half step':>10s} {'change':>10s} "
+                  f"{'tolerance':>10s}  ok")
+            for ctl in ("sfc", "sfc_ude", "mpc_ude"):
+                figs = []
+                for h in (step, step / 2):
+                    cfg = load_config(path, [f"controller.name={ctl}", "plant.engine=mujoco", *_overrides(settings),
+                                             f"mujoco.timestep_s={h!r}", f"plant.ankle_height_m={h_a!r}",
+                                             f"simulation.duration_s={duration_s!r}"])
+                    _, m = build_run(cfg).simulate()
+                    figs.append({
+                        "fri_error_rms_x_m": m["axes"]["x"]["fri_error_rms_m"],
+                        "fri_error_rms_y_m": m["axes"]["y"]["fri_error_rms_m"],
+                        "foot_tilt_max_deg": math.degrees(m["support"]["foot_tilt_max_rad"]),
+                        "foot_rotation_time_s": m["support"]["foot_rotation_time_s"],
+                        "fall_time_s": m["fall_time_s"] if m["fell"] else float("nan"),
+                    })
+                for key, tol in CLOSED_LOOP_TOLERANCES.items():
+                    a, b = figs[0][key], figs[1][key]
+                    if math.isnan(a) and math.isnan(b):
+                        continue
+                    change = abs(a - b)
+                    ok = "yes" if change <= tol else "NO"
+                    if key.endswith("tilt_max_deg") and not math.isnan(figs[0]["fall_time_s"]):
+                        ok = "- (fell: the tilt at the fall sample)"
+                    print(f"  {ctl:10s} {key:24s} {a:10.5g} {b:10.5g} {change:10.3g} {tol:10.3g}  {ok}")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="2 s runs instead of 10 s")
+    ap.add_argument("--repeats", type=int, default=5, help="speed runs per engine (medians are reported)")
+    ap.add_argument("--speed-only", action="store_true", help="the speed figures, not the convergence tables")
     args = ap.parse_args()
     duration = 2.0 if args.quick else 10.0
-    speed(duration)
+    speed(duration, args.repeats)
+    if args.speed_only:
+        return
     convergence(duration)
     closed_loop_convergence(duration)
 

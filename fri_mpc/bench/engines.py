@@ -10,8 +10,8 @@ tilt. The LIPM engine runs the scenario's own ``plant.contact``; on MuJoCo
 the foot itself decides what the ground carries.
 
 It also times the MuJoCo plant against the LIPM engine in the same call
-(:func:`engine_speed`: ``sfc_ude``, 10 s at 1 kHz, both engines one after
-the other, best of ``repeats``), and :func:`plot_tilt` draws the foot tilt
+(:func:`engine_speed`: ``sfc_ude``, 10 s at 1 kHz, the engines in
+alternation, medians of ``repeats``), and :func:`plot_tilt` draws the foot tilt
 over time of ``sfc``, ``sfc_ude`` and ``mpc_ude`` in the paper's
 double-support scenario. :func:`markdown` is the report section.
 """
@@ -86,25 +86,31 @@ def _run(job: _EngineCell) -> dict:
     return rec
 
 
-def engine_speed(scenario: Scenario, repeats: int = 3) -> dict:
-    """Real-time factor of ``sfc_ude`` over 10 s at 1 kHz on both engines, timed one after the other.
+def engine_speed(scenario: Scenario, repeats: int = 3, overrides: Sequence[str] = ()) -> dict:
+    """Real-time factor of ``sfc_ude`` over 10 s at 1 kHz on both engines, timed in alternation.
 
-    Only :meth:`Run.simulate` is timed (not the build). Best of ``repeats``
-    per engine: on a shared machine the minimum is the least disturbed.
+    Only :meth:`Run.simulate` is timed (not the build). Each repeat runs the
+    LIPM engine, then MuJoCo, so both see the same machine load; the figures
+    are the medians over ``repeats`` (``best_*``: the least disturbed run).
+    ``overrides`` are applied to both engines after :data:`SPEED_OVERRIDES`
+    (e.g. another ``mujoco.timestep_s``).
     """
-    out = {"scenario": scenario.name, "overrides": list(SPEED_OVERRIDES), "repeats": repeats}
-    walls = {}
-    for engine in ENGINES:
-        best, sim, fell = math.inf, 0.0, False
-        for _ in range(repeats):
-            run = build_run(load_config(scenario.path, [*SPEED_OVERRIDES, f"plant.engine={engine}"]))
+    out = {"scenario": scenario.name, "overrides": [*SPEED_OVERRIDES, *overrides], "repeats": repeats}
+    runs = {engine: [] for engine in ENGINES}
+    for _ in range(repeats):
+        for engine in ENGINES:
+            run = build_run(load_config(scenario.path, [*SPEED_OVERRIDES, *overrides, f"plant.engine={engine}"]))
             t0 = time.perf_counter()
             _, m = run.simulate()
-            best = min(best, time.perf_counter() - t0)
-            sim, fell = m["simulated_time_s"], m["fell"]
-        walls[engine] = best
-        out[engine] = {"wall_time_s": best, "simulated_time_s": sim, "real_time_factor": sim / best, "fell": fell}
-    out["mujoco_over_lipm_wall_time"] = walls["mujoco"] / walls["lipm"]
+            runs[engine].append((time.perf_counter() - t0, m["simulated_time_s"], bool(m["fell"])))
+    for engine, rec in runs.items():
+        walls = [w for w, _, _ in rec]
+        sim = rec[-1][1]
+        wall = float(np.median(walls))
+        out[engine] = {"wall_time_s": wall, "best_wall_time_s": min(walls), "simulated_time_s": sim,
+                       "real_time_factor": sim / wall, "best_real_time_factor": sim / min(walls),
+                       "fell": any(f for _, _, f in rec)}
+    out["mujoco_over_lipm_wall_time"] = out["mujoco"]["wall_time_s"] / out["lipm"]["wall_time_s"]
     return out
 
 
@@ -243,7 +249,7 @@ def markdown(result: dict) -> str:
                 f"| {mj['foot_rotation_time_s']:.3f} | {tilt_s} |")
     sp = result.get("speed")
     if sp:
-        lines += ["", (f"Speed ({sp['scenario']}, {', '.join(sp['overrides'])}, best of {sp['repeats']}): "
+        lines += ["", (f"Speed ({sp['scenario']}, {', '.join(sp['overrides'])}, median of {sp['repeats']}): "
                        f"MuJoCo {sp['mujoco']['real_time_factor']:.1f}x real time, LIPM engine "
                        f"{sp['lipm']['real_time_factor']:.1f}x, same run; MuJoCo takes "
                        f"{sp['mujoco_over_lipm_wall_time']:.2f}x the LIPM engine's wall time.")]

@@ -320,6 +320,8 @@ class MujocoPlant:
         self._foot_xmat, self._foot_xpos = d.xmat[self._foot], d.xpos[self._foot]
         self._com_xpos = d.xpos[self._com]
         self._hinge_dofs = self._leg_dofs[:2]
+        self._flags = int(m.opt.disableflags)
+        self._flags_quiet = self._flags | int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         #: horizontal position of the foot's centre of mass in the foot frame, in [m]
         self.foot_com_m = np.array(m.body_ipos[self._foot][:2])
         self._time_s = 0.0
@@ -462,9 +464,17 @@ class MujocoPlant:
         act = self._qfrc_act
         leg_force = float(act[self._slide_dof])
         hinge_torque = act[self._hinge_dofs]
-        for k in range(1, self._n_sub):
-            xfrc[...] = dist[k]
-            mujoco.mj_step(m, d)
+        if self._n_sub > 1:
+            # the inner steps: nothing reads their sensors, and the CoM acceleration sensor costs a
+            # post-constraint RNE pass per step; sensors feed nothing back, so the physics is unchanged
+            opt = m.opt
+            opt.disableflags = self._flags_quiet
+            try:
+                for k in range(1, self._n_sub):
+                    xfrc[...] = dist[k]
+                    mujoco.mj_step(m, d)
+            finally:
+                opt.disableflags = self._flags
         mujoco.mj_step1(m, d)  # the next step's position and velocity stages: the pose state() reads
         self._physics_steps += self._n_sub
         if abs(d.time - self._physics_steps * self._h) > 0.5 * self._h:
