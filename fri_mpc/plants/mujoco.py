@@ -319,12 +319,14 @@ class MujocoPlant:
         self._foot_wrench = d.qfrc_constraint[self._foot_dof : self._foot_dof + 6]
         self._foot_xmat, self._foot_xpos = d.xmat[self._foot], d.xpos[self._foot]
         self._com_xpos = d.xpos[self._com]
-        self._hinge_dofs = self._leg_dofs[:2]
+        pitch_dof, roll_dof = int(self._leg_dofs[0]), int(self._leg_dofs[1])
+        # the two hinges of one body have consecutive dofs: a slice reads them faster than an index array
+        self._hinge_dofs = slice(pitch_dof, pitch_dof + 2) if roll_dof == pitch_dof + 1 else self._leg_dofs[:2]
+        self._opt = m.opt
         self._flags = int(m.opt.disableflags)
         self._flags_quiet = self._flags | int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         #: horizontal position of the foot's centre of mass in the foot frame, in [m]
         self.foot_com_m = np.array(m.body_ipos[self._foot][:2])
-        self._time_s = 0.0
         self._chunk = None
         self._chunk_t0 = 0.0
         self._chunk_next = (-1, math.nan)  # (row, start time) the next call is expected at
@@ -384,7 +386,6 @@ class MujocoPlant:
         self._place_com(com, np.asarray(com_velocity_mps, dtype=float))
         d.time = 0.0
         mujoco.mj_step1(m, d)
-        self._time_s = 0.0
         self._diverged = False
         self._physics_steps = 0
 
@@ -463,11 +464,11 @@ class MujocoPlant:
         tilt = self.foot_tilt_rad()
         act = self._qfrc_act
         leg_force = float(act[self._slide_dof])
-        hinge_torque = act[self._hinge_dofs]
+        hinge_torque = act[self._hinge_dofs].copy()
         if self._n_sub > 1:
             # the inner steps: nothing reads their sensors, and the CoM acceleration sensor costs a
             # post-constraint RNE pass per step; sensors feed nothing back, so the physics is unchanged
-            opt = m.opt
+            opt = self._opt
             opt.disableflags = self._flags_quiet
             try:
                 for k in range(1, self._n_sub):
@@ -480,7 +481,6 @@ class MujocoPlant:
         if abs(d.time - self._physics_steps * self._h) > 0.5 * self._h:
             # MuJoCo resets the state (and its clock) after a non-finite acceleration: report a fall
             self._diverged = True
-        self._time_s = time_s + self.control_period_s
         extra = {"cop_measured_m": cop, "foot_tilt_rad": tilt, "leg_force_N": leg_force, "ankle_joint_torque_Nm": hinge_torque}
         return PlantStep(u, cop, acc, extra)
 
