@@ -3,8 +3,9 @@
 Speed: 10 s at 1 kHz of the paper's double-support scenario (NAO soles,
 ``d = (sin t, cos t)`` m/s^2) under an SFC + UDE law written here
 (paper eqs. (15)-(16) with a first-order UDE on the velocity increment), on
-the MuJoCo plant (the ``[mujoco]`` defaults, and the 0.5 ms setting
-:data:`STEP_05MS` when it is not the default) and on the exact LIPM map; then
+the MuJoCo plant (the ``[mujoco]`` defaults, without the no-slip pass
+(:data:`NO_NOSLIP`) while the defaults have one, and with ``--with-05ms`` the
+0.5 ms step :data:`STEP_05MS`) and on the exact LIPM map; then
 the same through ``simulate()`` with the registered ``sfc_ude``
 (:func:`fri_mpc.bench.engines.engine_speed`). Every engine runs in
 alternation, ``--repeats`` times; the figures are medians (on a shared
@@ -18,7 +19,7 @@ comparison reports (``fri_mpc.bench.engines``) for paper_double_support with
 sfc, sfc_ude and mpc_ude, both ankle heights, against
 :data:`CLOSED_LOOP_TOLERANCES`.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/mujoco_speed.py [--quick] [--repeats N] [--speed-only]``
+Run: ``PYTHONPATH=$PWD python benchmarks/mujoco_speed.py [--quick] [--repeats N] [--speed-only] [--with-05ms]``
 """
 
 from __future__ import annotations
@@ -64,21 +65,27 @@ class InlineSfcUde:
         return u
 
 
-#: the 0.5 ms physics step: two steps per 1 ms period instead of four. The contact keeps eight steps per
-#: time constant (4 ms, the settings' rule), its impedance 0.999 (default 0.99) cuts the rest penetration
-#: tenfold, which more than offsets the softer time constant (rest tilt 2.8 mdeg against 7.0 at the
-#: defaults), and the leg correction keeps wn * h = 0.01 (20 rad/s). Timed and checked for convergence
-#: beside the defaults (when it differs from them)
+#: the proposed defaults: no no-slip pass (about a fifth of an mj_step), the sole held by the friction
+#: impedance ratio alone (fri_mpc.plants.mujoco.FRICTION_IMPRATIO). Timed and checked beside the
+#: defaults while they differ
+NO_NOSLIP = {"noslip_iterations": 0}
+#: a 0.5 ms physics step (two per 1 ms period instead of four): the contact keeps eight steps per time
+#: constant (4 ms, the settings' rule) and its impedance 0.999 (default 0.99) cuts the rest penetration
+#: tenfold; the leg correction keeps wn * h = 0.01 (20 rad/s). Measured, not adopted: while the foot
+#: rolls on two heel corners before a fall, its FRI RMS moves by more than the tolerance when the step
+#: is halved (``--with-05ms`` adds it to every table)
 STEP_05MS = {"timestep_s": 0.0005, "contact_timeconst_s": 0.004, "leg_natural_frequency_radps": 20.0,
              "contact_impedance": 0.999}
+WITH_05MS = False
 
 
 def settings_variants() -> dict[str, MujocoSettings]:
-    """The defaults, and the 0.5 ms setting unless the defaults are it."""
+    """The defaults; no no-slip pass unless the defaults have none; the 0.5 ms step if asked for."""
     out = {"defaults": MujocoSettings()}
-    fast = MujocoSettings(**STEP_05MS)
-    if fast != out["defaults"]:
-        out["0.5 ms step"] = fast
+    for name, changes, wanted in (("no noslip", NO_NOSLIP, True), ("0.5 ms step", STEP_05MS, WITH_05MS)):
+        variant = MujocoSettings(**{**out["defaults"].model_dump(), **changes})
+        if wanted and variant != out["defaults"]:
+            out[name] = variant
     return out
 
 
@@ -276,7 +283,10 @@ def closed_loop_convergence(duration_s: float) -> None:
             for ctl in ("sfc", "sfc_ude", "mpc_ude"):
                 figs = []
                 for h in (step, step / 2):
-                    cfg = load_config(path, [f"controller.name={ctl}", "plant.engine=mujoco", *_overrides(settings),
+                    # enforce_deadline=false: every MPC solve finishes, so the figures do not depend on the
+                    # machine's load (with the deadline, a late solve on a busy machine changes the run)
+                    cfg = load_config(path, [f"controller.name={ctl}", "controller.enforce_deadline=false",
+                                             "plant.engine=mujoco", *_overrides(settings),
                                              f"mujoco.timestep_s={h!r}", f"plant.ankle_height_m={h_a!r}",
                                              f"simulation.duration_s={duration_s!r}"])
                     _, m = build_run(cfg).simulate()
@@ -303,7 +313,10 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="2 s runs instead of 10 s")
     ap.add_argument("--repeats", type=int, default=5, help="speed runs per engine (medians are reported)")
     ap.add_argument("--speed-only", action="store_true", help="the speed figures, not the convergence tables")
+    ap.add_argument("--with-05ms", action="store_true", help="also the 0.5 ms physics step (STEP_05MS)")
     args = ap.parse_args()
+    global WITH_05MS
+    WITH_05MS = args.with_05ms
     duration = 2.0 if args.quick else 10.0
     speed(duration, args.repeats)
     if args.speed_only:

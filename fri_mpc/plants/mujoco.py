@@ -64,9 +64,23 @@ default contact (0.02 s, 1, 0.9) sinks the foot 6.1 mm and tilts it
 1.74 degree; the defaults here (2 ms, 2, 0.99) sink it 24 um and tilt it
 0.007 degree, 1/70 of the 0.5 degree rotation threshold. The impedance
 0.99 (MuJoCo: 0.9) also cuts tenfold the creep of a soft friction
-constraint under a sustained tangential force, and MuJoCo's no-slip
-post-solver (``noslip_iterations``) removes what is left: the foot slid
-0.13 mm without it in the flat-foot test, 0.01 um with it.
+constraint under a sustained tangential force; ``impratio``
+(:data:`FRICTION_IMPRATIO`, 1000) makes the friction constraints that many
+times harder than the normal one, which cuts the creep as much again, and
+MuJoCo's no-slip post-solver (``noslip_iterations``), when on, removes what
+is left. Measured under a held 5.6 N push on the NAO sole: the foot creeps
+141 um/s with neither, 0.14 um/s with the impedance ratio alone, 0.0005 um/s
+with two no-slip passes as well (each pass costs about a tenth of an
+``mj_step``).
+
+**Stepping.** The plant's ``MjData`` is left after ``mj_step1`` at the end
+of every period, so :meth:`MujocoPlant.state` reads the pose and a velocity
+sensor of that pass and :meth:`MujocoPlant.advance` finishes the step with
+``mj_step2`` once the torque is set (no stage computed twice); the inner
+physics steps of a period run with the sensors off (only the first step's
+are read), and the stages the model has nothing for are switched off in the
+model (:data:`MODEL_LACKS`). All of this leaves the trajectory that of
+plain ``mj_step`` stepping, bit for bit (``tests/plants/test_mujoco_stepping.py``).
 
 Time-step rules: ``timestep_s <= contact_timeconst_s / 8`` and
 ``leg_natural_frequency_radps * timestep_s <= 0.01``. MuJoCo itself stiffens
@@ -144,6 +158,13 @@ def _sole_vertices(polygon_vertices_m) -> np.ndarray:
     return SupportPolygon.from_vertices(polygon_vertices_m, name="support.vertices_m").vertices_m
 
 
+#: MuJoCo's ``impratio`` of the sole contact when the settings carry no ``friction_impratio``: the friction
+#: constraints this many times harder than the normal one (elliptic cone). A soft friction constraint
+#: creeps at a rate proportional to the tangential force over it: measured, NAO sole, 5.6 N tangential on
+#: 50 N normal, no no-slip pass: 141 um/s at impratio 1, 1.4 um/s at 100, 0.14 um/s at 1000; at 10^4 the
+#: Newton solver needs 6 iterations instead of 1
+FRICTION_IMPRATIO = 1000.0
+
 #: MuJoCo pipeline stages this model has nothing for, switched off (``<option><flag/>``): it has no
 #: equality, joint limit, friction loss, spring, damper or control range; one kinematic tree touches the
 #: ground (island discovery finds one island); only spheres on a plane collide (no mesh BVH midphase, no
@@ -180,6 +201,7 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings, ankle_
     rho = settings.contact_sphere_radius_m
     prism = np.vstack([np.column_stack([verts, np.zeros(len(verts))]), np.column_stack([verts, np.full(len(verts), t)])])
     imp = settings.contact_impedance
+    impratio = float(getattr(settings, "friction_impratio", FRICTION_IMPRATIO))
     contact = (
         f'friction="{settings.friction_coefficient:.12g} 0.005 0.0001" '
         f'solref="{settings.contact_timeconst_s:.12g} {settings.contact_dampratio:.12g}" '
@@ -196,7 +218,7 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings, ankle_
     return f"""<mujoco model="fri_mpc_lipm_multibody">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{settings.timestep_s:.12g}" gravity="0 0 {-g:.12g}" integrator="implicitfast" cone="elliptic"
-          noslip_iterations="{int(settings.noslip_iterations):d}">
+          impratio="{impratio:.12g}" noslip_iterations="{int(settings.noslip_iterations):d}">
     <flag {MODEL_LACKS}/>
   </option>
   <asset>

@@ -14,6 +14,7 @@ import math
 
 import mujoco
 import numpy as np
+import pytest
 
 from fri_mpc.config.settings import MujocoSettings
 from fri_mpc.disturbance import Disturbance
@@ -111,3 +112,29 @@ def test_reset_leaves_the_foot_settled():
     tilt1 = plant.foot_tilt_rad()
     assert 0.0 < tilt1 < math.radians(0.05)  # the soft contact tilts the foot, well under 0.5 deg
     assert abs(tilt0 - tilt1) < 0.01 * tilt1, (tilt0, tilt1)
+
+
+@pytest.mark.parametrize("noslip_iterations", [SETTINGS.noslip_iterations, 0])
+def test_the_sole_does_not_creep_under_a_sustained_push(noslip_iterations):
+    """A held push d = (1, 0.5) m/s^2: 5.6 N tangential on the sole against mu (m + m_f) g = 50 N.
+
+    Coulomb friction sticks (|F_t| < mu F_n), so the foot must not slide. MuJoCo's soft friction
+    creeps at a rate proportional to the tangential force over ``impratio`` (without its no-slip
+    pass: 141 um/s at impratio 1, measured); the requirement is that over a 10 s run the creep stays
+    below the ~5 um the settled contact already moves the ankle (sink and tilt, the flat-foot test),
+    i.e. under 0.5 um/s: under 1 um between t = 1 s and 3 s, with and without the no-slip pass.
+    """
+    settings = MujocoSettings(noslip_iterations=noslip_iterations)
+    push = Disturbance(constant_mps2=(1.0, 0.5))
+    plant = MujocoPlant(PARAMS, nao_sole(), push, PERIOD_S, settings)
+    plant.reset(np.zeros(2), np.zeros(2))
+    foot = plant.model.body("foot").id
+    at = {}
+    for k in range(3000):
+        st = plant.state()
+        plant.advance(k * PERIOD_S, _law(st.com_m, st.com_velocity_mps, np.zeros(2)))
+        if k + 1 in (1000, 3000):
+            at[k + 1] = plant.data.xpos[foot][:2].copy()
+    assert plant.fall_reason() is None
+    creep = float(np.linalg.norm(at[3000] - at[1000]))
+    assert creep < 1e-6, creep
