@@ -351,7 +351,10 @@ class MujocoPlant:
         self.foot_com_m = np.array(m.body_ipos[self._foot][:2])
         self._chunk = None
         self._chunk_t0 = 0.0
-        self._chunk_next = (-1, math.nan)  # (row, start time) the next call is expected at
+        self._chunk_len = 0
+        self._chunk_k = -1  # the row of the last period served
+        #: two period start times closer than this are the same period, in [s]
+        self._time_tol_s = 1e-6 * self.control_period_s
         self.reset(np.zeros(2), np.zeros(2))
 
     # -- placing the pendulum on the foot --------------------------------
@@ -400,7 +403,6 @@ class MujocoPlant:
         self._place_com(com, np.zeros(2))
         d.ctrl[:2] = -self.params.weight_N * com  # F_x = F_y = 0: the mass hangs on the leg
         d.xfrc_applied[:] = 0.0
-        self._chunk_next = (-1, math.nan)
         n_settle = int(math.ceil(SETTLE_TIMECONSTS * self.settings.contact_timeconst_s / self._h))
         for _ in range(n_settle):
             mujoco.mj_step(m, d)
@@ -458,17 +460,19 @@ class MujocoPlant:
         period by period (the simulator's order); recomputed otherwise.
         """
         T = self.control_period_s
-        k, t_next = self._chunk_next
-        tol = 1e-9 * max(1.0, abs(time_s))
-        if not abs(t_next - time_s) <= tol:  # not the period after the last one: find its row, or refill
-            k = round((time_s - self._chunk_t0) / T) if self._chunk is not None else -1
-            if not (0 <= k < len(self._chunk)) or abs(self._chunk_t0 + k * T - time_s) > tol:
-                self._chunk_t0 = float(time_s)
-                offsets = self._h * (np.arange(self._n_sub) + 0.5)
-                times = time_s + T * np.arange(256)[:, None] + offsets[None, :]
-                self._chunk = self.disturbance.value(times) * self.params.mass_kg
-                k = 0
-        self._chunk_next = (k + 1, self._chunk_t0 + (k + 1) * T) if k + 1 < len(self._chunk) else (-1, math.nan)
+        k = self._chunk_k + 1  # the period after the last one, the common case
+        if k < self._chunk_len and abs(self._chunk_t0 + k * T - time_s) <= self._time_tol_s:
+            self._chunk_k = k
+            return self._chunk[k]
+        k = round((time_s - self._chunk_t0) / T) if self._chunk is not None else -1
+        if not (0 <= k < self._chunk_len) or abs(self._chunk_t0 + k * T - time_s) > self._time_tol_s:
+            self._chunk_t0 = float(time_s)
+            offsets = self._h * (np.arange(self._n_sub) + 0.5)
+            times = time_s + T * np.arange(256)[:, None] + offsets[None, :]
+            self._chunk = self.disturbance.value(times) * self.params.mass_kg
+            self._chunk_len = len(self._chunk)
+            k = 0
+        self._chunk_k = k
         return self._chunk[k]
 
     def advance(self, time_s: float, torque_Nm) -> PlantStep:
