@@ -186,7 +186,8 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings, ankle_
     ``polygon_vertices_m`` (an (n, 2) array or a :class:`SupportPolygon`) is
     given in the frame whose origin is the ankle's ground point, as every
     support polygon of the project is. ``settings``: the ``[mujoco]``
-    settings (read by attribute: ``timestep_s``, ``foot_mass_kg``, ...).
+    settings (read by attribute: ``timestep_s``, ``foot_mass_kg``, ...;
+    ``friction_impratio`` if it has one, else :data:`FRICTION_IMPRATIO`).
     ``ankle_height_m`` (default ``params.ankle_height_m``): the ankle above
     the sole, in [m]. Raises :class:`ParameterError` for a non-convex or
     degenerate sole or an ankle height at or above the CoM.

@@ -48,3 +48,24 @@ def test_capability_on_mujoco_brackets_the_closed_form_bound_for_the_oracle():
     assert abs(bound - 0.05 * (9.81 / 0.32 + 1.0)) < 1e-12
     assert row["upper_mps2"] - row["amplitude_mps2"] <= 0.25
     assert row["amplitude_mps2"] <= 1.017 * bound and row["upper_mps2"] >= bound
+
+
+def test_engine_speed_reports_medians_of_alternating_runs():
+    """Bookkeeping of the speed figure (no timing is asserted): medians, ratio and rates agree with each other.
+
+    Overrides come after SPEED_OVERRIDES, so the 0.2 s duration here wins over its 10 s; the
+    real-time factor is simulated time over the median wall time by definition, and the ratio is
+    the two engines' median wall times divided.
+    """
+    (scen,) = _scenarios("paper_double_support")
+    sp = engines.engine_speed(scen, repeats=3, overrides=("simulation.duration_s=0.2", "simulation.transient_s=0.0"))
+    assert sp["repeats"] == 3 and sp["overrides"][-2] == "simulation.duration_s=0.2"
+    for engine in engines.ENGINES:
+        e = sp[engine]
+        assert e["simulated_time_s"] == 0.2 and not e["fell"]
+        assert 0.0 < e["best_wall_time_s"] <= e["wall_time_s"]
+        assert math.isclose(e["real_time_factor"], 0.2 / e["wall_time_s"])
+        assert math.isclose(e["best_real_time_factor"], 0.2 / e["best_wall_time_s"])
+    assert math.isclose(sp["mujoco_over_lipm_wall_time"], sp["mujoco"]["wall_time_s"] / sp["lipm"]["wall_time_s"])
+    assert "median of 3" in engines.markdown({"description": "", "scenarios": [], "controllers": [], "records": [],
+                                              "speed": sp})
