@@ -64,9 +64,23 @@ default contact (0.02 s, 1, 0.9) sinks the foot 6.1 mm and tilts it
 1.74 degree; the defaults here (2 ms, 2, 0.99) sink it 24 um and tilt it
 0.007 degree, 1/70 of the 0.5 degree rotation threshold. The impedance
 0.99 (MuJoCo: 0.9) also cuts tenfold the creep of a soft friction
-constraint under a sustained tangential force, and MuJoCo's no-slip
-post-solver (``noslip_iterations``) removes what is left: the foot slid
-0.13 mm without it in the flat-foot test, 0.01 um with it.
+constraint under a sustained tangential force; ``impratio``
+(:data:`FRICTION_IMPRATIO`, 1000) makes the friction constraints that many
+times harder than the normal one, which cuts the creep as much again, and
+MuJoCo's no-slip post-solver (``noslip_iterations``), when on, removes what
+is left. Measured under a held 5.6 N push on the NAO sole: the foot creeps
+141 um/s with neither, 0.14 um/s with the impedance ratio alone, 0.0005 um/s
+with two no-slip passes as well (each pass costs about a tenth of an
+``mj_step``).
+
+**Stepping.** The plant's ``MjData`` is left after ``mj_step1`` at the end
+of every period, so :meth:`MujocoPlant.state` reads the pose and a velocity
+sensor of that pass and :meth:`MujocoPlant.advance` finishes the step with
+``mj_step2`` once the torque is set (no stage computed twice); the inner
+physics steps of a period run with the sensors off (only the first step's
+are read), and the stages the model has nothing for are switched off in the
+model (:data:`MODEL_LACKS`). All of this leaves the trajectory that of
+plain ``mj_step`` stepping, bit for bit (``tests/plants/test_mujoco_stepping.py``).
 
 Time-step rules: ``timestep_s <= contact_timeconst_s / 8`` and
 ``leg_natural_frequency_radps * timestep_s <= 0.01``. MuJoCo itself stiffens
@@ -94,8 +108,12 @@ from .base import PlantState, PlantStep
 #: fall thresholds: foot tilt from vertical [rad], CoM height as a fraction of Zc
 TILT_FALL_RAD = 0.3
 HEIGHT_FALL_FRACTION = 0.8
-#: settling before time 0, in contact time constants (the foot sinks to its rest penetration)
-SETTLE_TIMECONSTS = 25
+#: a foot normal's vertical component at or above this is surely tilted less than TILT_FALL_RAD (the margin
+#: covers acos's rounding), so fall_reason skips the acos on the common path
+_COS_SURELY_UPRIGHT = math.cos(TILT_FALL_RAD) + 1e-9
+#: settling before time 0, in contact time constants: the foot sinks to its rest penetration and its tilt
+#: relaxes with a time constant of about 10 contact time constants (measured), so 100 leave ~5e-5 of it
+SETTLE_TIMECONSTS = 100
 
 
 def steps_per_period(settings, control_period_s: float) -> int:
@@ -140,6 +158,24 @@ def _sole_vertices(polygon_vertices_m) -> np.ndarray:
     return SupportPolygon.from_vertices(polygon_vertices_m, name="support.vertices_m").vertices_m
 
 
+#: MuJoCo's ``impratio`` of the sole contact when the settings carry no ``friction_impratio``: the friction
+#: constraints this many times harder than the normal one (elliptic cone). A soft friction constraint
+#: creeps at a rate proportional to the tangential force over it: measured, NAO sole, 5.6 N tangential on
+#: 50 N normal, no no-slip pass: 141 um/s at impratio 1, 1.4 um/s at 100, 0.14 um/s at 1000; at 10^4 the
+#: Newton solver needs 6 iterations instead of 1
+FRICTION_IMPRATIO = 1000.0
+
+#: MuJoCo pipeline stages this model has nothing for, switched off (``<option><flag/>``): it has no
+#: equality, joint limit, friction loss, spring, damper or control range; one kinematic tree touches the
+#: ground (island discovery finds one island); only spheres on a plane collide (no mesh BVH midphase, no
+#: convex-convex CCD, no parent-child pairs but the world's, which MuJoCo never filters); the integrator
+#: is not Euler (its implicit damping). Each leaves the trajectory bit-identical and trims ~12 % of an
+#: ``mj_step`` (``benchmarks/mujoco_speed.py`` prints its cost).
+MODEL_LACKS = " ".join(f'{name}="disable"' for name in (
+    "island", "equality", "limit", "frictionloss", "spring", "damper", "clampctrl", "midphase", "nativeccd",
+    "multiccd", "filterparent", "eulerdamp"))
+
+
 def _fmt(values) -> str:
     return " ".join(f"{float(v):.12g}" for v in np.ravel(values))
 
@@ -150,7 +186,8 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings, ankle_
     ``polygon_vertices_m`` (an (n, 2) array or a :class:`SupportPolygon`) is
     given in the frame whose origin is the ankle's ground point, as every
     support polygon of the project is. ``settings``: the ``[mujoco]``
-    settings (read by attribute: ``timestep_s``, ``foot_mass_kg``, ...).
+    settings (read by attribute: ``timestep_s``, ``foot_mass_kg``, ...;
+    ``friction_impratio`` if it has one, else :data:`FRICTION_IMPRATIO`).
     ``ankle_height_m`` (default ``params.ankle_height_m``): the ankle above
     the sole, in [m]. Raises :class:`ParameterError` for a non-convex or
     degenerate sole or an ankle height at or above the CoM.
@@ -165,6 +202,7 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings, ankle_
     rho = settings.contact_sphere_radius_m
     prism = np.vstack([np.column_stack([verts, np.zeros(len(verts))]), np.column_stack([verts, np.full(len(verts), t)])])
     imp = settings.contact_impedance
+    impratio = float(getattr(settings, "friction_impratio", FRICTION_IMPRATIO))
     contact = (
         f'friction="{settings.friction_coefficient:.12g} 0.005 0.0001" '
         f'solref="{settings.contact_timeconst_s:.12g} {settings.contact_dampratio:.12g}" '
@@ -181,7 +219,9 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings, ankle_
     return f"""<mujoco model="fri_mpc_lipm_multibody">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{settings.timestep_s:.12g}" gravity="0 0 {-g:.12g}" integrator="implicitfast" cone="elliptic"
-          noslip_iterations="{int(settings.noslip_iterations):d}"/>
+          impratio="{impratio:.12g}" noslip_iterations="{int(settings.noslip_iterations):d}">
+    <flag {MODEL_LACKS}/>
+  </option>
   <asset>
     <mesh name="sole" vertex="{_fmt(prism)}"/>
   </asset>
@@ -214,6 +254,7 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings, ankle_
   </actuator>
   <sensor>
     <framelinacc name="com_acc" objtype="site" objname="com"/>
+    <framelinvel name="com_vel" objtype="site" objname="com"/>
   </sensor>
 </mujoco>
 """
@@ -289,22 +330,32 @@ class MujocoPlant:
         self._leg_qpos = np.array([m.jnt_qposadr[m.joint(n).id] for n in ("ankle_pitch", "ankle_roll", "leg")])
         self._foot_dof = m.jnt_dofadr[m.joint("foot").id]
         self._slide_dof = self._leg_dofs[2]
-        self._acc_adr = m.sensor("com_acc").adr[0]
         self._h = self.settings.timestep_s
         self._leg_length_m = params.com_height_m - self.ankle_height_m
-        self._vel6 = np.zeros(6)
         # views into MjData (fixed-size arrays: they stay valid for the life of self.data)
         d = self.data
-        self._ctrl, self._sensordata = d.ctrl, d.sensordata
-        self._xfrc = d.xfrc_applied[self._com]
-        self._qfrc_act, self._qfrc_con = d.qfrc_actuator, d.qfrc_constraint
+        self._ctrl = d.ctrl
+        acc, vel = m.sensor("com_acc").adr[0], m.sensor("com_vel").adr[0]
+        self._com_acc, self._com_vel = d.sensordata[acc : acc + 2], d.sensordata[vel : vel + 2]
+        self._xfrc = d.xfrc_applied[self._com, :2]  # the horizontal force on the CoM body
+        self._qfrc_act = d.qfrc_actuator
+        self._foot_wrench = d.qfrc_constraint[self._foot_dof : self._foot_dof + 6]
         self._foot_xmat, self._foot_xpos = d.xmat[self._foot], d.xpos[self._foot]
         self._com_xpos = d.xpos[self._com]
+        pitch_dof, roll_dof = int(self._leg_dofs[0]), int(self._leg_dofs[1])
+        # the two hinges of one body have consecutive dofs: a slice reads them faster than an index array
+        self._hinge_dofs = slice(pitch_dof, pitch_dof + 2) if roll_dof == pitch_dof + 1 else self._leg_dofs[:2]
+        self._opt = m.opt
+        self._flags = int(m.opt.disableflags)
+        self._flags_quiet = self._flags | int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         #: horizontal position of the foot's centre of mass in the foot frame, in [m]
         self.foot_com_m = np.array(m.body_ipos[self._foot][:2])
-        self._time_s = 0.0
         self._chunk = None
         self._chunk_t0 = 0.0
+        self._chunk_len = 0
+        self._chunk_k = -1  # the row of the last period served
+        #: two period start times closer than this are the same period, in [s]
+        self._time_tol_s = 1e-6 * self.control_period_s
         self.reset(np.zeros(2), np.zeros(2))
 
     # -- placing the pendulum on the foot --------------------------------
@@ -333,12 +384,6 @@ class MujocoPlant:
         foot_part = jacp[:, self._foot_dof : self._foot_dof + 6] @ d.qvel[self._foot_dof : self._foot_dof + 6]
         v_target = np.array([com_velocity_mps[0], com_velocity_mps[1], 0.0]) - foot_part
         d.qvel[self._leg_dofs] = np.linalg.solve(J, v_target)
-        self._update_kinematics()
-
-    def _update_kinematics(self) -> None:
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_comPos(self.model, self.data)
-        mujoco.mj_comVel(self.model, self.data)
 
     def reset(self, com_m, com_velocity_mps) -> None:
         """Foot flat on the ground at its rest penetration, CoM at ``com_m`` moving at ``com_velocity_mps``.
@@ -347,6 +392,11 @@ class MujocoPlant:
         torque ``-m g x`` so the load acts below the CoM) for
         ``SETTLE_TIMECONSTS`` contact time constants; then the CoM is placed
         exactly and given its velocity, the foot at rest.
+
+        The plant's MjData is always left after ``mj_step1`` (the position
+        and velocity stages of the next physics step): :meth:`state` reads
+        what that pass computed, and :meth:`advance` completes the step with
+        ``mj_step2`` once the torque is set, so no stage is computed twice.
         """
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
@@ -360,15 +410,15 @@ class MujocoPlant:
         d.qvel[:] = 0.0
         self._place_com(com, np.asarray(com_velocity_mps, dtype=float))
         d.time = 0.0
-        self._time_s = 0.0
+        mujoco.mj_step1(m, d)
         self._diverged = False
         self._physics_steps = 0
 
     # -- the Plant protocol ------------------------------------------------
 
     def state(self) -> PlantState:
-        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self._com, self._vel6, 0)
-        return PlantState(self._com_xpos[:2].copy(), self._vel6[3:5].copy())
+        # the CoM's pose and its velocity sensor, from the mj_step1 pass that ended advance (or reset)
+        return PlantState(self._com_xpos[:2].copy(), self._com_vel.copy())
 
     def foot_tilt_rad(self) -> float:
         """Angle of the foot's normal from vertical now, in [rad]."""
@@ -395,17 +445,14 @@ class MujocoPlant:
         ``q_x = o_x - (tau_y + o_z F_x) / F_z``,
         ``q_y = o_y + (tau_x - o_z F_y) / F_z``.
         """
-        q = self._qfrc_con
-        i = self._foot_dof
-        fx, fy, fz = q[i], q[i + 1], q[i + 2]
+        fx, fy, fz, a, b, c = self._foot_wrench.tolist()  # Python floats: cheaper than NumPy scalars here
         if not fz > 0.0:
             return np.full(2, np.nan)
-        R = self._foot_xmat
-        a, b, c = q[i + 3], q[i + 4], q[i + 5]
+        R = self._foot_xmat.tolist()
         tau_x = R[0] * a + R[1] * b + R[2] * c
         tau_y = R[3] * a + R[4] * b + R[5] * c
-        o = self._foot_xpos
-        return np.array([o[0] - (tau_y + o[2] * fx) / fz, o[1] + (tau_x - o[2] * fy) / fz])
+        ox, oy, oz = self._foot_xpos.tolist()
+        return np.array([ox - (tau_y + oz * fx) / fz, oy + (tau_x - oz * fy) / fz])
 
     def _disturbance_forces(self, time_s: float) -> np.ndarray:
         """``m d`` at the middle of each physics step of the period starting at ``time_s``, shape (n_sub, 2).
@@ -414,13 +461,19 @@ class MujocoPlant:
         period by period (the simulator's order); recomputed otherwise.
         """
         T = self.control_period_s
+        k = self._chunk_k + 1  # the period after the last one, the common case
+        if k < self._chunk_len and abs(self._chunk_t0 + k * T - time_s) <= self._time_tol_s:
+            self._chunk_k = k
+            return self._chunk[k]
         k = round((time_s - self._chunk_t0) / T) if self._chunk is not None else -1
-        if not (0 <= k < len(self._chunk)) or abs(self._chunk_t0 + k * T - time_s) > 1e-9 * max(1.0, abs(time_s)):
+        if not (0 <= k < self._chunk_len) or abs(self._chunk_t0 + k * T - time_s) > self._time_tol_s:
             self._chunk_t0 = float(time_s)
             offsets = self._h * (np.arange(self._n_sub) + 0.5)
             times = time_s + T * np.arange(256)[:, None] + offsets[None, :]
             self._chunk = self.disturbance.value(times) * self.params.mass_kg
+            self._chunk_len = len(self._chunk)
             k = 0
+        self._chunk_k = k
         return self._chunk[k]
 
     def advance(self, time_s: float, torque_Nm) -> PlantStep:
@@ -429,26 +482,34 @@ class MujocoPlant:
         self._ctrl[:2] = u
         dist = self._disturbance_forces(time_s)
         xfrc = self._xfrc
-        xfrc[:2] = dist[0]
-        mujoco.mj_step(m, d)
+        xfrc[...] = dist[0]
+        # the first physics step: its position and velocity stages ran at the end of the last call
+        mujoco.mj_step2(m, d)
         # read at the start of the period: the first step's forward pass
-        acc = self._sensordata[self._acc_adr : self._acc_adr + 2].copy()
+        acc = self._com_acc.copy()
         cop = self.measured_cop()
         tilt = self.foot_tilt_rad()
         act = self._qfrc_act
         leg_force = float(act[self._slide_dof])
-        hinge_torque = np.array([act[self._leg_dofs[0]], act[self._leg_dofs[1]]])
-        for k in range(1, self._n_sub):
-            xfrc[:2] = dist[k]
-            mujoco.mj_step(m, d)
+        hinge_torque = act[self._hinge_dofs].copy()
+        if self._n_sub > 1:
+            # the inner steps: nothing reads their sensors, and the CoM acceleration sensor costs a
+            # post-constraint RNE pass per step; sensors feed nothing back, so the physics is unchanged
+            opt = self._opt
+            opt.disableflags = self._flags_quiet
+            try:
+                for k in range(1, self._n_sub):
+                    xfrc[...] = dist[k]
+                    mujoco.mj_step(m, d)
+            finally:
+                opt.disableflags = self._flags
+        mujoco.mj_step1(m, d)  # the next step's position and velocity stages: the pose state() reads
         self._physics_steps += self._n_sub
         if abs(d.time - self._physics_steps * self._h) > 0.5 * self._h:
             # MuJoCo resets the state (and its clock) after a non-finite acceleration: report a fall
             self._diverged = True
-        self._update_kinematics()
-        self._time_s = time_s + self.control_period_s
         extra = {"cop_measured_m": cop, "foot_tilt_rad": tilt, "leg_force_N": leg_force, "ankle_joint_torque_Nm": hinge_torque}
-        return PlantStep(u.copy(), cop, acc, extra)
+        return PlantStep(u, cop, acc, extra)
 
     def report(self) -> dict:
         """Plant figures for ``metrics.json``: MuJoCo's warnings of this run under ``faults``."""
@@ -461,10 +522,11 @@ class MujocoPlant:
     def fall_reason(self) -> str | None:
         if self._diverged:
             return "physics diverged (MuJoCo: non-finite acceleration)"
-        tilt = self.foot_tilt_rad()
-        if not math.isfinite(tilt) or tilt > TILT_FALL_RAD:
-            return f"foot tilt {tilt:.3g} rad > {TILT_FALL_RAD} rad"
-        z = self.com_height_m()
+        if not float(self._foot_xmat[8]) >= _COS_SURELY_UPRIGHT:
+            tilt = self.foot_tilt_rad()
+            if not math.isfinite(tilt) or tilt > TILT_FALL_RAD:
+                return f"foot tilt {tilt:.3g} rad > {TILT_FALL_RAD} rad"
+        z = float(self._com_xpos[2])
         if not math.isfinite(z) or z < HEIGHT_FALL_FRACTION * self.params.com_height_m:
             return f"CoM height {z:.3g} m < {HEIGHT_FALL_FRACTION} Zc"
         return None
