@@ -65,9 +65,9 @@ class InlineSfcUde:
         return u
 
 
-#: the proposed defaults: no no-slip pass (about a fifth of an mj_step), the sole held by the friction
-#: impedance ratio alone (fri_mpc.plants.mujoco.FRICTION_IMPRATIO). Timed and checked beside the
-#: defaults while they differ
+#: no no-slip pass (about a fifth of an mj_step), the sole held by the friction impedance ratio alone
+#: (mujoco.friction_impratio): the defaults since they passed every tolerance below; timed and checked
+#: beside the defaults only if the defaults change back
 NO_NOSLIP = {"noslip_iterations": 0}
 #: a 0.5 ms physics step (two per 1 ms period instead of four): the contact keeps eight steps per time
 #: constant (4 ms, the settings' rule) and its impedance 0.999 (default 0.99) cuts the rest penetration

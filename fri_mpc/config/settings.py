@@ -507,8 +507,12 @@ class MujocoSettings(Settings):
     leg_natural_frequency_radps: real(0.0, 1e4, low_open=True, unit="rad/s") = Field(
         40.0, description="height correction of the leg (at most 0.01 / timestep_s)")
     leg_damping_ratio: real(0.0, 100.0, low_open=True) = Field(1.0, description="damping of the leg's height correction")
+    friction_impratio: real(1.0, 1e4) = Field(
+        1000.0, description="MuJoCo impratio: the sole's friction constraints this many times harder than the "
+                            "normal one (a held 5.6 N push creeps the NAO sole 141 um/s at 1, 0.14 um/s at 1000)")
     noslip_iterations: integer(0, 100) = Field(
-        2, description="MuJoCo's no-slip post-solver passes (0: off; the soft friction then lets the foot creep)")
+        0, description="MuJoCo's no-slip post-solver passes (0: off, the hard friction holds the sole; "
+                       "each pass costs about a tenth of an mj_step)")
 
     @model_validator(mode="after")
     def _steps(self) -> "MujocoSettings":

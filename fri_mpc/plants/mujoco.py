@@ -65,9 +65,9 @@ default contact (0.02 s, 1, 0.9) sinks the foot 6.1 mm and tilts it
 0.007 degree, 1/70 of the 0.5 degree rotation threshold. The impedance
 0.99 (MuJoCo: 0.9) also cuts tenfold the creep of a soft friction
 constraint under a sustained tangential force; ``impratio``
-(:data:`FRICTION_IMPRATIO`, 1000) makes the friction constraints that many
+(``mujoco.friction_impratio``, default 1000) makes the friction constraints that many
 times harder than the normal one, which cuts the creep as much again, and
-MuJoCo's no-slip post-solver (``noslip_iterations``), when on, removes what
+MuJoCo's no-slip post-solver (``noslip_iterations``, default 0: off), when on, removes what
 is left. Measured under a held 5.6 N push on the NAO sole: the foot creeps
 141 um/s with neither, 0.14 um/s with the impedance ratio alone, 0.0005 um/s
 with two no-slip passes as well (each pass costs about a tenth of an
@@ -158,13 +158,6 @@ def _sole_vertices(polygon_vertices_m) -> np.ndarray:
     return SupportPolygon.from_vertices(polygon_vertices_m, name="support.vertices_m").vertices_m
 
 
-#: MuJoCo's ``impratio`` of the sole contact when the settings carry no ``friction_impratio``: the friction
-#: constraints this many times harder than the normal one (elliptic cone). A soft friction constraint
-#: creeps at a rate proportional to the tangential force over it: measured, NAO sole, 5.6 N tangential on
-#: 50 N normal, no no-slip pass: 141 um/s at impratio 1, 1.4 um/s at 100, 0.14 um/s at 1000; at 10^4 the
-#: Newton solver needs 6 iterations instead of 1
-FRICTION_IMPRATIO = 1000.0
-
 #: MuJoCo pipeline stages this model has nothing for, switched off (``<option><flag/>``): it has no
 #: equality, joint limit, friction loss, spring, damper or control range; one kinematic tree touches the
 #: ground (island discovery finds one island); only spheres on a plane collide (no mesh BVH midphase, no
@@ -187,7 +180,7 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings, ankle_
     given in the frame whose origin is the ankle's ground point, as every
     support polygon of the project is. ``settings``: the ``[mujoco]``
     settings (read by attribute: ``timestep_s``, ``foot_mass_kg``, ...;
-    ``friction_impratio`` if it has one, else :data:`FRICTION_IMPRATIO`).
+    ``friction_impratio``).
     ``ankle_height_m`` (default ``params.ankle_height_m``): the ankle above
     the sole, in [m]. Raises :class:`ParameterError` for a non-convex or
     degenerate sole or an ankle height at or above the CoM.
@@ -202,7 +195,7 @@ def build_model_xml(params: LIPMParameters, polygon_vertices_m, settings, ankle_
     rho = settings.contact_sphere_radius_m
     prism = np.vstack([np.column_stack([verts, np.zeros(len(verts))]), np.column_stack([verts, np.full(len(verts), t)])])
     imp = settings.contact_impedance
-    impratio = float(getattr(settings, "friction_impratio", FRICTION_IMPRATIO))
+    impratio = float(settings.friction_impratio)
     contact = (
         f'friction="{settings.friction_coefficient:.12g} 0.005 0.0001" '
         f'solref="{settings.contact_timeconst_s:.12g} {settings.contact_dampratio:.12g}" '

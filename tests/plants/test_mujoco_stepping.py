@@ -114,7 +114,7 @@ def test_reset_leaves_the_foot_settled():
     assert abs(tilt0 - tilt1) < 0.01 * tilt1, (tilt0, tilt1)
 
 
-@pytest.mark.parametrize("noslip_iterations", [SETTINGS.noslip_iterations, 0])
+@pytest.mark.parametrize("noslip_iterations", [2, 0])  # with two no-slip passes, and without (the default)
 def test_the_sole_does_not_creep_under_a_sustained_push(noslip_iterations):
     """A held push d = (1, 0.5) m/s^2: 5.6 N tangential on the sole against mu (m + m_f) g = 50 N.
 
