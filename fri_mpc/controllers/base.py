@@ -105,6 +105,12 @@ class ControllerContext:
     estimator: Any = None
 
 
+def _applied(torque_Nm: np.ndarray) -> list[float]:
+    """The torque the simulator applies for a command: the command, or zero when it is not finite (counted there)."""
+    u0, u1 = torque_Nm.tolist()
+    return [u0, u1] if isfinite(u0) and isfinite(u1) else [0.0, 0.0]
+
+
 class Controller(ABC):
     """Base of every controller: ``reset`` once, then ``step`` each period.
 
@@ -159,11 +165,9 @@ class Controller(ABC):
         except BaseException:
             # the simulator holds the last command after a failed control law: so does the estimator's model,
             # and the next update finds the hold it needs
-            est.hold_values([x0, x1], [v0, v1], self._last.torque_Nm.tolist())
+            est.hold_values([x0, x1], [v0, v1], _applied(self._last.torque_Nm))
             raise
-        u0, u1 = torque.tolist()
-        # a non-finite command is replaced by zero torque downstream (and counted there); the estimator holds that
-        est.hold_values([x0, x1], [v0, v1], [u0, u1] if isfinite(u0) and isfinite(u1) else [0.0, 0.0])
+        est.hold_values([x0, x1], [v0, v1], _applied(torque))
         self._last = ControlCommand(torque, dhat)
         return self._last
 
