@@ -128,7 +128,7 @@ def summary_markdown(summary: dict[str, Any]) -> str:
         fall = summary["per_controller"][c]["smallest_impulse_fall"]
         if fall:
             lines += [f"- {c}: sample {fall['sample']}, {fall['push_impulse_Ns']:.3g} N s "
-                      f"(peak {fall['peak_force_N']:.3g} N), fell at {fall['fall_time_s']} s:", "",
+                      f"(peak {fall['peak_force_N']:.3g} N), fell at {fall['fall_time_s']:.3f} s:", "",
                       f"  `{fall['command']}`", ""]
         else:
             lines.append(f"- {c}: no fall")
