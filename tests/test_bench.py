@@ -111,13 +111,15 @@ def test_ctrl_c_keeps_the_complete_records(tmp_path, jobs):
     import time
 
     scen = _small_suite(tmp_path)
-    for p in scen.glob("*.toml"):  # long enough that the interrupt lands mid-matrix
-        p.write_text(p.read_text().replace("duration_s = 1.0", "duration_s = 6.0"))
+    for p in scen.glob("*.toml"):  # long enough that the interrupt lands mid-matrix (a 30 s run: about 0.6 s)
+        p.write_text(p.read_text().replace("duration_s = 1.0", "duration_s = 30.0"))
     out = tmp_path / "out"
     proc = subprocess.Popen(
         [sys.executable, "-m", "fri_mpc.cli", "bench", "--scenario-dir", str(scen), "--out", str(out),
          "--controllers", "sfc,sfc_ude", "--jobs", str(jobs), "--quiet"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        # a test run started in the background (``cmd &``) has SIGINT ignored, and a child would inherit that
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     results = out / "results.json"
     deadline = time.time() + 120
