@@ -86,8 +86,8 @@ def budget(scenario: str, steps: int) -> str:
     timed(window.HorizonWindow, "at", "horizon window")
     timed(solver.MPCSolver, "solve_step", "MPC solve_step, all")
     timed(mpc._MPCController, "_control", "MPC controller step, all")
-    timed(estimation.LIPMDisturbanceEstimator, "update", "UDE update")
-    timed(estimation.LIPMDisturbanceEstimator, "hold", "UDE hold")
+    timed(estimation.LIPMDisturbanceEstimator, "update_values", "UDE update")  # what Controller.step calls
+    timed(estimation.LIPMDisturbanceEstimator, "hold_values", "UDE hold")
     daqp_.daqp = type("daqp", (), {"Model": Model})
     try:
         times, totals, _ = speed.closed_loop("daqp", "daqp", scenario, steps)
