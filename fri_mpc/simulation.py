@@ -21,6 +21,7 @@ whole run before the loop.
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import math
 import time
@@ -86,6 +87,23 @@ class SimulationLog:
     @property
     def n(self) -> int:
         return len(self.signals["time_s"])
+
+
+@contextlib.contextmanager
+def _collector_frozen():
+    """What exists before the loop (modules, the run's blocks) out of the cyclic collector's reach meanwhile.
+
+    A full collection then walks only what the loop made (measured in benchmarks/soak.py: 35-68 ms pauses
+    before, about 2 ms after). Undone at the end; left alone if the caller has frozen the collector itself.
+    """
+    froze = gc.get_freeze_count() == 0
+    if froze:
+        gc.freeze()
+    try:
+        yield
+    finally:
+        if froze:
+            gc.unfreeze()
 
 
 class SignalRecorder:
@@ -180,18 +198,6 @@ class Simulator:
         sensor.reset(state)
         self.controller.reset(sensor.measure(0, 0.0, state))
         sensor.reset(state)  # the first sample is measured again, inside the loop
-        # what exists before the loop (modules, the run's blocks) is moved out of the collector's reach for the
-        # loop: a full collection then walks only what the loop made (measured: 35-68 ms -> 1.5 ms pauses)
-        froze = gc.get_freeze_count() == 0
-        if froze:
-            gc.freeze()
-        try:
-            return self._loop(n, T, t_grid, ref, d_true, falls, rec, sig, sensor, state, progress)
-        finally:
-            if froze:
-                gc.unfreeze()
-
-    def _loop(self, n, T, t_grid, ref, d_true, falls, rec, sig, sensor, state, progress) -> SimulationLog:
         fell, fall_time, reason, last = False, None, None, n - 1
         report_every = max(1, n // 100)
         # the recorded arrays, bound once (the loop's cost is per-call overhead, not arithmetic)
@@ -200,31 +206,32 @@ class Simulator:
         dhat_rec, step_rec = sig["disturbance_estimate_mps2"], sig["controller_step_us"]
         measure, control, advance, check, plant_fall = (sensor.measure, self._control, self.plant.advance,
                                                         falls.check, self.plant.fall_reason)
-        clock = time.perf_counter_ns
-        for k in range(n):
-            t = k * T
-            meas = measure(k, t, state)
-            t0 = clock()
-            cmd, u_dem = control(meas)
-            step_rec[k] = (clock() - t0) / 1e3
-            out = advance(t, u_dem)
-            com[k] = state.com_m
-            vel[k] = state.com_velocity_mps
-            acc[k] = out.com_acceleration_mps2
-            u_dem_rec[k] = u_dem
-            u_app_rec[k] = out.torque_applied_Nm
-            cop_app_rec[k] = out.cop_applied_m
-            if cmd.disturbance_estimate_mps2 is not None:
-                dhat_rec[k] = cmd.disturbance_estimate_mps2
-            if out.extra:
-                rec.record_extra(k, out.extra)
-            reason = "dcm" if check(k, t, state.com_m, state.com_velocity_mps) else plant_fall()
-            if reason is not None:
-                fell, fall_time, last = True, t, k
-                break
-            state = self.plant.state()
-            if progress is not None and k % report_every == 0:
-                progress(k / (n - 1))
+        with _collector_frozen():
+            clock = time.perf_counter_ns
+            for k in range(n):
+                t = k * T
+                meas = measure(k, t, state)
+                t0 = clock()
+                cmd, u_dem = control(meas)
+                step_rec[k] = (clock() - t0) / 1e3
+                out = advance(t, u_dem)
+                com[k] = state.com_m
+                vel[k] = state.com_velocity_mps
+                acc[k] = out.com_acceleration_mps2
+                u_dem_rec[k] = u_dem
+                u_app_rec[k] = out.torque_applied_Nm
+                cop_app_rec[k] = out.cop_applied_m
+                if cmd.disturbance_estimate_mps2 is not None:
+                    dhat_rec[k] = cmd.disturbance_estimate_mps2
+                if out.extra:
+                    rec.record_extra(k, out.extra)
+                reason = "dcm" if check(k, t, state.com_m, state.com_velocity_mps) else plant_fall()
+                if reason is not None:
+                    fell, fall_time, last = True, t, k
+                    break
+                state = self.plant.state()
+                if progress is not None and k % report_every == 0:
+                    progress(k / (n - 1))
         if progress is not None:
             progress(1.0)
         return self._log(rec.finish(last + 1), t_grid, ref, d_true, fell, fall_time, reason, rec)

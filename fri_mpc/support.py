@@ -48,18 +48,13 @@ class SupportPolygon:
     b: np.ndarray = field(repr=False)
     _edges: np.ndarray = field(repr=False, compare=False, default=None)
     _edge_len2: np.ndarray = field(repr=False, compare=False, default=None)
-    _rows: tuple = field(repr=False, compare=False, default=None)
+    _rows: tuple = field(repr=False, compare=False, default=None)  # (a_x, a_y, b) as floats, for contains_xy
 
     def __post_init__(self) -> None:
         edges = np.roll(self.vertices_m, -1, axis=0) - self.vertices_m
         object.__setattr__(self, "_edges", edges)
         object.__setattr__(self, "_edge_len2", np.einsum("mk,mk->m", edges, edges))
         object.__setattr__(self, "_rows", tuple(zip(self.A[:, 0].tolist(), self.A[:, 1].tolist(), self.b.tolist())))
-
-    @property
-    def halfplane_rows(self) -> tuple[tuple[float, float, float], ...]:
-        """The half-planes as plain floats ``(a_x, a_y, b)``: for tests on one point in a hot loop."""
-        return self._rows
 
     # -- construction -----------------------------------------------------
 
