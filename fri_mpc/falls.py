@@ -27,7 +27,6 @@ class DCMFallTest:
         self.support = support
         self.reference_dcm_m = reference_dcm_m
         self.distance_m = distance_m
-        self._inv_omega = 1.0 / omega
         self._reference_dcm = None  # the rows as floats, made on the first sample that needs them
         # a support that never changes: its polygon, looked up once
         self._constant = support.polygon_at(0.0) if support.is_constant else None
