@@ -25,9 +25,8 @@ from .disturbance import Disturbance, Push, random_pushes
 from .errors import ConfigError, ParameterError
 from .metrics import compute_metrics
 from .model import LIPMParameters
-from .plants.base import Plant
-from .plants.contact import make_contact
-from .plants.lipm import LIPMPlant
+from .plants.base import Plant, PlantContext
+from .plants.registry import PlantEntry, plant_entry, plant_names
 from .reference import PaperReference, Reference, SampledReference
 from .simulation import SimulationLog, Simulator
 from .support import SupportPolygon, SupportSchedule, nao_double_support, nao_sole
@@ -190,37 +189,31 @@ def check_initial_state(cfg: Config, params: LIPMParameters, support: SupportSch
             f"simulation.fall_dcm_distance_m = {cfg.simulation.fall_dcm_distance_m}: the run would end at 0 s)")
 
 
-def build_plant(cfg: Config, params: LIPMParameters, disturbance: Disturbance, support: SupportSchedule) -> Plant:
-    """The plant of ``[plant]``: the exact LIPM with its contact model, or the MuJoCo multibody.
+def check_plant(cfg: Config) -> PlantEntry:
+    """The registry entry of ``plant.engine``; a walk on a plant that cannot walk is refused here, before anything is built."""
+    entry = plant_entry(cfg.plant.engine)
+    if not entry.can_walk and cfg.support.kind == "footsteps":
+        walkers = " or ".join(repr(n) for n in plant_names() if plant_entry(n).can_walk)
+        raise ConfigError("plant.engine", entry.name, f"{walkers} for a moving support (support.kind = "
+                          f"'{cfg.support.kind}'): {entry.cannot_walk_reason}, so it cannot walk")
+    return entry
 
-    MuJoCo: one foot body whose sole is the (constant) support polygon; in
-    double support the hull of both soles as one rigid body. A moving
-    support (a walk) needs swing legs, which that model does not have: it is
-    refused here, before anything runs.
-    """
+
+def build_plant(cfg: Config, entry: PlantEntry, params: LIPMParameters, disturbance: Disturbance,
+                support: SupportSchedule) -> Plant:
+    """The plant of ``plant.engine``, from its registered factory; its own section (if any) goes with it."""
     sim = cfg.simulation
-    if cfg.plant.engine == "mujoco":
-        if cfg.support.kind == "footsteps" or not support.is_constant:
-            raise ConfigError("plant.engine", "mujoco",
-                              f"'lipm' for a moving support (support.kind = '{cfg.support.kind}'): the MuJoCo model "
-                              "has one foot body and no swing legs, so it cannot walk")
-        from .plants.mujoco import MujocoPlant  # MuJoCo is loaded only when asked for
-
-        return MujocoPlant(params, support.polygon_at(0.0), disturbance, sim.control_period_s, cfg.mujoco,
-                           cfg.plant.ankle_height_m)
-    return LIPMPlant(params, disturbance, support, sim.control_period_s, sim.plant_step_s, make_contact(cfg.plant.contact))
-
-
-def check_engine(cfg: Config) -> None:
-    """Refuse, before anything is built, a walking config on the MuJoCo engine (no swing legs)."""
-    if cfg.plant.engine == "mujoco" and cfg.support.kind == "footsteps":
-        raise ConfigError("plant.engine", "mujoco",
-                          "'lipm' for a walk (support.kind = 'footsteps'): the MuJoCo model has one foot body and "
-                          "no swing legs")
+    own = None
+    if entry.settings_cls is not None:
+        try:
+            own = cfg[entry.section]
+        except KeyError:  # a Config made by hand, without the section of a plant registered since: its defaults
+            own = entry.settings_cls()
+    return entry.factory(PlantContext(params, disturbance, support, sim.control_period_s, cfg.plant, sim, own))
 
 
 def _build(cfg: Config) -> Run:
-    check_engine(cfg)
+    entry = check_plant(cfg)
     p = cfg.plant
     params = LIPMParameters(p.mass_kg, p.com_height_m, p.gravity_mps2, p.ankle_height_m)
     sim = cfg.simulation
@@ -248,5 +241,5 @@ def _build(cfg: Config) -> Run:
         estimator=cfg.estimator,
     )
     controller = make_controller(cfg.controller.name, ctx, disturbance=disturbance)
-    plant = build_plant(cfg, params, disturbance, support)
+    plant = build_plant(cfg, entry, params, disturbance, support)
     return Run(cfg, params, reference, disturbance, support, controller, plant, tuple(float(v) for v in initial_com))

@@ -14,7 +14,8 @@ simulator
    (:class:`~fri_mpc.falls.DCMFallTest`, plus any fall the plant itself
    reports, such as a tipped foot).
 
-It never branches on the controller or the engine. What depends on time
+It never branches on the controller or the engine, and asks the plant only
+what the :class:`~fri_mpc.plants.base.Plant` protocol declares. What depends on time
 alone (the reference, the true disturbance at the samples) is computed for the
 whole run before the loop.
 """
@@ -26,7 +27,7 @@ import gc
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Mapping
 
 import numpy as np
 
@@ -109,18 +110,20 @@ def _collector_frozen():
 class SignalRecorder:
     """Preallocated per-sample arrays; :meth:`finish` trims them to the samples run."""
 
-    def __init__(self, n: int) -> None:
+    def __init__(self, n: int, extra_signals: Mapping[str, int]) -> None:
+        """``extra_signals``: a plant's own signals, name -> width (1: one value per sample, 2: ``[x, y]``)."""
         self.n = n
         self.signals = {name: np.full(n if name in SCALAR_SIGNALS else (n, 2), np.nan) for name in SIGNALS}
-        self.extra: dict[str, np.ndarray] = {}
+        self.extra = {name: np.full(n if width == 1 else (n, width), np.nan) for name, width in extra_signals.items()}
 
-    def record_extra(self, k: int, values: dict) -> None:
+    def record_extra(self, k: int, values: Mapping) -> None:
+        extra = self.extra
         for name, v in values.items():
-            arr = self.extra.get(name)
-            if arr is None:
-                shape = (self.n,) if np.ndim(v) == 0 else (self.n, len(v))
-                arr = self.extra[name] = np.full(shape, np.nan)
-            arr[k] = v
+            try:
+                extra[name][k] = v
+            except KeyError:
+                raise FriMpcError(f"the plant reported the signal {name!r}, which its extra_signals do not declare "
+                                  f"({', '.join(extra) or 'none'})") from None
 
     def finish(self, keep: int) -> dict[str, np.ndarray]:
         out = {name: v[:keep] for name, v in self.signals.items()}
@@ -190,7 +193,7 @@ class Simulator:
         ref = self.reference.sample(t_grid)
         d_true = self.disturbance.value(t_grid)
         falls = DCMFallTest(p.omega, self.support, ref.com_m + ref.com_velocity_mps / p.omega, st.fall_dcm_distance_m)
-        rec = SignalRecorder(n)
+        rec = SignalRecorder(n, self.plant.extra_signals)
         sig = rec.signals
         sensor = Sensor(self.sensor_settings, n)
         self.plant.reset(self.initial_com_m, self.initial_com_velocity_mps)
@@ -252,16 +255,13 @@ class Simulator:
         report = self.controller.report()
         for name, count in self._faults.items():
             report.setdefault("faults", {})[name] = count
-        plant_report = getattr(self.plant, "report", None)  # optional: an engine's own figures (MuJoCo warnings)
-        if plant_report is not None:
-            for key, value in plant_report().items():
-                if key == "faults":
-                    report.setdefault("faults", {}).update(value)
-                else:
-                    report.setdefault(key, value)
-        contact = getattr(self.plant, "contact_name", None) or getattr(getattr(self.plant, "contact", None), "name", "ideal")
-        return SimulationLog(sig, fell, fall_time, report, self.settings, getattr(self.plant, "engine", "lipm"),
-                             contact, reason, tuple(rec.extra))
+        for key, value in self.plant.report().items():  # an engine's own figures (MuJoCo: its warnings)
+            if key == "faults":
+                report.setdefault("faults", {}).update(value)
+            else:
+                report.setdefault(key, value)
+        return SimulationLog(sig, fell, fall_time, report, self.settings, self.plant.engine, self.plant.contact_name,
+                             reason, tuple(rec.extra))
 
     def _cop_outside(self, times_s: np.ndarray, cop_m: np.ndarray) -> np.ndarray:
         """Distance of each demanded CoP outside the polygon of its sample, in [m]."""

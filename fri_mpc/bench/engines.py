@@ -261,7 +261,7 @@ def plot_tilt(records: Sequence[dict], path: str | Path) -> bool:
 
     Returns False (and writes nothing) when the records hold no tilt series.
     """
-    series = [r for r in records if r.get("tilt_rad") is not None and r["engine"] == "mujoco"]
+    series = [r for r in records if r.get("tilt_rad") is not None]  # a plant that logs a foot tilt
     if not series:
         return False
     from ..plots import pyplot, save_figure

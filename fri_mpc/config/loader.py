@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from ..errors import ConfigError
+from ..plants.registry import PLANTS, registered_sections
 from ..resources import config_names, find_config
 from .settings import (
     SECTIONS,
@@ -57,15 +58,21 @@ class Config:
     estimator: EstimatorSettings = field(default_factory=EstimatorSettings)
     mujoco: MujocoSettings = field(default_factory=MujocoSettings)
     source: str = "<defaults>"
+    #: sections of plants registered from Python (:func:`fri_mpc.register_plant`): name -> settings
+    plant_sections: Mapping[str, Settings] = field(default_factory=dict)
 
     def __getitem__(self, section: str) -> Settings:
+        if section in self.plant_sections:
+            return self.plant_sections[section]
         if section not in SECTIONS:
             raise KeyError(section)
         return getattr(self, section)
 
     def as_dict(self) -> dict[str, dict[str, Any]]:
         """Every section and key, values as TOML would hold them (lists for pairs)."""
-        return {name: _plain(getattr(self, name).model_dump()) for name in SECTIONS}
+        out = {name: _plain(getattr(self, name).model_dump()) for name in SECTIONS}
+        out.update({name: _plain(s.model_dump()) for name, s in self.plant_sections.items()})
+        return out
 
     @property
     def name(self) -> str:
@@ -128,12 +135,17 @@ def _override_items(overrides: Mapping[str, Any] | Iterable[str] | None) -> list
 # ---------------------------------------------------------------------------
 
 
-def _sections_text() -> str:
-    return "a section among " + ", ".join(f"[{s}]" for s in SECTIONS)
+def _user_sections() -> dict[str, type[Settings]]:
+    """The sections of plants registered from Python (the built-in ones are in ``SECTIONS``)."""
+    return {name: cls for name, cls in registered_sections().items() if name not in SECTIONS}
 
 
-def _section(name: str, body: Mapping[str, Any]) -> Settings:
-    return SECTIONS[name](**{str(k): v for k, v in body.items()})
+def _sections_text(user: Mapping[str, type[Settings]]) -> str:
+    return "a section among " + ", ".join(f"[{s}]" for s in (*SECTIONS, *user))
+
+
+def _section(model: type[Settings], body: Mapping[str, Any]) -> Settings:
+    return model(**{str(k): v for k, v in body.items()})
 
 
 def validate(raw: Mapping[str, Any] | None = None, overrides: Mapping[str, Any] | Iterable[str] | None = (),
@@ -143,28 +155,34 @@ def validate(raw: Mapping[str, Any] | None = None, overrides: Mapping[str, Any] 
     ``raw`` maps section names to tables of keys; ``overrides`` is either
     ``"section.key=value"`` strings (as ``--set`` gives them; the value is read
     as TOML) or a mapping of dotted keys to values. Missing keys take their
-    defaults. Raises :class:`~fri_mpc.errors.ConfigError` naming the first bad
-    key.
+    defaults. The section of a plant registered from Python is accepted like
+    a built-in one; it is kept when given, or when ``plant.engine`` names that
+    plant (then with its defaults). Raises :class:`~fri_mpc.errors.ConfigError`
+    naming the first bad key.
     """
     raw = {} if raw is None else raw
     if not isinstance(raw, Mapping):
         raise ConfigError("config", type(raw).__name__, "a mapping of sections, e.g. {'plant': {'mass_kg': 5.18}}")
+    user = _user_sections()
     merged: dict[str, dict[str, Any]] = {}
     for sec, body in raw.items():
         if sec == "campaign":
             raise ConfigError("campaign", "[section]", "a simulation configuration (this is a campaign file: "
                               "run it with fri-mpc campaign FILE)")
-        if sec not in SECTIONS:
-            raise ConfigError(str(sec), "[section]", _sections_text())
+        if sec not in SECTIONS and sec not in user:
+            raise ConfigError(str(sec), "[section]", _sections_text(user))
         if not isinstance(body, Mapping):
             raise ConfigError(str(sec), body, "a table of keys")
         merged[sec] = dict(body)
     for sec, key, value in _override_items(overrides):
-        if sec not in SECTIONS:
-            raise ConfigError(f"{sec}.{key}", value, _sections_text())
+        if sec not in SECTIONS and sec not in user:
+            raise ConfigError(f"{sec}.{key}", value, _sections_text(user))
         merged.setdefault(sec, {})[key] = value
-    values = {sec: _section(sec, merged.get(sec, {})) for sec in SECTIONS}
-    return Config(**values, source=source)
+    values = {sec: _section(SECTIONS[sec], merged.get(sec, {})) for sec in SECTIONS}
+    engine = PLANTS.get(values["plant"].engine)
+    wanted = {sec for sec in merged if sec in user} | ({engine.section} & set(user) if engine is not None else set())
+    plant_sections = {sec: _section(user[sec], merged.get(sec, {})) for sec in user if sec in wanted}
+    return Config(**values, source=source, plant_sections=plant_sections)
 
 
 # ---------------------------------------------------------------------------

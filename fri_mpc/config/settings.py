@@ -172,6 +172,12 @@ def _controller_names() -> list[str]:
     return controller_names()
 
 
+def _plant_names() -> list[str]:
+    from ..plants.registry import plant_names
+
+    return plant_names()
+
+
 def _filter_names() -> list[str]:
     import ude
 
@@ -245,8 +251,9 @@ class PlantSettings(Settings):
     initial_com_m: pair(-10.0, 10.0, unit="m") = Field(
         (0.0, 0.0), description="initial CoM position (walks: offset from the walk's start)")
     initial_com_velocity_mps: pair(-10.0, 10.0, unit="m/s") = Field((0.0, 0.0), description="initial CoM velocity")
-    engine: choice(("lipm", "mujoco")) = Field(
-        "lipm", description="physics: 'lipm' the exact pendulum; 'mujoco' the telescopic-leg multibody ([mujoco])")
+    engine: choice(_plant_names) = Field(
+        "lipm", description="physics, from the plant registry: 'lipm' the exact pendulum; 'mujoco' the "
+                            "telescopic-leg multibody ([mujoco])")
     ankle_height_m: real(0.0, 1.0, unit="m") = Field(
         0.0, description="height of the ankle axis above the sole (0: the paper's LIPM; NAO about 0.045)")
 

@@ -1,5 +1,7 @@
-"""Plants: the physics the controllers act on, behind one protocol (:mod:`.base`)."""
+"""Plants: the physics the controllers act on, behind one protocol (:mod:`.base`), picked by name (:mod:`.registry`)."""
 
-from .base import Plant, PlantState, PlantStep
+from .base import Plant, PlantContext, PlantState, PlantStep
+from .registry import PlantEntry, plant_entry, plant_names, register_plant
 
-__all__ = ["Plant", "PlantState", "PlantStep"]
+__all__ = ["Plant", "PlantContext", "PlantEntry", "PlantState", "PlantStep", "plant_entry", "plant_names",
+           "register_plant"]

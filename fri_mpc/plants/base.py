@@ -1,24 +1,33 @@
 """The plant interface: what the simulator drives, whatever the physics engine.
 
-The simulator (:mod:`fri_mpc.simulation`) never branches on the engine. Every
-control period it asks the plant for the true CoM state, hands the held ankle
-torque to :meth:`Plant.advance`, and records the :class:`PlantStep` that comes
-back. The disturbance is part of the world, so a plant is built with it and
+The simulator (:mod:`fri_mpc.simulation`) never branches on the engine, and
+it asks a plant only what :class:`Plant` declares (no attribute is looked up
+optionally). Every control period it asks the plant for the true CoM state,
+hands the applied ankle torque to :meth:`Plant.advance`, records the
+:class:`PlantStep` that comes back and asks :meth:`Plant.fall_reason`; at the
+end it merges :meth:`Plant.report` into ``metrics.json``. A plant is built by
+the factory registered under its engine name (:mod:`.registry`) from a
+:class:`PlantContext`. The disturbance is part of the world, so a plant is built with it and
 applies ``d(t)`` itself over the period (the LIPM through its exact discrete
 map, a multibody engine as the force ``m d`` on the CoM body).
 
 Signals every plant reports (units in the names) are the fields of
 :class:`PlantStep`; an engine adds its own under ``extra`` (for example
-``foot_tilt_rad``, ``cop_measured_m``, ``leg_force_N``), and those become
-columns of the log as well.
+``foot_tilt_rad``, ``cop_measured_m``, ``leg_force_N``), declared up front in
+:attr:`Plant.extra_signals`, and those become columns of the log as well.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Mapping, NamedTuple, Protocol, runtime_checkable
+from typing import Any, Mapping, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
+
+from ..disturbance import Disturbance
+from ..model import LIPMParameters
+from ..support import SupportSchedule
 
 #: the ``extra`` of a plant that reports nothing of its own (read-only, shared)
 NO_EXTRA: Mapping = MappingProxyType({})
@@ -55,12 +64,54 @@ class PlantStep(NamedTuple):
     extra: Mapping = NO_EXTRA
 
 
+@dataclass(frozen=True)
+class PlantContext:
+    """Everything a plant's factory is given (:func:`~fri_mpc.plants.registry.register_plant`).
+
+    Attributes
+    ----------
+    params:
+        The true robot (may differ from the controller's model).
+    disturbance:
+        The true ``d(t)``, which the plant applies itself.
+    support:
+        Where the CoP may act, over time (a walk: the footstep schedule).
+    control_period_s:
+        Period of :meth:`Plant.advance`, in [s].
+    plant:
+        The ``[plant]`` settings (:class:`fri_mpc.config.PlantSettings`).
+    simulation:
+        The ``[simulation]`` settings (:class:`fri_mpc.config.SimulationSettings`).
+    settings:
+        The plant's own section (``[mujoco]`` for ``mujoco``), ``None`` when
+        it is registered without one.
+    """
+
+    params: LIPMParameters
+    disturbance: Disturbance
+    support: SupportSchedule
+    control_period_s: float
+    plant: Any
+    simulation: Any
+    settings: Any = None
+
+
 @runtime_checkable
 class Plant(Protocol):
-    """One robot in one world: reset once, then advance one control period at a time."""
+    """One robot in one world: reset once, then advance one control period at a time.
 
-    #: engine name written to ``metrics.json`` ("lipm", "mujoco")
+    Every member is required: the simulator calls each one and looks nothing
+    up optionally.
+    """
+
+    #: engine name written to ``metrics.json`` (its registry name: "lipm", "mujoco")
     engine: str
+    #: the ``support.contact`` of ``metrics.json``: how the feet meet the ground ("ideal", "rigid_foot", ...)
+    contact_name: str
+    #: whether it follows a moving support (a walk); the registry entry says the same
+    can_walk: bool
+    #: the names of the ``PlantStep.extra`` signals it reports, and their width (1: a scalar, 2: ``[x, y]``)
+    extra_signals: Mapping[str, int]
 
     def reset(self, com_m: np.ndarray, com_velocity_mps: np.ndarray) -> None:
         """Start at rest in the given CoM state, at time 0."""
@@ -75,5 +126,9 @@ class Plant(Protocol):
         ...
 
     def fall_reason(self) -> str | None:
-        """An engine-specific fall seen after the last advance (a tipped foot, a collapsed leg), else None."""
+        """An engine-specific fall at the sample of the last advance (a tipped foot, a collapsed leg), else None."""
+        ...
+
+    def report(self) -> dict:
+        """The plant's own figures for ``metrics.json`` (``{}`` when it has none; ``"faults"`` merged there)."""
         ...

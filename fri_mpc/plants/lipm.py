@@ -35,8 +35,9 @@ from scipy.linalg import expm
 from ..disturbance import Disturbance
 from ..model import LIPMParameters, continuous_matrices, ground_cop_from_torque, torque_from_ground_cop, zoh
 from ..support import SupportSchedule
-from .base import PlantState, PlantStep
-from .contact import Contact, IdealContact
+from .base import NO_EXTRA, PlantContext, PlantState, PlantStep
+from .contact import Contact, IdealContact, make_contact
+from .registry import register_plant
 
 #: control periods of disturbance input computed at once (memory stays small on long runs)
 BLOCK = 4096
@@ -81,6 +82,9 @@ class LIPMPlant:
     """
 
     engine = "lipm"
+    can_walk = True
+    #: no signals beyond :class:`PlantStep`'s own
+    extra_signals = NO_EXTRA
 
     def __init__(self, params: LIPMParameters, disturbance: Disturbance, support: SupportSchedule,
                  control_period_s: float, plant_step_s: float, contact: Contact | None = None) -> None:
@@ -98,6 +102,16 @@ class LIPMPlant:
         self._w2, self._b, self._weight = params.torque_form_omega2, params.torque_gain, params.weight_N
         self._h_a = params.ankle_height_m
         self.reset(np.zeros(2), np.zeros(2))
+
+    @classmethod
+    def from_context(cls, ctx: PlantContext) -> "LIPMPlant":
+        """The factory of ``plant.engine = "lipm"``: ``[plant] contact``, ``[simulation] plant_step_s``."""
+        return cls(ctx.params, ctx.disturbance, ctx.support, ctx.control_period_s, ctx.simulation.plant_step_s,
+                   make_contact(ctx.plant.contact))
+
+    @property
+    def contact_name(self) -> str:
+        return self.contact.name
 
     def reset(self, com_m, com_velocity_mps) -> None:
         self._x = [float(com_m[0]), float(com_m[1])]
@@ -153,3 +167,10 @@ class LIPMPlant:
 
     def fall_reason(self) -> str | None:
         return None  # the pendulum has no foot of its own to tip; the simulator's DCM test decides
+
+    def report(self) -> dict:
+        return {}  # nothing of its own to report
+
+
+register_plant("lipm", None, LIPMPlant.from_context, can_walk=LIPMPlant.can_walk,
+               summary="the exact LIPM, sampled exactly, with its contact model (plant.contact)")

@@ -96,14 +96,21 @@ figures by less than the tolerances of the convergence check
 from __future__ import annotations
 
 import math
+from types import MappingProxyType
+
 import mujoco
 import numpy as np
 
+from ..config.settings import MujocoSettings
 from ..disturbance import Disturbance
 from ..errors import ParameterError, check_positive
 from ..model import LIPMParameters, check_ankle_height
 from ..support import SupportPolygon
-from .base import PlantState, PlantStep
+from .base import PlantContext, PlantState, PlantStep
+from .registry import register_plant
+
+#: why the telescopic plant cannot walk (the end of the refusal of a walking configuration)
+CANNOT_WALK = "the MuJoCo model has one foot body and no swing legs"
 
 #: fall thresholds: foot tilt from vertical [rad], CoM height as a fraction of Zc
 TILT_FALL_RAD = 0.3
@@ -295,6 +302,10 @@ class MujocoPlant:
     engine = "mujoco"
     #: the ``support.contact`` of metrics.json: the foot's own contact, whatever ``plant.contact`` says
     contact_name = "mujoco_multibody"
+    #: one foot body and no swing legs: a moving support is refused (:data:`CANNOT_WALK`)
+    can_walk = False
+    extra_signals = MappingProxyType({"cop_measured_m": 2, "foot_tilt_rad": 1, "leg_force_N": 1,
+                                      "ankle_joint_torque_Nm": 2})
 
     def __init__(
         self,
@@ -350,6 +361,18 @@ class MujocoPlant:
         #: two period start times closer than this are the same period, in [s]
         self._time_tol_s = 1e-6 * self.control_period_s
         self.reset(np.zeros(2), np.zeros(2))
+
+    @classmethod
+    def from_context(cls, ctx: PlantContext) -> "MujocoPlant":
+        """The factory of ``plant.engine = "mujoco"``: the ``[mujoco]`` section, ``[plant] ankle_height_m``.
+
+        The sole is the support polygon at time 0; a moving support is
+        refused (the build refuses a walk before this is called).
+        """
+        if not ctx.support.is_constant:
+            raise ParameterError("plant.engine", "mujoco", f"'lipm' for a moving support: {CANNOT_WALK}, so it cannot walk")
+        return cls(ctx.params, ctx.support.polygon_at(0.0), ctx.disturbance, ctx.control_period_s, ctx.settings,
+                   ctx.plant.ankle_height_m)
 
     # -- placing the pendulum on the foot --------------------------------
 
@@ -523,3 +546,7 @@ class MujocoPlant:
         if not math.isfinite(z) or z < HEIGHT_FALL_FRACTION * self.params.com_height_m:
             return f"CoM height {z:.3g} m < {HEIGHT_FALL_FRACTION} Zc"
         return None
+
+
+register_plant("mujoco", MujocoSettings, MujocoPlant.from_context, can_walk=MujocoPlant.can_walk,
+               cannot_walk_reason=CANNOT_WALK, summary="the telescopic-leg LIPM on a MuJoCo foot that can tip ([mujoco])")
