@@ -5,9 +5,13 @@ simulator
 
 1. reads the plant's true state and turns it into a measurement
    (:class:`~fri_mpc.sensing.Sensor`: delay and noise),
-2. asks the controller for a torque (a controller exception or a non-finite
-   command is recovered from: the previous command is held, or zero torque
-   applied, and the event counted under ``faults``),
+2. asks the controller for a torque and decides the torque applied: a
+   controller exception holds the previous command (counted under
+   ``faults.controller_exceptions``), a non-finite command becomes zero
+   (``faults.nonfinite_commands``). This is the one place that rule lives; the
+   controller is told the applied torque (:meth:`Controller.applied
+   <fri_mpc.controllers.base.Controller.applied>`), and its estimator learns
+   from that value,
 3. has the plant advance one period under that torque held
    (:class:`~fri_mpc.plants.base.Plant`: the exact LIPM, or another engine),
 4. records the sample (:class:`SignalRecorder`) and applies the fall test
@@ -154,9 +158,8 @@ class Simulator:
     """
 
     def __init__(self, plant: Plant, params: LIPMParameters, controller: Controller, reference: Reference,
-                 support: SupportSchedule, disturbance: Disturbance, settings: SimulationSettings = SimulationSettings(),
-                 sensor: SensorSettings = SensorSettings(), initial_com_m=(0.0, 0.0),
-                 initial_com_velocity_mps=(0.0, 0.0)) -> None:
+                 support: SupportSchedule, disturbance: Disturbance, settings: SimulationSettings,
+                 sensor: SensorSettings, initial_com_m, initial_com_velocity_mps) -> None:
         self.plant = plant
         self.params = params
         self.controller = controller
@@ -170,7 +173,11 @@ class Simulator:
         self._faults: dict[str, int] = {}
 
     def _control(self, meas):
-        """The controller's torque, with the exception policy: hold the last command, count the fault."""
+        """The command and the torque applied: the rule of the loop, told to the controller.
+
+        A controller exception holds the last command; a non-finite torque
+        becomes zero. Each is counted under ``faults``.
+        """
         ctrl = self.controller
         try:
             cmd = ctrl.step(meas)
@@ -181,6 +188,7 @@ class Simulator:
         if not (math.isfinite(u[0]) and math.isfinite(u[1])):
             self._count_fault("nonfinite_commands")
             u = np.zeros(2)
+        ctrl.applied(u)
         return cmd, u
 
     def run(self, progress: Callable[[float], None] | None = None) -> SimulationLog:

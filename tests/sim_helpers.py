@@ -22,6 +22,6 @@ def simulate(ctrl, *, duration_s, support=None, disturbance=None, contact="ideal
     st = SimulationSettings(duration_s=duration_s, transient_s=transient_s)
     plant = LIPMPlant(NAO, disturbance, support, st.control_period_s, st.plant_step_s, make_contact(contact))
     return Simulator(plant, NAO, ctrl, PaperReference(NAO), support, disturbance, st,
-                     SensorSettings(delay_steps=delay_steps), initial_com_m).run()
+                     SensorSettings(delay_steps=delay_steps), initial_com_m, (0.0, 0.0)).run()
 
 

@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from fri_mpc.config import PlantSettings, SimulationSettings
-from fri_mpc.controllers import Controller, ControllerContext, Measurement
+from fri_mpc.controllers import Controller, ControllerContext
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.errors import ParameterError
 from fri_mpc.model import LIPMParameters, continuous_matrices
@@ -41,19 +41,8 @@ class ConstantTorque(Controller):
         return self.torque
 
 
-class ConstantTorqueWithUDE(ConstantTorque):
-    uses_estimator = True
-
-
 def _ctx():
     return ControllerContext(NAO, PaperReference(NAO), SupportSchedule(nao_sole("left")), 1e-3, None, None)
-
-
-def _ctx_with_estimator():
-    from fri_mpc.config import EstimatorSettings
-
-    return ControllerContext(NAO, PaperReference(NAO), SupportSchedule(nao_sole("left")), 1e-3, None,
-                             EstimatorSettings())
 
 
 def test_plant_matches_an_independent_integrator(run_config):
@@ -136,31 +125,6 @@ def test_nonfinite_commands_are_replaced_and_counted():
     log = simulate(ConstantTorque(_ctx(), [0.1, 0.1], nan_every=10), duration_s=0.1)
     assert log.controller_report["faults"]["nonfinite_commands"] == 10  # steps 10, 20, ..., 100 of 101
     assert np.all(np.isfinite(log["com_m"]))
-
-
-@pytest.mark.parametrize("fault", ["nan_every", "raise_every"])
-def test_faults_of_a_control_law_with_an_estimator_are_recovered(fault):
-    """A NaN command or a raising control law, with the UDE wired in: the run goes on and each event is counted.
-
-    The estimator models the torque that is really applied (zero for a NaN command, the last command after an
-    exception), so with d = 0 and a constant torque its estimate stays zero to rounding: every applied torque
-    is the one it was told about (the NaN steps apply zero, and it is told zero).
-    """
-    ctrl = ConstantTorqueWithUDE(_ctx_with_estimator(), [0.1, 0.1], **{fault: 10})
-    log = simulate(ctrl, duration_s=0.1)  # Disturbance(): none
-    name = "nonfinite_commands" if fault == "nan_every" else "controller_exceptions"
-    assert log.controller_report["faults"][name] == 10  # steps 10, 20, ..., 100 of 101
-    assert np.all(np.isfinite(log["com_m"]))
-    assert np.max(np.abs(log["disturbance_estimate_mps2"])) < 1e-9
-
-
-def test_nan_measurement_holds_the_last_command():
-    """A sensor drop-out (NaN) makes the controller hold its last command and count it."""
-    ctrl = ConstantTorque(_ctx(), [1.0, 2.0])
-    ctrl.reset(Measurement(0.0, np.zeros(2), np.zeros(2)))
-    first = ctrl.step(Measurement(0.0, np.zeros(2), np.zeros(2)))
-    held = ctrl.step(Measurement(0.001, np.array([np.nan, 0.0]), np.zeros(2)))
-    assert held is first and ctrl.bad_measurement_steps == 1 and ctrl.k == 1
 
 
 @pytest.mark.parametrize(

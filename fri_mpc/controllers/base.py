@@ -8,9 +8,13 @@ period and its validated settings) by the factory registered under its name.
 
 The disturbance estimator is wired here, once, for every controller
 registered with ``uses_estimator=True``: each step the base class updates the
-UDE from the measured velocity, hands the estimate ``dhat`` to the control law
-(:meth:`Controller._control`), and records the torque that will be held over
-the period. A control law never builds, resets or feeds an estimator itself.
+UDE from the measured velocity and hands the estimate ``dhat`` to the control
+law (:meth:`Controller._control`). Which torque is then held over the period
+is the loop's decision, not the controller's (the simulator holds the last
+command after a controller exception and applies zero for a non-finite one):
+the loop tells the controller through :meth:`Controller.applied`, and the
+estimator's model learns that torque. A control law never builds, resets or
+feeds an estimator itself.
 
 No controller is given the true disturbance. A reference ("oracle")
 controller that exists to realise a physical bound is registered with
@@ -105,12 +109,6 @@ class ControllerContext:
     estimator: Any = None
 
 
-def _applied(torque_Nm: np.ndarray) -> list[float]:
-    """The torque the simulator applies for a command: the command, or zero when it is not finite (counted there)."""
-    u0, u1 = torque_Nm.tolist()
-    return [u0, u1] if isfinite(u0) and isfinite(u1) else [0.0, 0.0]
-
-
 class Controller(ABC):
     """Base of every controller: ``reset`` once, then ``step`` each period.
 
@@ -137,17 +135,24 @@ class Controller(ABC):
             self.estimator = LIPMDisturbanceEstimator(context.model, context.control_period_s, context.estimator)
         self._zero_estimate = np.zeros(2)
         self._com_now_m = np.zeros(2)  # the CoM of the measurement being acted on (for _torque_from_cop)
+        self._awaiting: tuple[list[float], list[float]] | None = None  # the sample whose applied torque is due
 
     def reset(self, measurement: Measurement) -> None:
         """Start a run from ``measurement`` (clears all internal state)."""
         self.bad_measurement_steps = 0
         self._last = ControlCommand(np.zeros(2), None)
+        self._awaiting = None
         if self.estimator is not None:
             self.estimator.reset(measurement.com_velocity_mps)
         self._reset(measurement)
 
     def step(self, measurement: Measurement) -> ControlCommand:
-        """Command for the period that starts at ``measurement.time_s``."""
+        """Command for the period that starts at ``measurement.time_s``.
+
+        The loop then says which torque it applies (:meth:`applied`). A caller
+        that never does applies the command as it is: the next step tells the
+        estimator so.
+        """
         x, v = measurement.com_m, measurement.com_velocity_mps
         (x0, x1), (v0, v1) = x.tolist(), v.tolist()  # plain floats: cheaper than numpy here
         if not (isfinite(x0) and isfinite(x1) and isfinite(v0) and isfinite(v1) and isfinite(measurement.time_s)):
@@ -159,17 +164,30 @@ class Controller(ABC):
             torque = np.asarray(self._control(measurement, self._zero_estimate), dtype=float)
             self._last = ControlCommand(torque, None)
             return self._last
+        if self._awaiting is not None:  # the last command was never acknowledged: it was applied as it was
+            self.applied(self._last.torque_Nm)
         dhat = np.array(est.update_values([v0, v1]))  # paper eq. (21)
-        try:
-            torque = np.asarray(self._control(measurement, dhat), dtype=float)
-        except BaseException:
-            # the simulator holds the last command after a failed control law: so does the estimator's model,
-            # and the next update finds the hold it needs
-            est.hold_values([x0, x1], [v0, v1], _applied(self._last.torque_Nm))
-            raise
-        est.hold_values([x0, x1], [v0, v1], _applied(torque))
+        # from here the estimator's model needs the torque held over this period, from applied(); the
+        # measured state it is held from is that of this sample, whether or not the control law succeeds
+        self._awaiting = ([x0, x1], [v0, v1])
+        torque = np.asarray(self._control(measurement, dhat), dtype=float)
         self._last = ControlCommand(torque, dhat)
         return self._last
+
+    def applied(self, torque_Nm) -> None:
+        """The torque the loop holds over the period of the last :meth:`step`, in [N m].
+
+        The loop decides it (the command, the previous command after a failed
+        step, zero for a non-finite command); the estimator's model learns it
+        here. Without an estimator, or after a step that did not update the
+        estimator (a bad measurement), there is nothing to learn.
+        """
+        awaiting = self._awaiting
+        if awaiting is None:
+            return
+        self._awaiting = None
+        u0, u1 = torque_Nm.tolist() if type(torque_Nm) is np.ndarray else (float(torque_Nm[0]), float(torque_Nm[1]))
+        self.estimator.hold_values(awaiting[0], awaiting[1], [u0, u1])
 
     @property
     def last_command(self) -> ControlCommand:

@@ -12,7 +12,7 @@ from fri_mpc.mpc.problem import MPCProblem
 from fri_mpc.mpc.qp import PAD_OFFSET_M
 from fri_mpc.mpc.window import Window, inradius, padded_halfplanes
 from fri_mpc.reference import PaperReference, Reference, ReferenceSample
-from fri_mpc.config import SimulationSettings
+from fri_mpc.config import SensorSettings, SimulationSettings
 from fri_mpc.plants.lipm import LIPMPlant
 from fri_mpc.simulation import Simulator
 from fri_mpc.support import SupportPolygon, SupportSchedule
@@ -73,7 +73,7 @@ def simulate(ctrl, polygon: SupportPolygon, disturbance: Disturbance, duration_s
     settings = SimulationSettings(duration_s=duration_s, transient_s=0.0)
     support = SupportSchedule(polygon)
     plant = LIPMPlant(MODEL, disturbance, support, settings.control_period_s, settings.plant_step_s)
-    return Simulator(plant, MODEL, ctrl, ref, support, disturbance, settings).run()
+    return Simulator(plant, MODEL, ctrl, ref, support, disturbance, settings, SensorSettings(), (0.0, 0.0), (0.0, 0.0)).run()
 
 
 def fri_rms(log, t0_s: float, t1_s: float) -> np.ndarray:
