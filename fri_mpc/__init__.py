@@ -59,7 +59,7 @@ from .controllers import (
 )
 from .errors import ConfigError, FriMpcError, ParameterError
 from .model import LIPMParameters
-from .plants import Plant, PlantState, PlantStep
+from .plants import Plant, PlantState, PlantStep, plant_names, register_plant
 from .resources import config_names
 
 __all__ = [
@@ -69,4 +69,5 @@ __all__ = [
     "Run", "SFCSettings", "SensorSettings", "SignalTable", "SimulationResult", "SimulationSettings", "SupportSettings",
     "__version__", "build_run", "config_names", "controller_names", "explain", "load_config", "make_controller",
     "register", "registry_entry", "simulate", "validate",
+    "plant_names", "register_plant",
 ]

@@ -176,3 +176,51 @@ def test_compare_refuses_an_unknown_scenario_with_exit_code_2(compare, capsys):
     assert compare.main(["--scenario", "no_such_scenario", "--controllers", "sfc", "--duration", "0.6"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "no_such_scenario" in err
+
+
+# -- own_plant ---------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def own_plant():
+    from fri_mpc.plants.registry import PLANTS
+
+    module = load("own_plant")
+    yield module
+    PLANTS.pop(module.ENGINE, None)  # leave the registry as the other tests expect it
+
+
+def test_own_plant_with_zero_lag_is_the_lipm_engine_bit_for_bit(own_plant):
+    """A zero time constant makes the held torque the command itself (a = 0), so every state is the lipm engine's."""
+    lagged = own_plant.run("sfc_ude", 0.0, 1.0)
+    exact = own_plant.run("sfc_ude", 0.0, 1.0, engine="lipm")
+    assert lagged.metrics["engine"] == own_plant.ENGINE and exact.metrics["engine"] == "lipm"
+    assert np.array_equal(lagged.log["com_m"], exact.log["com_m"])
+    assert np.array_equal(lagged.log["torque_applied_Nm"], exact.log["torque_applied_Nm"])
+    assert np.max(np.abs(lagged.log["torque_lag_Nm"])) == 0.0
+
+
+def test_own_plant_holds_the_first_order_lag_of_the_command(own_plant):
+    """tau[k] = a tau[k-1] + (1 - a) u[k] with a = exp(-T / 0.02 s), from the logged command and applied torque."""
+    res = own_plant.run("sfc_ude", 0.02, 1.0)
+    u, tau = res.log["torque_demanded_Nm"], res.log["torque_applied_Nm"]
+    a = math.exp(-1e-3 / 0.02)
+    assert res.metrics["actuator_lag_pole"] == pytest.approx(a, rel=1e-15)
+    assert res.config["actuator_lag"].time_constant_s == 0.02
+    np.testing.assert_allclose(tau[0], (1 - a) * u[0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(tau[1:], a * tau[:-1] + (1 - a) * u[1:], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(res.log["torque_lag_Nm"], u - tau, rtol=0, atol=1e-15)
+    assert np.max(np.abs(u - tau)) > 1e-3  # the lag is there to see
+
+
+def test_own_plant_main_prints_both_controllers(own_plant, capsys):
+    assert own_plant.main(["--duration", "0.8"]) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines() if line.strip().startswith("sfc")]
+    assert [r[0] for r in rows] == ["sfc", "sfc_ude"] and all(r[-2:] == ["stays", "up"] for r in rows)
+
+
+@pytest.mark.parametrize("argv", [["--lag", "-0.1"], ["--lag", "x"], ["--duration", "0.1"]])
+def test_own_plant_refuses_bad_arguments(own_plant, argv):
+    with pytest.raises(SystemExit) as exc:
+        own_plant.main(argv)
+    assert exc.value.code == 2
