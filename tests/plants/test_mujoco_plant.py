@@ -19,7 +19,8 @@ from fri_mpc.disturbance import Disturbance
 from fri_mpc.errors import ParameterError
 from fri_mpc.model import LIPMParameters, discretise, ground_cop_from_torque
 from fri_mpc.plants.base import Plant
-from fri_mpc.plants.mujoco import MujocoPlant, build_model_xml
+from fri_mpc.plants.mujoco import MujocoPlant
+from fri_mpc.plants.mujoco_model import build_model_xml
 from fri_mpc.support import SupportPolygon, nao_sole
 
 PARAMS = LIPMParameters()

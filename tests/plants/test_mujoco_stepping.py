@@ -3,7 +3,7 @@
 The plant splits each physics step at the control input (``mj_step1`` ends a
 period, ``mj_step2`` starts the next once the torque is set), reads the CoM
 velocity from a sensor of that pass, switches off the pipeline stages its
-model has nothing for (:data:`fri_mpc.plants.mujoco.MODEL_LACKS`) and settles
+model has nothing for (:data:`fri_mpc.plants.mujoco_model.MODEL_LACKS`) and settles
 the foot before time 0. Each check here takes an independent route through
 MuJoCo's own API on the same generated model.
 """
