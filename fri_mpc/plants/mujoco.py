@@ -50,9 +50,6 @@ CANNOT_WALK = "the MuJoCo model has one foot body and no swing legs"
 #: fall thresholds: foot tilt from vertical [rad], CoM height as a fraction of Zc
 TILT_FALL_RAD = 0.3
 HEIGHT_FALL_FRACTION = 0.8
-#: a foot normal's vertical component at or above this is surely tilted less than TILT_FALL_RAD (the margin
-#: covers acos's rounding), so fall_reason skips the acos on the common path
-_COS_SURELY_UPRIGHT = math.cos(TILT_FALL_RAD) + 1e-9
 #: settling before time 0, in contact time constants: the foot sinks to its rest penetration and its tilt
 #: relaxes with a time constant of about 10 contact time constants (measured), so 100 leave ~5e-5 of it
 SETTLE_TIMECONSTS = 100
@@ -251,6 +248,7 @@ class MujocoPlant:
         mujoco.mj_step1(m, d)
         self._diverged = False
         self._physics_steps = 0
+        self._sample_tilt_rad, self._sample_com_height_m = self.foot_tilt_rad(), self.com_height_m()
 
     # -- the Plant protocol ------------------------------------------------
 
@@ -327,6 +325,7 @@ class MujocoPlant:
         acc = self._com_acc.copy()
         cop = self.measured_cop()
         tilt = self.foot_tilt_rad()
+        self._sample_tilt_rad, self._sample_com_height_m = tilt, float(self._com_xpos[2])  # what fall_reason judges
         act = self._qfrc_act
         leg_force = float(act[self._slide_dof])
         hinge_torque = act[self._hinge_dofs].copy()
@@ -358,17 +357,23 @@ class MujocoPlant:
         return out
 
     def fall_reason(self) -> str | None:
+        """A fall at the sample the last :meth:`advance` started from, judged on the pose that sample logged.
+
+        The foot tilt and the CoM height are those of the period's start (the
+        ``foot_tilt_rad`` of the same log row), as the simulator's DCM test
+        judges the state of that sample; so a tilt fall names the tilt the
+        log's last row holds, which is also its largest. A diverged physics
+        step (over the period) is reported at once.
+        """
         if self._diverged:
             return "physics diverged (MuJoCo: non-finite acceleration)"
-        if not float(self._foot_xmat[8]) >= _COS_SURELY_UPRIGHT:
-            tilt = self.foot_tilt_rad()
-            if not math.isfinite(tilt) or tilt > TILT_FALL_RAD:
-                return f"foot tilt {tilt:.3g} rad > {TILT_FALL_RAD} rad"
-        z = float(self._com_xpos[2])
+        tilt = self._sample_tilt_rad
+        if not math.isfinite(tilt) or tilt > TILT_FALL_RAD:
+            return f"foot tilt {tilt:.4g} rad > {TILT_FALL_RAD} rad"
+        z = self._sample_com_height_m
         if not math.isfinite(z) or z < HEIGHT_FALL_FRACTION * self.params.com_height_m:
-            return f"CoM height {z:.3g} m < {HEIGHT_FALL_FRACTION} Zc"
+            return f"CoM height {z:.4g} m < {HEIGHT_FALL_FRACTION} Zc"
         return None
-
 
 register_plant("mujoco", MujocoSettings, MujocoPlant.from_context, can_walk=MujocoPlant.can_walk,
                cannot_walk_reason=CANNOT_WALK, summary="the telescopic-leg LIPM on a MuJoCo foot that can tip ([mujoco])")

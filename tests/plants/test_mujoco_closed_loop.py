@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 import fri_mpc
@@ -111,3 +112,21 @@ def test_walks_and_unknown_settings_are_refused_before_running():
         fri_mpc.simulate({"plant": {"engine": "mujoco", "ankle_height_m": 0.32}})
     assert e.value.name == "plant.ankle_height_m"
     assert MujocoSettings().friction_coefficient > 0  # zero friction is refused by the settings (test_mujoco_plant)
+
+
+def test_a_tilt_fall_names_the_tilt_the_log_holds():
+    """The tilt fall test and the log read one quantity at one sample: the fall's tilt is the logged maximum.
+
+    ``configs/push.toml`` on MuJoCo: sfc_ude tips the double-support foot over after the 20 N push at 2 s.
+    The fall is declared at the first sample whose logged foot tilt exceeds 0.3 rad, so the log's last
+    row holds that tilt, every earlier row is at most 0.3 rad, and metrics.json's ``foot_tilt_max_rad``
+    is that same number (it is the maximum of the logged column).
+    """
+    res = fri_mpc.simulate("push", {"plant.engine": "mujoco", "simulation.duration_s": 2.5})
+    tilt = res.log["foot_tilt_rad"]
+    reason = res.metrics["fall_reason"]
+    assert res.fell and reason.startswith("foot tilt "), reason
+    assert tilt[-1] > 0.3 and np.all(tilt[:-1] <= 0.3)
+    assert abs(res.metrics["support"]["foot_tilt_max_rad"] - tilt[-1]) <= 1e-12
+    assert reason == f"foot tilt {tilt[-1]:.4g} rad > 0.3 rad"
+    assert res.metrics["fall_time_s"] == pytest.approx(res.log["time_s"][-1], abs=1e-12)
