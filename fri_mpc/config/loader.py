@@ -59,7 +59,7 @@ class Config:
     mujoco: MujocoSettings = field(default_factory=MujocoSettings)
     source: str = "<defaults>"
     #: sections of plants registered from Python (:func:`fri_mpc.register_plant`): name -> settings
-    plant_sections: Mapping[str, Settings] = field(default_factory=dict)
+    plant_sections: Mapping[str, Settings] = field(default_factory=dict, hash=False)
 
     def __getitem__(self, section: str) -> Settings:
         if section in self.plant_sections:
