@@ -5,16 +5,21 @@ simulator
 
 1. reads the plant's true state and turns it into a measurement
    (:class:`~fri_mpc.sensing.Sensor`: delay and noise),
-2. asks the controller for a torque (a controller exception or a non-finite
-   command is recovered from: the previous command is held, or zero torque
-   applied, and the event counted under ``faults``),
+2. asks the controller for a torque and decides the torque applied: a
+   controller exception holds the previous command (counted under
+   ``faults.controller_exceptions``), a non-finite command becomes zero
+   (``faults.nonfinite_commands``). This is the one place that rule lives; the
+   controller is told the applied torque (:meth:`Controller.applied
+   <fri_mpc.controllers.base.Controller.applied>`), and its estimator learns
+   from that value,
 3. has the plant advance one period under that torque held
    (:class:`~fri_mpc.plants.base.Plant`: the exact LIPM, or another engine),
 4. records the sample (:class:`SignalRecorder`) and applies the fall test
    (:class:`~fri_mpc.falls.DCMFallTest`, plus any fall the plant itself
    reports, such as a tipped foot).
 
-It never branches on the controller or the engine. What depends on time
+It never branches on the controller or the engine, and asks the plant only
+what the :class:`~fri_mpc.plants.base.Plant` protocol declares. What depends on time
 alone (the reference, the true disturbance at the samples) is computed for the
 whole run before the loop.
 """
@@ -26,7 +31,7 @@ import gc
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Mapping
 
 import numpy as np
 
@@ -109,18 +114,20 @@ def _collector_frozen():
 class SignalRecorder:
     """Preallocated per-sample arrays; :meth:`finish` trims them to the samples run."""
 
-    def __init__(self, n: int) -> None:
+    def __init__(self, n: int, extra_signals: Mapping[str, int]) -> None:
+        """``extra_signals``: a plant's own signals, name -> width (1: one value per sample, 2: ``[x, y]``)."""
         self.n = n
         self.signals = {name: np.full(n if name in SCALAR_SIGNALS else (n, 2), np.nan) for name in SIGNALS}
-        self.extra: dict[str, np.ndarray] = {}
+        self.extra = {name: np.full(n if width == 1 else (n, width), np.nan) for name, width in extra_signals.items()}
 
-    def record_extra(self, k: int, values: dict) -> None:
+    def record_extra(self, k: int, values: Mapping) -> None:
+        extra = self.extra
         for name, v in values.items():
-            arr = self.extra.get(name)
-            if arr is None:
-                shape = (self.n,) if np.ndim(v) == 0 else (self.n, len(v))
-                arr = self.extra[name] = np.full(shape, np.nan)
-            arr[k] = v
+            try:
+                extra[name][k] = v
+            except KeyError:
+                raise FriMpcError(f"the plant reported the signal {name!r}, which its extra_signals do not declare "
+                                  f"({', '.join(extra) or 'none'})") from None
 
     def finish(self, keep: int) -> dict[str, np.ndarray]:
         out = {name: v[:keep] for name, v in self.signals.items()}
@@ -151,9 +158,8 @@ class Simulator:
     """
 
     def __init__(self, plant: Plant, params: LIPMParameters, controller: Controller, reference: Reference,
-                 support: SupportSchedule, disturbance: Disturbance, settings: SimulationSettings = SimulationSettings(),
-                 sensor: SensorSettings = SensorSettings(), initial_com_m=(0.0, 0.0),
-                 initial_com_velocity_mps=(0.0, 0.0)) -> None:
+                 support: SupportSchedule, disturbance: Disturbance, settings: SimulationSettings,
+                 sensor: SensorSettings, initial_com_m, initial_com_velocity_mps) -> None:
         self.plant = plant
         self.params = params
         self.controller = controller
@@ -167,7 +173,11 @@ class Simulator:
         self._faults: dict[str, int] = {}
 
     def _control(self, meas):
-        """The controller's torque, with the exception policy: hold the last command, count the fault."""
+        """The command and the torque applied: the rule of the loop, told to the controller.
+
+        A controller exception holds the last command; a non-finite torque
+        becomes zero. Each is counted under ``faults``.
+        """
         ctrl = self.controller
         try:
             cmd = ctrl.step(meas)
@@ -178,6 +188,7 @@ class Simulator:
         if not (math.isfinite(u[0]) and math.isfinite(u[1])):
             self._count_fault("nonfinite_commands")
             u = np.zeros(2)
+        ctrl.applied(u)
         return cmd, u
 
     def run(self, progress: Callable[[float], None] | None = None) -> SimulationLog:
@@ -190,7 +201,7 @@ class Simulator:
         ref = self.reference.sample(t_grid)
         d_true = self.disturbance.value(t_grid)
         falls = DCMFallTest(p.omega, self.support, ref.com_m + ref.com_velocity_mps / p.omega, st.fall_dcm_distance_m)
-        rec = SignalRecorder(n)
+        rec = SignalRecorder(n, self.plant.extra_signals)
         sig = rec.signals
         sensor = Sensor(self.sensor_settings, n)
         self.plant.reset(self.initial_com_m, self.initial_com_velocity_mps)
@@ -252,16 +263,13 @@ class Simulator:
         report = self.controller.report()
         for name, count in self._faults.items():
             report.setdefault("faults", {})[name] = count
-        plant_report = getattr(self.plant, "report", None)  # optional: an engine's own figures (MuJoCo warnings)
-        if plant_report is not None:
-            for key, value in plant_report().items():
-                if key == "faults":
-                    report.setdefault("faults", {}).update(value)
-                else:
-                    report.setdefault(key, value)
-        contact = getattr(self.plant, "contact_name", None) or getattr(getattr(self.plant, "contact", None), "name", "ideal")
-        return SimulationLog(sig, fell, fall_time, report, self.settings, getattr(self.plant, "engine", "lipm"),
-                             contact, reason, tuple(rec.extra))
+        for key, value in self.plant.report().items():  # an engine's own figures (MuJoCo: its warnings)
+            if key == "faults":
+                report.setdefault("faults", {}).update(value)
+            else:
+                report.setdefault(key, value)
+        return SimulationLog(sig, fell, fall_time, report, self.settings, self.plant.engine, self.plant.contact_name,
+                             reason, tuple(rec.extra))
 
     def _cop_outside(self, times_s: np.ndarray, cop_m: np.ndarray) -> np.ndarray:
         """Distance of each demanded CoP outside the polygon of its sample, in [m]."""
