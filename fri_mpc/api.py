@@ -69,6 +69,8 @@ class SimulationResult:
     run: Run
     raw_log: SimulationLog
     metrics: dict
+    #: whether the plant recorded frames for ``run.mp4`` (``simulate(..., video=True)``)
+    video: bool = False
 
     @property
     def log(self) -> SignalTable:
@@ -80,17 +82,18 @@ class SimulationResult:
         return bool(self.metrics["fell"])
 
     def save(self, out_dir: str | Path, *, figures: bool = True) -> Path:
-        """Write ``metrics.json``, ``log.csv``, ``config.toml`` and (with ``figures``) the three figures."""
+        """Write ``metrics.json``, ``log.csv``, ``config.toml``, (with ``figures``) the three figures, and
+        ``run.mp4`` when the run was simulated with ``video=True``."""
         from .io import prepare_output_dir
         from .results import write_run
 
         out = prepare_output_dir(out_dir, "out_dir")
-        write_run(out, self.config, self.run, self.raw_log, self.metrics, figures=figures)
+        write_run(out, self.config, self.run, self.raw_log, self.metrics, figures=figures, video=self.video)
         return out
 
 
 def simulate(config: str | Path | Mapping[str, Any] | Config, overrides: Mapping[str, Any] | None = None, *,
-             progress: Callable[[float], None] | None = None) -> SimulationResult:
+             progress: Callable[[float], None] | None = None, video: bool = False) -> SimulationResult:
     """Build and run one closed loop.
 
     Parameters
@@ -105,18 +108,35 @@ def simulate(config: str | Path | Mapping[str, Any] | Config, overrides: Mapping
         ``{"controller.name": "mpc_ude", "plant.mass_kg": 30.0}``.
     progress:
         Called with the completed fraction about 100 times.
+    video:
+        Record the run for ``run.mp4``, which :meth:`SimulationResult.save`
+        then writes (MuJoCo engines only; see :mod:`fri_mpc.render`). The
+        run itself is the same with or without.
 
     Raises
     ------
     fri_mpc.errors.ConfigError
-        (a ``ValueError``) naming the first bad key, before anything runs.
+        (a ``ValueError``) naming the first bad key, before anything runs;
+        with ``video``, also for the LIPM engine and when no OpenGL context
+        can be made.
     """
     if overrides is not None and not isinstance(overrides, Mapping):
         raise ConfigError("overrides", overrides, "a mapping of dotted keys to values, e.g. {'plant.mass_kg': 30.0}")
+    if not isinstance(video, bool):
+        raise ConfigError("video", video, "True or False")
     cfg = load_config(config, overrides or {})
+    if video:
+        from .render import prepare_gl
+
+        prepare_gl("video")  # before build_run imports MuJoCo
     run = build_run(cfg)
+    if video:
+        from .config.settings import VideoSettings
+        from .render import prepare_video
+
+        prepare_video(run.plant, VideoSettings(), name="video")
     log, metrics = run.simulate(progress)
-    return SimulationResult(cfg, run, log, metrics)
+    return SimulationResult(cfg, run, log, metrics, video)
 
 
 __all__ = ["SignalTable", "SimulationResult", "simulate", "to_toml"]

@@ -1,7 +1,7 @@
 """The ``fri-mpc`` command.
 
-``fri-mpc run CONFIG [--set section.key=value ...] [--out DIR]`` runs one
-closed loop and writes its results; ``fri-mpc config --explain`` lists every
+``fri-mpc run CONFIG [--set section.key=value ...] [--out DIR] [--video]`` runs one
+closed loop and writes its results (``--video``: and ``run.mp4``); ``fri-mpc config --explain`` lists every
 configuration key; ``fri-mpc controllers`` lists the registered controllers.
 
 A configuration that is refused exits with code 2 and one line naming the
@@ -87,20 +87,29 @@ def fall_note(m: dict) -> str | None:
 def cmd_run(args) -> int:
     from .build import build_run
     from .config import load_config
-    from .results import RUN_FILES, write_run
+    from .results import RUN_FILES, VIDEO_FILE, write_run
 
     cfg = load_config(args.config, args.set or [])
+    if args.video:
+        from .render import prepare_gl
+
+        prepare_gl("--video")  # before build_run imports MuJoCo
     run = build_run(cfg)
+    if args.video:
+        from .config.settings import VideoSettings
+        from .render import prepare_video
+
+        prepare_video(run.plant, VideoSettings(), name="--video")
     out = prepare_output_dir(Path(args.out) if args.out else Path("results") / cfg.name, "--out")
     label = f"{cfg.name} [{run.controller_name}]"
     log, metrics = run.simulate(fraction_callback(label, enabled=False if args.quiet else None))
-    write_run(out, cfg, run, log, metrics)
+    write_run(out, cfg, run, log, metrics, video=args.video, quiet=args.quiet)
     print(f"{label}: {metrics['simulated_time_s']:.2f} s simulated")
     print(metrics_table(metrics))
     note = fall_note(metrics)
     if note:
         print(note)
-    print(f"results in {out}/ ({', '.join(RUN_FILES)})")
+    print(f"results in {out}/ ({', '.join(RUN_FILES + ((VIDEO_FILE,) if args.video else ()))})")
     return 0
 
 
@@ -167,6 +176,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", help="override a key (repeatable)")
     r.add_argument("--out", metavar="DIR", help="output folder (default results/<config name>/)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--video", action="store_true",
+                   help="also write run.mp4, the run drawn offscreen by MuJoCo (plant.engine = 'mujoco'; needs OpenGL, "
+                        "MUJOCO_GL=egl headless)")
     r.set_defaults(func=cmd_run)
 
     c = sub.add_parser("config", help="validate a configuration and print it in full, or list every key with --explain",

@@ -9,10 +9,17 @@ from pathlib import Path
 
 #: the files of one run, in the order they are written
 RUN_FILES = ("metrics.json", "log.csv", "config.toml", "fig4_fri.png", "fig5_ude.png", "support.png")
+#: the video of a run recorded for one (:func:`fri_mpc.render.prepare_video`), written last
+VIDEO_FILE = "run.mp4"
 
 
-def write_run(out: Path, cfg, run, log, metrics: dict, *, figures: bool = True) -> list[Path]:
-    """Write metrics.json, log.csv, config.toml and, with ``figures``, fig4_fri.png, fig5_ude.png, support.png."""
+def write_run(out: Path, cfg, run, log, metrics: dict, *, figures: bool = True, video: bool = False,
+              quiet: bool = True) -> list[Path]:
+    """Write metrics.json, log.csv, config.toml and, with ``figures``, fig4_fri.png, fig5_ude.png, support.png.
+
+    With ``video`` (the run's plant recorded frames: :func:`fri_mpc.render.prepare_video`
+    before the run) also ``run.mp4``, with a progress bar unless ``quiet``.
+    """
     from .config import to_toml
     from .io import atomic_write_text, write_json, write_log_csv
 
@@ -28,4 +35,8 @@ def write_run(out: Path, cfg, run, log, metrics: dict, *, figures: bool = True) 
         plot_ude(log, out / "fig5_ude.png", title=f"{title}: disturbance and its estimate")
         plot_support(log, run.support, out / "support.png", title=f"{title}: demanded CoP and the support polygon")
         written += [out / n for n in RUN_FILES[3:]]
+    if video:
+        from .render import write_video
+
+        written.append(write_video(out / VIDEO_FILE, run, log, quiet=quiet))
     return written

@@ -527,6 +527,41 @@ class MujocoSettings(Settings):
         return self
 
 
+#: H.264 in yuv420p codes 16 x 16 pixel blocks: a frame size that is not a multiple would be resized by the encoder
+VIDEO_BLOCK_PX = 16
+
+
+class VideoSettings(Settings):
+    """How ``run.mp4`` is drawn (``fri-mpc run --video``, ``fri_mpc.simulate(..., video=True)``).
+
+    Not a section of the configuration file: the video is an output of a run,
+    not part of the experiment. Built from Python to change the defaults.
+    """
+
+    section: ClassVar[str] = "video"
+
+    fps: real(1.0, 240.0, unit="1/s") = Field(
+        30.0, description="frames per simulated second, played back at the same rate (real time)")
+    width_px: integer(VIDEO_BLOCK_PX, 3840, unit="px") = Field(640, description="frame width (a multiple of 16)")
+    height_px: integer(VIDEO_BLOCK_PX, 2160, unit="px") = Field(480, description="frame height (a multiple of 16)")
+    camera_distance_heights: real(0.5, 100.0, unit="-") = Field(
+        2.8, description="camera distance from the followed body, in heights of that body above the ground at time 0")
+    camera_elevation_deg: real(-89.0, 0.0, unit="deg") = Field(
+        -15.0, description="camera elevation (negative: looking down)")
+    camera_azimuth_deg: real(-360.0, 360.0, unit="deg") = Field(
+        135.0, description="camera azimuth about the vertical (MuJoCo's convention: 90 looks along +y)")
+    arrow_heights_per_weight: real(0.0, 100.0, low_open=True, unit="-") = Field(
+        1.5, description="push arrow length per body weight of force, in followed-body heights")
+
+    @model_validator(mode="after")
+    def _blocks(self) -> "VideoSettings":
+        for key in ("width_px", "height_px"):
+            value = getattr(self, key)
+            if value % VIDEO_BLOCK_PX:
+                raise ConfigError(f"video.{key}", value, f"a multiple of {VIDEO_BLOCK_PX} px (H.264 blocks)")
+        return self
+
+
 #: TOML section name -> its settings model, in the order ``--explain`` lists them
 SECTIONS: dict[str, type[Settings]] = {
     "plant": PlantSettings,

@@ -102,6 +102,7 @@ import numpy as np
 from ..disturbance import Disturbance
 from ..errors import ParameterError, check_positive
 from ..model import LIPMParameters, check_ankle_height
+from ..render.frames import FrameRecorder, VideoFrames
 from ..support import SupportPolygon
 from .base import PlantState, PlantStep
 
@@ -293,6 +294,8 @@ class MujocoPlant:
     """
 
     engine = "mujoco"
+    #: the body the video's camera follows (:class:`fri_mpc.render.VideoSource`)
+    video_body = "com"
     #: the ``support.contact`` of metrics.json: the foot's own contact, whatever ``plant.contact`` says
     contact_name = "mujoco_multibody"
 
@@ -349,6 +352,7 @@ class MujocoPlant:
         self._chunk_k = -1  # the row of the last period served
         #: two period start times closer than this are the same period, in [s]
         self._time_tol_s = 1e-6 * self.control_period_s
+        self._video: FrameRecorder | None = None
         self.reset(np.zeros(2), np.zeros(2))
 
     # -- placing the pendulum on the foot --------------------------------
@@ -406,6 +410,8 @@ class MujocoPlant:
         mujoco.mj_step1(m, d)
         self._diverged = False
         self._physics_steps = 0
+        if self._video is not None:
+            self._video.clear()
 
     # -- the Plant protocol ------------------------------------------------
 
@@ -476,6 +482,9 @@ class MujocoPlant:
         dist = self._disturbance_forces(time_s)
         xfrc = self._xfrc
         xfrc[...] = dist[0]
+        video = self._video
+        if video is not None and video.due(time_s):
+            video.add(time_s, d.qpos, (dist[0, 0], dist[0, 1], 0.0), self._com_xpos)
         # the first physics step: its position and velocity stages ran at the end of the last call
         mujoco.mj_step2(m, d)
         # read at the start of the period: the first step's forward pass
@@ -503,6 +512,48 @@ class MujocoPlant:
             self._diverged = True
         extra = {"cop_measured_m": cop, "foot_tilt_rad": tilt, "leg_force_N": leg_force, "ankle_joint_torque_Nm": hinge_torque}
         return PlantStep(u, cop, acc, extra)
+
+    # -- the VideoSource protocol (fri_mpc.render) ---------------------------
+
+    def record_video(self, fps: float) -> None:
+        """Keep ``qpos`` and the push on the CoM ``fps`` times per simulated second, from the next reset on."""
+        self._video = FrameRecorder(fps)
+
+    def video_frames(self) -> VideoFrames:
+        return (self._video or FrameRecorder(1.0)).frames()
+
+    def video_model(self) -> mujoco.MjModel:
+        """The plant's model with what a picture needs and the physics ignores: a leg, a ball, a chequered floor.
+
+        The leg (a capsule from the ankle to the CoM at rest) and the ball (at
+        the CoM) are massless geoms that collide with nothing, on bodies whose
+        inertia is given explicitly; the floor gets a material, the sole some
+        transparency, the world a sky and a sun. ``qpos`` is laid out as in the
+        plant's model.
+        """
+        spec = mujoco.MjSpec.from_string(self.xml)
+        leg, zc = self._leg_length_m, self.params.com_height_m
+        visual = {"contype": 0, "conaffinity": 0, "mass": 0.0, "group": 0}
+        spec.body("leg").add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, 0, 0, leg],
+                                  size=[0.015 * zc, 0, 0], rgba=[0.55, 0.58, 0.62, 0.7], **visual)
+        spec.body("com").add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.08 * zc, 0, 0],
+                                  rgba=[0.35, 0.45, 0.75, 1], **visual)
+        spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+                         rgb1=[0.55, 0.65, 0.8], rgb2=[0.1, 0.12, 0.16], width=64, height=64)
+        spec.add_texture(name="floor", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+                         rgb1=[0.36, 0.38, 0.42], rgb2=[0.24, 0.26, 0.29], width=64, height=64)
+        # texuniform: texrepeat counts textures per metre; a texture is 2 x 2 chequers, so a chequer is zc / 4
+        material = spec.add_material(name="floor", texrepeat=[2.0 / zc, 2.0 / zc], texuniform=True)
+        material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor"
+        ground = spec.geom("ground")
+        ground.material = "floor"
+        ground.size = [20.0 * zc, 20.0 * zc, 0.1 * zc]  # a plane collides everywhere; its size is only what is drawn
+        # the sole and the leg partly transparent: the support polygon and the CoP markers drawn on the ground
+        # and under the leg show through them
+        spec.geom("sole").rgba = [0.75, 0.75, 0.8, 0.45]
+        spec.worldbody.add_light(type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, pos=[0, 0, 10 * zc], dir=[0.3, 0.2, -1],
+                                 diffuse=[0.6, 0.6, 0.6], castshadow=False)
+        return spec.compile()
 
     def report(self) -> dict:
         """Plant figures for ``metrics.json``: MuJoCo's warnings of this run under ``faults``."""

@@ -1,0 +1,143 @@
+"""run.mp4 (fri_mpc.render): what a MuJoCo run records, the video drawn from it, and the two refusals.
+
+The video tests run the command in a subprocess: MuJoCo picks its OpenGL
+backend when first imported, and this process may have imported it already
+without one. The subprocess starts with MUJOCO_GL unset and no display, so the
+command itself must choose EGL.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+
+from fri_mpc.build import build_run
+from fri_mpc.cli import main
+from fri_mpc.config import load_config
+from fri_mpc.config.settings import VideoSettings
+
+DURATION_S = 0.5
+PUSH_S = (0.1, 0.3)  # the push acts over [0.1, 0.3) s
+#: a short MuJoCo run in double support under one lateral 15 N push, no other disturbance
+OVERRIDES = {
+    "plant.engine": "mujoco",
+    "simulation.duration_s": DURATION_S,
+    "simulation.transient_s": 0.0,
+    "disturbance.push_force_N": 15.0,
+    "disturbance.push_start_s": PUSH_S[0],
+    "disturbance.push_duration_s": PUSH_S[1] - PUSH_S[0],
+    "disturbance.random_push_count": 0,
+}
+SETS = [arg for key, value in OVERRIDES.items() for arg in ("--set", f"{key}={value}")]
+VIDEO = VideoSettings()
+#: frames at k / fps for every k with k / fps within the run: periods start at 0, T, ..., duration_s
+N_FRAMES = math.floor(DURATION_S * VIDEO.fps + 1e-9) + 1
+CAPTION_ROWS = 22  # the legend band at the top of each frame (fri_mpc.render.caption)
+
+
+def _run_cli(args, **env_changes):
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY")}
+    env.update(env_changes)
+    return subprocess.run([sys.executable, "-m", "fri_mpc.cli", *args], check=False, capture_output=True, text=True, env=env,
+                          timeout=600)
+
+
+def _frames(path):
+    import imageio_ffmpeg
+
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    w, h = meta["size"]
+    return meta, [np.frombuffer(raw, np.uint8).reshape(h, w, 3) for raw in reader]
+
+
+def _red_pixels(frame) -> int:
+    """Pixels of the push arrow's saturated red below the caption (the legend has a red square too)."""
+    body = frame[CAPTION_ROWS:].astype(int)
+    return int(np.sum((body[..., 0] > 150) & (body[..., 1] < 70) & (body[..., 2] < 70)))
+
+
+def test_a_half_second_run_writes_an_mp4_of_every_frame_with_the_push_drawn_while_it_acts(tmp_path):
+    """--video writes run.mp4: 640x480 at 30 fps, one frame per 1/30 s simulated, not blank, arrow only in the push."""
+    out = tmp_path / "run"
+    proc = _run_cli(["run", "push", *SETS, "--out", str(out), "--video", "--quiet"])
+    assert proc.returncode == 0, proc.stderr
+    assert "run.mp4" in proc.stdout
+    meta, frames = _frames(out / "run.mp4")
+    assert meta["size"] == (VIDEO.width_px, VIDEO.height_px)
+    assert meta["fps"] == pytest.approx(VIDEO.fps)
+    assert len(frames) == N_FRAMES  # 16: real-time playback of the 0.5 s
+    first = frames[0]
+    assert first.std() > 20.0  # a picture, not a flat colour
+    assert len(np.unique(first.reshape(-1, 3) // 16, axis=0)) > 50
+    times = np.arange(N_FRAMES) / VIDEO.fps
+    pushed = (times >= PUSH_S[0]) & (times < PUSH_S[1] - 1e-9)
+    reds = np.array([_red_pixels(f) for f in frames])
+    assert reds[pushed].min() > 100, reds
+    assert reds[~pushed].max() < 10, reds
+    assert not (out / "run.partial.mp4").exists()
+
+
+def test_recording_leaves_the_run_unchanged_and_its_poses_replay_to_the_logged_com():
+    """The plant's frames: one per 1/fps, each the pose at its period's start; the run is bit for bit the same."""
+    cfg = load_config("push", OVERRIDES)
+    plain_log, _ = build_run(cfg).simulate()
+    run = build_run(cfg)
+    run.plant.record_video(VIDEO.fps)
+    log, _ = run.simulate()
+    for name, values in plain_log.signals.items():
+        if name != "controller_step_us":  # wall time
+            np.testing.assert_array_equal(log.signals[name], values, err_msg=name)
+    frames = run.plant.video_frames()
+    T = cfg.simulation.control_period_s
+    k = np.arange(N_FRAMES)
+    assert len(frames) == N_FRAMES
+    # frame k holds the first control period starting at or after k / fps
+    assert np.all(frames.time_s >= k / VIDEO.fps - 1e-9) and np.all(frames.time_s < k / VIDEO.fps + T)
+    model = run.plant.video_model()
+    assert model.nq == run.plant.model.nq
+    data = mujoco.MjData(model)
+    rows = np.rint(frames.time_s / T).astype(int)
+    com = model.body(run.plant.video_body).id
+    for i, row in enumerate(rows):
+        data.qpos[:] = frames.qpos[i]
+        mujoco.mj_forward(model, data)
+        # an independent route to the CoM: the log's com_m is the plant's state() at that sample
+        np.testing.assert_allclose(data.xpos[com][:2], log.signals["com_m"][row], rtol=0, atol=1e-12)
+    # the push as the plant applies it: m d on the CoM, over the push only
+    force = np.linalg.norm(frames.push_force_N, axis=1)
+    on = (frames.time_s >= PUSH_S[0]) & (frames.time_s < PUSH_S[1])
+    np.testing.assert_allclose(force[on], 15.0, rtol=1e-12)
+    assert np.all(force[~on] == 0.0)
+
+
+def test_the_lipm_engine_refuses_video_with_one_line_before_the_run(tmp_path, capsys, monkeypatch):
+    """--video on plant.engine = 'lipm': exit 2, one line naming the option and the MuJoCo engine, nothing written."""
+    monkeypatch.setenv("MUJOCO_GL", "egl")  # the command would otherwise choose it for this process
+    out = tmp_path / "out"
+    rc = main(["run", "paper", "--out", str(out), "--video", "--quiet"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert err.startswith("fri-mpc: option refused: --video")
+    assert "plant.engine = 'mujoco'" in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("backend", ["nogl", "glx"])
+def test_without_opengl_video_is_refused_with_one_line_before_the_run(tmp_path, backend):
+    """No GL context ('nogl': a backend MuJoCo does not know; 'glx': X without a display): exit 2, one line."""
+    out = tmp_path / "out"
+    proc = _run_cli(["run", "push", *SETS, "--out", str(out), "--video", "--quiet"], MUJOCO_GL=backend)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("fri-mpc: option refused: --video") and "OpenGL" in lines[0]
+    assert f"MUJOCO_GL='{backend}'" in lines[0]
+    assert not out.exists()
