@@ -21,6 +21,7 @@ from fri_mpc.build import build_run
 from fri_mpc.cli import main
 from fri_mpc.config import load_config
 from fri_mpc.config.settings import VideoSettings
+from fri_mpc.model import LIPMParameters
 
 DURATION_S = 0.5
 PUSH_S = (0.1, 0.3)  # the push acts over [0.1, 0.3) s
@@ -38,6 +39,8 @@ SETS = [arg for key, value in OVERRIDES.items() for arg in ("--set", f"{key}={va
 VIDEO = VideoSettings()
 #: frames at k / fps for every k with k / fps within the run: periods start at 0, T, ..., duration_s
 N_FRAMES = math.floor(DURATION_S * VIDEO.fps + 1e-9) + 1
+NAO_ZC_M = LIPMParameters().com_height_m
+FOVY_DEG = 45.0  # MuJoCo's default <visual><global fovy/>, which the generated model keeps
 CAPTION_ROWS = 22  # the legend band at the top of each frame (fri_mpc.render.caption)
 
 
@@ -63,13 +66,20 @@ def _red_pixels(frame) -> int:
     return int(np.sum((body[..., 0] > 150) & (body[..., 1] < 70) & (body[..., 2] < 70)))
 
 
-def test_a_half_second_run_writes_an_mp4_of_every_frame_with_the_push_drawn_while_it_acts(tmp_path):
-    """--video writes run.mp4: 640x480 at 30 fps, one frame per 1/30 s simulated, not blank, arrow only in the push."""
-    out = tmp_path / "run"
+@pytest.fixture(scope="module")
+def filmed(tmp_path_factory):
+    """The folder of one ``fri-mpc run push ... --video``, and the decoded frames of its run.mp4."""
+    out = tmp_path_factory.mktemp("video") / "run"
     proc = _run_cli(["run", "push", *SETS, "--out", str(out), "--video", "--quiet"])
     assert proc.returncode == 0, proc.stderr
     assert "run.mp4" in proc.stdout
     meta, frames = _frames(out / "run.mp4")
+    return out, meta, frames
+
+
+def test_a_half_second_run_writes_an_mp4_of_every_frame_with_the_push_drawn_while_it_acts(filmed):
+    """--video writes run.mp4: 640x480 at 30 fps, one frame per 1/30 s simulated, not blank, arrow only in the push."""
+    out, meta, frames = filmed
     assert meta["size"] == (VIDEO.width_px, VIDEO.height_px)
     assert meta["fps"] == pytest.approx(VIDEO.fps)
     assert len(frames) == N_FRAMES  # 16: real-time playback of the 0.5 s
@@ -82,6 +92,53 @@ def test_a_half_second_run_writes_an_mp4_of_every_frame_with_the_push_drawn_whil
     assert reds[pushed].min() > 100, reds
     assert reds[~pushed].max() < 10, reds
     assert not (out / "run.partial.mp4").exists()
+
+
+def _pixel(point_m, lookat_m, settings: VideoSettings, scale_m: float, fovy_deg: float, size_px) -> tuple[int, int]:
+    """Where MuJoCo's free camera puts a world point (pinhole, vertical field of view ``fovy_deg``; row 0 on top).
+
+    The camera frame is MuJoCo's (mjv_updateCamera): forward ``(ce ca, ce sa, se)``, up ``(-se ca, -se sa, ce)``,
+    eye at ``lookat - distance forward`` (a = azimuth, e = elevation).
+    """
+    a, e = math.radians(settings.camera_azimuth_deg), math.radians(settings.camera_elevation_deg)
+    forward = np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
+    up = np.array([-math.sin(e) * math.cos(a), -math.sin(e) * math.sin(a), math.cos(e)])
+    right = np.cross(forward, up)
+    eye = np.asarray(lookat_m) - settings.camera_distance_heights * scale_m * forward
+    rel = np.asarray(point_m) - eye
+    w, h = size_px
+    focal_px = 0.5 * h / math.tan(math.radians(fovy_deg) / 2)
+    depth = rel @ forward
+    return round(0.5 * w + focal_px * (rel @ right) / depth), round(0.5 * h - focal_px * (rel @ up) / depth)
+
+
+def test_the_cop_pins_are_drawn_where_the_camera_projects_them(filmed):
+    """The balls atop the demanded (orange) and measured (blue) CoP pins sit at the pixels a pinhole model gives."""
+    import csv
+
+    out, meta, frames = filmed
+    with open(out / "log.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    col = {name: np.array([float(r[name]) for r in rows]) for name in
+           ("time_s", "com_x_m", "com_y_m", "cop_demanded_x_m", "cop_demanded_y_m", "cop_measured_x_m", "cop_measured_y_m")}
+    scale = NAO_ZC_M  # the followed body's (the CoM's) height at time 0, within the contact's 24 um sink
+    # the frame whose CoPs lie farthest from the leg (pushed sideways), so that nothing hides the balls
+    k = int(np.argmax([abs(col["cop_demanded_y_m"][_row(col, i)]) for i in range(N_FRAMES)]))
+    i = _row(col, k)
+    lookat = (col["com_x_m"][i], col["com_y_m"][i], 0.5 * scale)
+    ground_z = 0.0005 * scale  # fri_mpc.render.video: the pins stand on z = 2 and 3 ground_z, 0.30 and 0.18 high
+    checks = (("demanded", 2 * ground_z + 0.30 * scale, lambda c: c[0] > 170 and 80 < c[1] < 190 and c[2] < 90),
+              ("measured", 3 * ground_z + 0.18 * scale, lambda c: c[0] < 90 and c[1] > 120 and c[2] > 170))
+    for which, z, looks_right in checks:
+        ball = (col[f"cop_{which}_x_m"][i], col[f"cop_{which}_y_m"][i], z)
+        u, v = _pixel(ball, lookat, VIDEO, scale, FOVY_DEG, meta["size"])
+        colour = frames[k][v - 1 : v + 2, u - 1 : u + 2].reshape(-1, 3).mean(axis=0)
+        assert looks_right(colour), (which, k, (u, v), colour)
+
+
+def _row(col, k: int) -> int:
+    """The log row of frame k: the first sample at or after k / fps."""
+    return int(np.searchsorted(col["time_s"], k / VIDEO.fps - 1e-9))
 
 
 def test_recording_leaves_the_run_unchanged_and_its_poses_replay_to_the_logged_com():

@@ -45,7 +45,16 @@ measured CoP blue disc with the shorter pin.
 """
 
 from .frames import FrameRecorder, VideoFrames, VideoSource
-from .video import choose_gl_backend, gl_problem, prepare_gl, prepare_video, render_video, write_video
+from .video import (
+    choose_gl_backend,
+    gl_problem,
+    prepare_gl,
+    prepare_video,
+    render_video,
+    write_video,
+)
 
-__all__ = ["FrameRecorder", "VideoFrames", "VideoSource", "choose_gl_backend", "gl_problem", "prepare_gl", "prepare_video",
-           "render_video", "write_video"]
+__all__ = [
+    "FrameRecorder", "VideoFrames", "VideoSource", "choose_gl_backend", "gl_problem", "prepare_gl", "prepare_video",
+    "render_video", "write_video",
+]

@@ -165,6 +165,7 @@ def render_video(source: VideoSource, log, support, path: str | Path, settings: 
     model = source.video_model()
     model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), w)
     model.vis.global_.offheight = max(int(model.vis.global_.offheight), h)
+    model.vis.quality.offsamples = settings.multisamples
     data = mujoco.MjData(model)
     body = model.body(source.video_body).id
     data.qpos[:] = frames.qpos[0]
