@@ -8,6 +8,7 @@ command itself must choose EGL.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import subprocess
@@ -17,10 +18,12 @@ import mujoco
 import numpy as np
 import pytest
 
+import fri_mpc
 from fri_mpc.build import build_run
 from fri_mpc.cli import main
 from fri_mpc.config import load_config
 from fri_mpc.config.settings import VideoSettings
+from fri_mpc.errors import ConfigError
 from fri_mpc.model import LIPMParameters
 
 DURATION_S = 0.5
@@ -198,3 +201,27 @@ def test_without_opengl_video_is_refused_with_one_line_before_the_run(tmp_path, 
     assert lines[0].startswith("fri-mpc: option refused: --video") and "OpenGL" in lines[0]
     assert f"MUJOCO_GL='{backend}'" in lines[0]
     assert not out.exists()
+
+
+def test_the_python_api_records_with_video_true_and_save_writes_run_mp4(tmp_path):
+    """fri_mpc.simulate(..., video=True).save(dir) writes run.mp4 beside metrics.json (in a fresh process)."""
+    out = tmp_path / "api"
+    script = ("import json, sys, fri_mpc; "
+              "fri_mpc.simulate('push', json.loads(sys.argv[2]), video=True).save(sys.argv[1], figures=False)")
+    overrides = json.dumps({**OVERRIDES, "simulation.duration_s": 0.2})
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY")}
+    proc = subprocess.run([sys.executable, "-c", script, str(out), overrides], check=False, capture_output=True,
+                          text=True, env=env, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert {"metrics.json", "run.mp4"} <= {p.name for p in out.iterdir()}
+    _, frames = _frames(out / "run.mp4")
+    assert len(frames) == math.floor(0.2 * VIDEO.fps + 1e-9) + 1  # 7
+
+
+def test_the_python_api_refuses_video_on_the_lipm_engine(monkeypatch):
+    """simulate(..., video=True) on the LIPM engine: a ConfigError naming 'video', before the run."""
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    with pytest.raises(ConfigError, match=r"^video = True: expected a MuJoCo engine"):
+        fri_mpc.simulate("paper", {"simulation.duration_s": 1.0}, video=True)
+    with pytest.raises(ConfigError, match=r"^video = 'yes': expected True or False"):
+        fri_mpc.simulate("paper", {"simulation.duration_s": 1.0}, video="yes")
