@@ -551,7 +551,7 @@ class VideoSettings(Settings):
     camera_azimuth_deg: real(-360.0, 360.0, unit="deg") = Field(
         135.0, description="camera azimuth about the vertical (MuJoCo's convention: 90 looks along +y)")
     multisamples: integer(0, 16) = Field(
-        4, description="multisample anti-aliasing of the offscreen buffer (0: off, about 3x faster in software GL)")
+        4, description="multisample anti-aliasing of the offscreen buffer (0: off, about twice as fast in software GL)")
     arrow_heights_per_weight: real(0.0, 100.0, low_open=True, unit="-") = Field(
         1.5, description="push arrow length per body weight of force, in followed-body heights")
 
