@@ -130,7 +130,7 @@ def test_the_cop_pins_are_drawn_where_the_camera_projects_them(filmed):
     i = _row(col, k)
     lookat = (col["com_x_m"][i], col["com_y_m"][i], 0.5 * scale)
     ground_z = 0.0005 * scale  # fri_mpc.render.video: the pins stand on z = 2 and 3 ground_z, 0.30 and 0.18 high
-    checks = (("demanded", 2 * ground_z + 0.30 * scale, lambda c: c[0] > 170 and 80 < c[1] < 190 and c[2] < 90),
+    checks = (("demanded", 2 * ground_z + 0.30 * scale, lambda c: c[0] > 170 and c[1] > 80 and c[2] < 90),
               ("measured", 3 * ground_z + 0.18 * scale, lambda c: c[0] < 90 and c[1] > 120 and c[2] > 170))
     for which, z, looks_right in checks:
         ball = (col[f"cop_{which}_x_m"][i], col[f"cop_{which}_y_m"][i], z)

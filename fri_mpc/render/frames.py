@@ -54,7 +54,7 @@ class FrameRecorder:
     """
 
     def __init__(self, fps: float) -> None:
-        self.fps = check_positive("video fps", fps, "1/s")
+        self.fps = check_positive("video.fps", fps, "1/s")
         self.clear()
 
     def clear(self) -> None:

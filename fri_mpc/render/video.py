@@ -194,6 +194,7 @@ def render_video(source: VideoSource, log, support, path: str | Path, settings: 
     writer.send(None)
     bar = progress_bar(len(frames), "video", enabled=False if quiet else None, unit="frame")
     renderer = mujoco.Renderer(model, h, w)
+    done = False
     try:
         for k in range(len(frames)):
             t = float(frames.time_s[k])
@@ -222,10 +223,13 @@ def render_video(source: VideoSource, log, support, path: str | Path, settings: 
                 text += "   fell"
             writer.send(np.ascontiguousarray(caption.apply(image, text)))
             bar.update(1)
+        done = True
     finally:
         renderer.close()
         writer.close()
         bar.close()
+        if not done:
+            tmp.unlink(missing_ok=True)
     os.replace(tmp, path)
     return path
 
