@@ -131,10 +131,9 @@ def simulate(config: str | Path | Mapping[str, Any] | Config, overrides: Mapping
         prepare_gl("video")  # before build_run imports MuJoCo
     run = build_run(cfg)
     if video:
-        from .config.settings import VideoSettings
         from .render import prepare_video
 
-        prepare_video(run.plant, VideoSettings(), name="video")
+        prepare_video(run.plant, name="video")  # refused before the run, else the plant records
     log, metrics = run.simulate(progress)
     return SimulationResult(cfg, run, log, metrics, video)
 

@@ -1,8 +1,9 @@
 """The ``fri-mpc`` command.
 
-``fri-mpc run CONFIG [--set section.key=value ...] [--out DIR] [--video]`` runs one
-closed loop and writes its results (``--video``: and ``run.mp4``); ``fri-mpc config --explain`` lists every
-configuration key; ``fri-mpc controllers`` lists the registered controllers.
+``fri-mpc run CONFIG [--set section.key=value ...] [--out DIR] [--video]``
+runs one closed loop and writes its results (with ``--video`` also
+``run.mp4``); ``fri-mpc config --explain`` lists every configuration key;
+``fri-mpc controllers`` lists the registered controllers.
 
 A configuration that is refused exits with code 2 and one line naming the
 key, the value and what was expected; nothing runs.
@@ -96,10 +97,9 @@ def cmd_run(args) -> int:
         prepare_gl("--video")  # before build_run imports MuJoCo
     run = build_run(cfg)
     if args.video:
-        from .config.settings import VideoSettings
         from .render import prepare_video
 
-        prepare_video(run.plant, VideoSettings(), name="--video")
+        prepare_video(run.plant, name="--video")  # refused before the run, else the plant records
     out = prepare_output_dir(Path(args.out) if args.out else Path("results") / cfg.name, "--out")
     label = f"{cfg.name} [{run.controller_name}]"
     log, metrics = run.simulate(fraction_callback(label, enabled=False if args.quiet else None))

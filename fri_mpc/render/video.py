@@ -97,7 +97,7 @@ def gl_problem() -> str | None:
     return None
 
 
-def prepare_video(plant, settings: VideoSettings, *, name: str = "video") -> None:
+def prepare_video(plant, settings: VideoSettings | None = None, *, name: str = "video") -> None:
     """After the run is built and before it runs: refuse what cannot be filmed, else start recording.
 
     Refused, each with a :class:`~fri_mpc.errors.ConfigError` naming
@@ -120,7 +120,7 @@ def prepare_video(plant, settings: VideoSettings, *, name: str = "video") -> Non
     problem = gl_problem()
     if problem is not None:
         raise _no_gl(name, problem)
-    plant.record_video(settings.fps)
+    plant.record_video((settings or VideoSettings()).fps)
 
 
 def _cop_rows(log, times_s: np.ndarray) -> np.ndarray:
