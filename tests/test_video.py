@@ -124,7 +124,7 @@ def test_the_cop_pins_are_drawn_where_the_camera_projects_them(filmed):
         rows = list(csv.DictReader(fh))
     col = {name: np.array([float(r[name]) for r in rows]) for name in
            ("time_s", "com_x_m", "com_y_m", "cop_demanded_x_m", "cop_demanded_y_m", "cop_measured_x_m", "cop_measured_y_m")}
-    scale = NAO_ZC_M  # the followed body's (the CoM's) height at time 0, within the contact's 24 um sink
+    scale = NAO_ZC_M  # the robot's height, its highest body origin (the CoM) at time 0, within the contact's 24 um sink
     # the frame whose CoPs lie farthest from the leg (pushed sideways), so that nothing hides the balls
     k = int(np.argmax([abs(col["cop_demanded_y_m"][_row(col, i)]) for i in range(N_FRAMES)]))
     i = _row(col, k)

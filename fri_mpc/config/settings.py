@@ -545,7 +545,7 @@ class VideoSettings(Settings):
     width_px: integer(VIDEO_BLOCK_PX, 3840, unit="px") = Field(640, description="frame width (a multiple of 16)")
     height_px: integer(VIDEO_BLOCK_PX, 2160, unit="px") = Field(480, description="frame height (a multiple of 16)")
     camera_distance_heights: real(0.5, 100.0, unit="-") = Field(
-        2.8, description="camera distance from the followed body, in heights of that body above the ground at time 0")
+        2.8, description="camera distance from the followed body, in robot heights (its highest body origin at time 0)")
     camera_elevation_deg: real(-89.0, 0.0, unit="deg") = Field(
         -15.0, description="camera elevation (negative: looking down)")
     camera_azimuth_deg: real(-360.0, 360.0, unit="deg") = Field(
@@ -553,7 +553,7 @@ class VideoSettings(Settings):
     multisamples: integer(0, 16) = Field(
         4, description="multisample anti-aliasing of the offscreen buffer (0: off, about twice as fast in software GL)")
     arrow_heights_per_weight: real(0.0, 100.0, low_open=True, unit="-") = Field(
-        1.5, description="push arrow length per body weight of force, in followed-body heights")
+        1.5, description="push arrow length per body weight of force, in robot heights")
 
     @model_validator(mode="after")
     def _blocks(self) -> "VideoSettings":

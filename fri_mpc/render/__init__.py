@@ -18,9 +18,10 @@ How it works, for any MuJoCo plant
 The :class:`VideoSource` protocol (what a plant implements to be filmed)
 ------------------------------------------------------------------------
 ``video_body: str``
-    The body the camera follows (the telescopic plant: ``"com"``; a humanoid:
-    its pelvis or torso). Its height above the ground at time 0 is the
-    video's unit of size (camera distance, marker and arrow sizes).
+    The body the camera follows horizontally (the telescopic plant:
+    ``"com"``; a humanoid: its pelvis or torso). The video's unit of size
+    (camera distance, marker and arrow sizes) is the robot's height at time
+    0, taken as its highest body origin.
 ``record_video(fps)``
     Make a ``FrameRecorder(fps)``; clear it in ``reset``. In ``advance(time_s,
     ...)``, once the period's push is set: ``if rec is not None and
@@ -32,8 +33,9 @@ The :class:`VideoSource` protocol (what a plant implements to be filmed)
 ``video_model() -> mujoco.MjModel``
     The model to draw with the same ``qpos`` layout: the plant's own model,
     or a copy with visual-only geoms or materials (the telescopic plant adds
-    a leg, a ball at the CoM and a chequered floor, through ``mujoco.MjSpec``).
-    The renderer may raise its offscreen buffer size.
+    a leg, a ball at the CoM and a chequered floor, through ``mujoco.MjSpec``;
+    give the floor some contrast: the overlays are light on dark). The
+    renderer may raise its offscreen buffer size and sets its multisampling.
 
 The CoPs drawn come from the run's log (``cop_demanded_m``, and
 ``cop_measured_m`` or else ``cop_applied_m``), the support polygon from the

@@ -146,8 +146,9 @@ def render_video(source: VideoSource, log, support, path: str | Path, settings: 
     each with a stem and a ball above it (the orange one taller) so that a
     foot over them does not hide them,
     and, while a push acts, a red arrow ending at its point, its length
-    proportional to its force. The camera looks at the followed body from a
-    fixed distance and direction. Written to a temporary name and moved into
+    proportional to its force. The camera looks at the followed body's
+    horizontal position, half the robot's height up, from a fixed distance
+    and direction. Written to a temporary name and moved into
     place, so ``path`` never holds half a video.
     """
     import imageio_ffmpeg
@@ -170,7 +171,9 @@ def render_video(source: VideoSource, log, support, path: str | Path, settings: 
     body = model.body(source.video_body).id
     data.qpos[:] = frames.qpos[0]
     mujoco.mj_forward(model, data)
-    scale_m = max(float(data.xpos[body][2]), 1e-3)  # the followed body's height at time 0: the video's size unit
+    # the video's unit of size: the robot's height at time 0, as its highest body origin (the CoM of the
+    # telescopic model, about the head of a humanoid)
+    scale_m = max(float(np.max(data.xpos[1:, 2])), 1e-3)
     weight_N = float(mujoco.mj_getTotalmass(model)) * float(np.linalg.norm(model.opt.gravity))
 
     cam = mujoco.MjvCamera()
