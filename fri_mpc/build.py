@@ -124,6 +124,14 @@ def build_reference(cfg: Config, model: LIPMParameters) -> Reference:
         return build_walk(cfg, model)
     ref = PaperReference(model, tuple(r.c1_m), tuple(r.c2_m), r.switch_time_s)
     reach = ref.max_abs_com_m(cfg.simulation.duration_s)
+    if not reach <= r.max_com_m and ref.is_bounded:
+        # C2 = -C1: the desired CoM drifts linearly (x ~ C1 e^{w td} w t), so a long run goes far
+        raise ConfigError(
+            "reference.max_com_m",
+            r.max_com_m,
+            f"at least the {reach:.3g} m the desired CoM drifts within {cfg.simulation.duration_s} s "
+            f"(c1_m = {list(r.c1_m)}, c2_m = -c1_m: a linear drift); raise it, or shorten the run or c1_m",
+        )
     if not reach <= r.max_com_m:
         # only C1 + C2 != 0 makes the profile grow like e^{w t}
         raise ConfigError(

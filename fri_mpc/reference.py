@@ -93,10 +93,13 @@ class PaperReference(Reference):
         t = np.asarray(time_s, dtype=float)[..., None]
         w, w2 = self.params.omega, self.params.omega2
         p, m = self._pm
-        ep, em = np.expm1(w * t), np.expm1(-w * t)
-        com = p * (ep - w * t) + m * (em + w * t)
-        vel = w * (p * ep - m * em)
-        acc = w2 * (p * (ep + 1.0) + m * (em + 1.0))
+        with np.errstate(over="ignore"):
+            ep = np.expm1(w * t)  # overflows to inf past w t ~ 709 (128 s on the NAO)
+        em = np.expm1(-w * t)
+        grows = p != 0.0  # per axis: P = 0 (C2 = -C1) has no e^{w t} term, however long the run
+        com = _times(p, ep - w * t, grows) + m * (em + w * t)
+        vel = w * (_times(p, ep, grows) - m * em)
+        acc = w2 * (_times(p, ep + 1.0, grows) + m * (em + 1.0))
         fri = -(p + m) - w * t * (p - m)
         return ReferenceSample(com, vel, acc, np.broadcast_to(fri, com.shape).copy())
 
@@ -106,13 +109,25 @@ class PaperReference(Reference):
         return -(p + m), -self.params.omega * (p - m)
 
     def max_abs_com_m(self, duration_s: float) -> float:
-        """Largest ``|x_des|`` over ``[0, duration_s]`` (sampled finely), in [m]."""
+        """Largest ``|x_des|`` over ``[0, duration_s]`` (sampled finely), in [m]; inf past overflow."""
         t = np.linspace(0.0, duration_s, 2001)
         with np.errstate(over="ignore", invalid="ignore"):
             com = self.sample(t).com_m
         if not np.all(np.isfinite(com)):
             return math.inf
         return float(np.max(np.abs(com)))
+
+    @property
+    def is_bounded(self) -> bool:
+        """Whether ``C2 = -C1`` on both axes (``P = 0``): no ``e^{w t}`` growth, a linear drift at most."""
+        p, _ = self._pm
+        return bool(np.all(p == 0.0))
+
+
+def _times(coef: np.ndarray, factor: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """``coef * factor`` per axis, and exactly 0 on an axis where ``keep`` is False (0 * inf is not 0)."""
+    with np.errstate(invalid="ignore"):
+        return np.where(keep, coef * factor, 0.0)
 
 
 class SampledReference(Reference):

@@ -78,3 +78,40 @@ def test_unbounded_profile_is_detected():
     """C1 + C2 != 0 grows like e^{w t}: the reach over 10 s is astronomically large."""
     ref = PaperReference(NAO, (3e-4, 3e-4), (0.0, 0.0))
     assert ref.max_abs_com_m(10.0) > 1e10
+
+
+@pytest.mark.parametrize("duration_s", [129.0, 300.0])
+def test_a_long_bounded_profile_stays_finite(duration_s):
+    """C2 = -C1 (P = 0): past w t = 709 (128 s) e^{w t} overflows, yet the profile is the closed-form ramp.
+
+    With P = 0, x_des = M e^{w td} (expm1(-w t) + w t) and fri_des = -M e^{w td} (1 - w t): finite at any t.
+    """
+    ref = PaperReference(NAO)
+    m = 3e-4 * np.exp(NAO.omega * 0.1)
+    t = np.array([duration_s])
+    smp = ref.sample(t)
+    wt = NAO.omega * duration_s
+    np.testing.assert_allclose(smp.com_m, m * (np.expm1(-wt) + wt), rtol=1e-12)
+    np.testing.assert_allclose(smp.com_velocity_mps, NAO.omega * m * (-np.expm1(-wt)), rtol=1e-12)
+    np.testing.assert_allclose(smp.fri_m, -m * (1.0 - wt), rtol=1e-12)
+    assert ref.max_abs_com_m(duration_s) == pytest.approx(m * (np.expm1(-wt) + wt), rel=1e-12)
+
+
+def test_long_runs_build_and_a_drift_beyond_max_com_names_it():
+    """`--set simulation.duration_s=129` builds; 3600 s with the default C1 drifts about 10 m (M w t), beyond
+    reference.max_com_m = 1 m: refused naming max_com_m, not the C2 = -C1 that already holds."""
+    from fri_mpc.build import build_reference
+    from fri_mpc.config import load_config
+    from fri_mpc.errors import ConfigError
+
+    cfg = load_config("paper", {"simulation.duration_s": 129.0})
+    ref = build_reference(cfg, NAO)
+    assert np.isfinite(ref.max_abs_com_m(129.0))
+    # C1 = 2e-5: M w t = 2e-5 e^{0.1 w} 5.537 * 3600 = 0.69 m < 1 m
+    cfg = load_config("paper", {"simulation.duration_s": 3600.0, "reference.c1_m": [2e-5, 2e-5],
+                                "reference.c2_m": [-2e-5, -2e-5]})
+    assert build_reference(cfg, NAO).max_abs_com_m(3600.0) < 1.0
+    cfg = load_config("paper", {"simulation.duration_s": 3600.0})
+    with pytest.raises(ConfigError, match=r"reference\.max_com_m = 1\.0: .*linear drift") as err:
+        build_reference(cfg, NAO)
+    assert "use c2_m" not in str(err.value)
