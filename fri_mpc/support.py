@@ -30,6 +30,33 @@ NAO_LEFT_SOLE_X_M = (-0.047, 0.110)
 NAO_LEFT_SOLE_Y_M = (-0.038, 0.050)
 
 
+def _walks_the_hull(pts: np.ndarray, hull_indices: np.ndarray) -> bool:
+    """Whether ``pts``, read as a closed path, goes round the hull given by ``hull_indices``.
+
+    Consecutive repeats (and a last point equal to the first) are dropped; the
+    path is then the hull's cycle, or its reverse, started at some vertex.
+    Any other order of the same points makes edges that cross.
+    """
+    path: list[int] = []
+    for i, p in enumerate(pts.tolist()):
+        if not path or pts[path[-1]].tolist() != p:
+            path.append(i)
+    if len(path) > 1 and pts[path[-1]].tolist() == pts[path[0]].tolist():
+        path.pop()
+    ring = [int(i) for i in hull_indices]
+    if len(path) != len(ring):
+        return False
+    # map every path index to the hull index of an equal point, then compare cycles
+    where = {tuple(pts[i].tolist()): k for k, i in enumerate(ring)}
+    order = [where.get(tuple(pts[i].tolist())) for i in path]
+    if None in order:
+        return False
+    n = len(order)
+    forward = all((order[(j + 1) % n] - order[j]) % n == 1 for j in range(n))
+    backward = all((order[j] - order[(j + 1) % n]) % n == 1 for j in range(n))
+    return forward or backward
+
+
 @dataclass(frozen=True)
 class SupportPolygon:
     """Convex support polygon, or the whole plane when ``vertices_m`` is empty.
@@ -60,11 +87,14 @@ class SupportPolygon:
 
     @classmethod
     def from_vertices(cls, vertices_m, name: str = "support.vertices_m") -> "SupportPolygon":
-        """Polygon from the vertices of a convex polygon, in any order.
+        """Polygon from the vertices of a convex polygon, in boundary order.
 
-        Raises :class:`ParameterError` naming ``name`` when there are fewer
-        than 3 points, a non-finite value, zero area, or a vertex that is not
-        on the convex hull (a non-convex polygon).
+        The vertices go round the boundary, clockwise or counter-clockwise,
+        from any vertex (a repeated closing vertex is allowed). Raises
+        :class:`ParameterError` naming ``name`` when there are fewer than 3
+        points, a non-finite value, zero area, a vertex that is not on the
+        convex hull (a non-convex polygon), or an order whose edges cross (a
+        self-intersecting polygon such as a bow tie).
         """
         try:
             pts = np.asarray(vertices_m, dtype=float)
@@ -82,6 +112,9 @@ class SupportPolygon:
             raise ParameterError(name, vertices_m, "a polygon with non-zero area")
         if len(hull.vertices) != len(np.unique(pts, axis=0)):
             raise ParameterError(name, vertices_m, "the vertices of a convex polygon (some point is inside the hull)")
+        if not _walks_the_hull(pts, hull.vertices):
+            raise ParameterError(
+                name, vertices_m, "the vertices of a convex polygon in boundary order (these edges cross each other)")
         return cls._from_ccw(pts[hull.vertices])  # qhull gives 2-D hulls counter-clockwise
 
     @classmethod

@@ -66,12 +66,28 @@ def test_double_support_hull():
         ([[0, 0], [1, 0], [2, 0]], "non-zero area"),
         ([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.9]], "convex"),
         ([[0, 0], [1, 0], [float("nan"), 1]], "finite"),
+        ([[0, 0], [1, 1], [1, 0], [0, 1]], "cross"),  # a bow tie: every point on the hull, edges (0,0)-(1,1) and (1,0)-(0,1) cross
     ],
 )
 def test_bad_polygons_are_refused(verts, why):
     """Fewer than 3 points, zero area, a non-convex set, NaN: ParameterError saying why."""
     with pytest.raises(ParameterError, match=why):
         SupportPolygon.from_vertices(verts)
+
+
+@pytest.mark.parametrize(
+    "verts",
+    [
+        [[0, 0], [1, 0], [1, 1], [0, 1]],  # counter-clockwise
+        [[1, 1], [1, 0], [0, 0], [0, 1]],  # clockwise, from another vertex
+        [[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]],  # closed by repeating the first vertex
+    ],
+)
+def test_any_boundary_order_gives_the_unit_square(verts):
+    """Both directions round the boundary, from any vertex, give the same square: area 1, CCW vertices."""
+    poly = SupportPolygon.from_vertices(verts)
+    x, y = poly.vertices_m[:, 0], poly.vertices_m[:, 1]
+    assert 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) == pytest.approx(1.0, abs=1e-15)  # shoelace, > 0: CCW
 
 
 def test_unbounded_support_never_excludes():
