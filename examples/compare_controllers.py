@@ -34,6 +34,7 @@ import sys
 import numpy as np
 
 import fri_mpc
+from fri_mpc.bench.cells import DIVERGED_MM, is_diverged_m, length_mm_text
 
 DEFAULT_SCENARIO = "paper_double_support"
 DEFAULT_CONTROLLERS = ("sfc", "sfc_ude", "preview_ude", "mpc_ude")
@@ -51,12 +52,6 @@ def run_table(scenario: str, controllers, duration_s: float | None = None) -> li
     return rows
 
 
-def _mm(value_m) -> str:
-    if value_m is None or not math.isfinite(value_m):
-        return "-"
-    return f"{1e3 * value_m:.4g}"
-
-
 def format_table(rows: list[dict]) -> str:
     """The comparison as a plain-text table (lengths in mm, times in s and us)."""
     head = f"{'controller':<12} {'FRI RMS x [mm]':>14} {'FRI RMS y [mm]':>14} {'CoP out [mm]':>12} {'fell at [s]':>11} {'step [us]':>9}"
@@ -64,13 +59,25 @@ def format_table(rows: list[dict]) -> str:
     for row in rows:
         m = row["metrics"]
         # a run that fell inside the transient has no error window: NaN, shown as "-"
-        fx, fy = (_mm(m["axes"][a]["fri_error_rms_m"]) for a in "xy")
-        out_mm = 1e3 * m["support"]["cop_outside_max_m"]
+        # the bench's cells: a run-away demand after a fall reads "diverged", not 7.8e+13 mm
+        fx, fy = (length_mm_text(m["axes"][a]["fri_error_rms_m"]) for a in "xy")
+        out_text = length_mm_text(m["support"]["cop_outside_max_m"])
         fell = f"{m['fall_time_s']:.2f}" if m["fell"] else "-"
         step = m["controller_step_us"]["median"]
         step_text = f"{step:.1f}" if step is not None else "-"
-        lines.append(f"{row['controller']:<12} {fx:>14} {fy:>14} {out_mm:>12.4g} {fell:>11} {step_text:>9}")
+        lines.append(f"{row['controller']:<12} {fx:>14} {fy:>14} {out_text:>12} {fell:>11} {step_text:>9}")
+    if any("diverged" in line for line in lines[2:]):
+        lines.append(f"diverged: beyond {DIVERGED_MM / 1e3:g} m, a demand that ran away after a fall (as in the bench)")
     return "\n".join(lines)
+
+
+def _until_diverged(t: np.ndarray, value_m: np.ndarray):
+    """``(t, value_mm)`` cut where the value first diverges (the bench's rule), and that time or None."""
+    bad = is_diverged_m(value_m)
+    if not bad.any():
+        return t, 1e3 * value_m, None
+    k = int(np.argmax(bad))
+    return t[:k], 1e3 * value_m[:k], float(t[k])
 
 
 def plot(rows: list[dict], scenario: str, path: str) -> None:
@@ -79,19 +86,28 @@ def plot(rows: list[dict], scenario: str, path: str) -> None:
 
     fig = Figure(figsize=(8.0, 6.0), layout="constrained")
     ax_err, ax_cop = fig.subplots(2, 1, sharex=True)
-    for row in rows:
+    for k, row in enumerate(rows):
         log = row["log"]
         t = log["time_s"]
-        err_mm = 1e3 * np.max(np.abs(log["reference_fri_m"] - log["fri_eq9_m"]), axis=1)
-        ax_err.plot(t, err_mm, label=row["controller"])
-        ax_cop.plot(t, 1e3 * log["cop_outside_m"], label=row["controller"])
+        color = f"C{k}"
+        # past the bench's "diverged" length a curve is a run-away, not a distance: it stops there, marked x
+        t_err, err_mm, gone_err = _until_diverged(t, np.max(np.abs(log["reference_fri_m"] - log["fri_eq9_m"]), axis=1))
+        t_out, out_mm, gone_out = _until_diverged(t, log["cop_outside_m"])
+        label = row["controller"] + ("" if gone_out is None and gone_err is None else " (diverged: x)")
+        ax_err.plot(t_err, err_mm, color=color, label=label)
+        ax_cop.plot(t_out, out_mm, color=color, label=label)
+        for ax, gone, y in ((ax_err, gone_err, err_mm), (ax_cop, gone_out, out_mm)):
+            if gone is not None:
+                ax.plot([gone], [y[-1] if len(y) else DIVERGED_MM], "x", color=color, ms=8, mew=2)
     ax_err.set_ylabel("|FRI error|, worse axis [mm]")
     ax_err.set_yscale("log")
     ax_err.set_title(f"scenario {scenario}")
     ax_err.legend(loc="best", fontsize="small")
     ax_cop.set_ylabel("demanded CoP outside [mm]")
-    ax_cop.set_yscale("symlog", linthresh=1.0)  # 0 (foot flat) stays visible; runaways stay on the page
+    ax_cop.set_yscale("symlog", linthresh=1.0)  # 0 (foot flat) stays visible; runaways end at their x
     ax_cop.set_ylim(bottom=0.0)
+    if any(line.get_marker() == "x" for line in ax_cop.get_lines()):
+        ax_cop.set_ylim(top=3.0 * DIVERGED_MM)  # the x of a run-away sits inside the frame
     ax_cop.set_xlabel("time [s]")
     fig.savefig(path, dpi=120)
 

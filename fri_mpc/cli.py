@@ -91,7 +91,7 @@ def cmd_run(args) -> int:
 
     cfg = load_config(args.config, args.set or [])
     run = build_run(cfg)
-    out = prepare_output_dir(Path(args.out) if args.out else Path("results") / cfg.name, "--out")
+    out = prepare_output_dir(args.out if args.out is not None else Path("results") / cfg.name, "--out")
     label = f"{cfg.name} [{run.controller_name}]"
     log, metrics = run.simulate(fraction_callback(label, enabled=False if args.quiet else None))
     write_run(out, cfg, run, log, metrics)

@@ -56,6 +56,8 @@ def check_output_dir(path: str | Path, key: str = "--out") -> Path:
     be a folder this process may write to. The ``ConfigError`` names ``key``.
     :func:`prepare_output_dir` then creates the folder and proves it writable.
     """
+    if not str(path).strip():  # Path("") is ".": an empty --out must not fall back to some folder silently
+        raise ConfigError(key, str(path), "a folder name (empty given)")
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise ConfigError(key, str(path), "an output folder, not an existing file")

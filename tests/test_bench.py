@@ -10,7 +10,11 @@ import numpy as np
 import pytest
 
 from fri_mpc.bench import BenchOptions, run_bench
-from fri_mpc.bench.capability import bisect_capability, closed_form_bound_mps2, model_and_sole
+from fri_mpc.bench.capability import (
+    bisect_capability,
+    closed_form_bound_mps2,
+    model_and_sole,
+)
 from fri_mpc.errors import ConfigError
 
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
@@ -140,8 +144,8 @@ def test_ctrl_c_keeps_the_complete_records(tmp_path, jobs):
 # results.md formatting rules and figure scaling (synthetic records: no runs)
 # ---------------------------------------------------------------------------
 
-from fri_mpc.bench import _speed_applies  # noqa: E402
-from fri_mpc.bench import report  # noqa: E402
+from fri_mpc.bench import cells, figures, report  # noqa: E402
+from fri_mpc.bench.suite import _speed_applies  # noqa: E402
 
 
 def _metrics(fri_m=0.001, fell=False, step_us=40.0, cop_out_m=0.0, rtf=1.0):
@@ -170,14 +174,14 @@ def _row(lines, name):
 ])
 def test_table_numbers_follow_the_formatting_rules(value, kind, text):
     """Each cell reads what the measurement supports (see report's module docstring for the rules)."""
-    assert report.fmt_value(value, kind) == text
+    assert cells.fmt_value(value, kind) == text
 
 
 def test_capability_amplitudes_one_tolerance_apart_read_differently():
     """Bisection to 0.01 m/s^2: 1.0156 and 1.0234 need three decimals (1.016 / 1.023), not 1.02 twice."""
-    nd = report.digits_for(0.01)
+    nd = cells.digits_for(0.01)
     assert nd == 3 and f"{1.0156:.{nd}f}" != f"{1.0234:.{nd}f}"
-    assert report.digits_for(0.1) == 2
+    assert cells.digits_for(0.1) == 2
 
 
 def test_a_lone_survivor_is_not_marked_best():
@@ -199,13 +203,13 @@ def test_bold_is_the_best_among_runs_that_stood():
     assert b[0].strip() == "**1.00**" and "**" not in a[0]     # FRI RMS x: 1 mm beats 2 mm
     assert a[6].strip() == "**50.0**" and "**" not in b[6]     # step median: 50 us beats 80 us
     assert "**" not in "".join(c)                                # 0.1 mm and 5 us, but it fell
-    assert "did not fall" in report.BOLD_RULE
+    assert "did not fall" in cells.BOLD_RULE
 
 
 def _capture_figure(monkeypatch):
     """Replace save_figure so a test can read the figure's axes instead of a PNG."""
     figs = []
-    monkeypatch.setattr(report, "save_figure", lambda fig, path: figs.append(fig))
+    monkeypatch.setattr(figures, "save_figure", lambda fig, path: figs.append(fig))
     return figs
 
 
@@ -229,7 +233,7 @@ def test_estimate_panels_scale_to_the_runs_that_stood(monkeypatch):
     figs = _capture_figure(monkeypatch)
     stood = _plot_record("stood", 10.0, lambda t, d: d, fell=False)
     fell = _plot_record("fell", 3.0, lambda t, d: np.where(t[:, None] > 2.0, 100.0, d), fell=True)
-    report.plot_ude_overlay([stood, fell], "s", Path("unused.png"))
+    figures.plot_ude_overlay([stood, fell], "s", Path("unused.png"))
     for ax in figs[0].axes:
         lo, hi = ax.get_ylim()
         # signal_limits: [-2, 2] padded by 15 % of the 4 m/s^2 span = [-2.6, 2.6]
@@ -246,8 +250,8 @@ def test_reference_is_drawn_over_the_whole_scenario(monkeypatch):
     matplotlib.use("Agg")
     figs = _capture_figure(monkeypatch)
     recs = [_plot_record("a", 4.4, lambda t, d: d, fell=True), _plot_record("b", 4.5, lambda t, d: d, fell=True)]
-    report.plot_fri_overlay(recs, "s", Path("unused.png"))
-    report.plot_ude_overlay(recs, "s", Path("unused.png"))
+    figures.plot_fri_overlay(recs, "s", Path("unused.png"))
+    figures.plot_ude_overlay(recs, "s", Path("unused.png"))
     fri_ref = next(l for l in figs[0].axes[0].get_lines() if l.get_label() == "desired")
     true_d = next(l for l in figs[1].axes[0].get_lines() if l.get_label() == "true d")
     assert fri_ref.get_xdata()[-1] == pytest.approx(10.0) and true_d.get_xdata()[-1] == pytest.approx(10.0)
@@ -260,7 +264,7 @@ def test_identical_estimates_say_they_hide_each_other(monkeypatch):
     matplotlib.use("Agg")
     figs = _capture_figure(monkeypatch)
     recs = [_plot_record("a", 10.0, lambda t, d: d, fell=False), _plot_record("b", 10.0, lambda t, d: d, fell=False)]
-    report.plot_ude_overlay(recs, "s", Path("unused.png"))
+    figures.plot_ude_overlay(recs, "s", Path("unused.png"))
     texts = [t.get_text() for t in figs[0].legends[0].get_texts()]
     assert "b (same as a, hidden under it)" in texts and "a" in texts
 
@@ -295,7 +299,7 @@ def test_speed_stage_is_a_callable_with_progress(tmp_path):
 
 def test_bench_refuses_an_output_file_before_any_run(tmp_path, monkeypatch):
     """--out naming an existing file: ConfigError naming --out, raised before the matrix starts."""
-    import fri_mpc.bench as bench
+    import fri_mpc.bench.suite as bench
 
     monkeypatch.setattr(bench, "run_matrix", lambda *a, **k: pytest.fail("the matrix ran"))
     target = tmp_path / "file"
@@ -309,7 +313,7 @@ def test_a_column_where_all_tie_has_no_bold():
     """Every run that stood has 0 mm outside the polygon: nobody is best there, so no bold in that column."""
     recs = [{"controller": "a", "metrics": _metrics(fri_m=0.002)}, {"controller": "b", "metrics": _metrics(fri_m=0.001)}]
     lines = report.scenario_table(recs)
-    col = [c[0] for c in report.COLUMNS].index("CoP outside max [mm]")
+    col = [c[0] for c in cells.COLUMNS].index("CoP outside max [mm]")
     assert _row(lines, "a")[col].strip() == "0" and _row(lines, "b")[col].strip() == "0"
     assert _row(lines, "b")[0].strip() == "**1.00**"  # the FRI column still has its best
 
@@ -350,8 +354,75 @@ def test_every_shape_table_has_a_robot_column_and_names_each_robots_numbers(tmp_
 def test_capability_figure_has_one_panel_per_robot_with_the_ratios(monkeypatch, tmp_path):
     """Two robots: two panels; each bar's height is that robot's A / bound (mpc_ude 0.977 on HRP-4, oracle 1)."""
     figs = _capture_figure(monkeypatch)
-    report.plot_capability(_capability_two_robots(), tmp_path / "c.png")
+    figures.plot_capability(_capability_two_robots(), tmp_path / "c.png")
     axes = figs[0].axes
     assert len(axes) == 2 and axes[1].get_title().startswith("HRP-4: m = 39 kg")
     heights = sorted(round(p.get_height(), 4) for p in axes[1].patches)
     assert heights == [round(0.7983 / 0.8175, 4), 1.0]
+
+
+def test_a_bench_into_an_earlier_bench_clears_its_files_and_says_so(tmp_path, capsys):
+    """An earlier bench's figures do not survive beside a smaller report; the user's own files do.
+
+    The second bench runs one scenario of two: its folder holds exactly that scenario's figures afterwards.
+    """
+    scen = _small_suite(tmp_path)
+    out = _bench(tmp_path, scen)
+    assert (out / "paper_double_support_fri.png").exists()
+    (out / "notes.txt").write_text("mine")
+    (out / "capability.png").write_bytes(b"\x89PNG old")  # a section this bench does not run
+    capsys.readouterr()
+    rc = run_bench(BenchOptions(out=out, controllers=["sfc"], scenarios=["paper_unbounded"], jobs=1, scenario_dir=scen,
+                                capability=False, ude_sweep=False, speed=False, engines=False, progress=False))
+    assert rc == 0
+    said = capsys.readouterr().out
+    assert re.search(r"bench: removed \d+ files of an earlier bench from ", said)
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert pngs == ["paper_unbounded_cop.png", "paper_unbounded_fri.png", "step_time.png"]  # sfc: no estimate figure
+    assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_the_figures_bar_counts_the_scenarios(tmp_path, capsys):
+    """Two scenarios drawn: the plain progress line reads 2/2 scenarios (the step-time figure is not one)."""
+    out = tmp_path / "out"
+    rc = run_bench(BenchOptions(out=out, controllers=["sfc"], jobs=1, scenario_dir=_small_suite(tmp_path),
+                                capability=False, ude_sweep=False, speed=False, engines=False, progress=None))
+    assert rc == 0
+    err = capsys.readouterr().err
+    assert "figures: 2/2 scenarios" in err and "3/3 scenarios" not in err
+
+
+def test_an_empty_out_is_refused(tmp_path, monkeypatch, capsys):
+    """`--out ''` is not the current folder nor a default: exit 2 and one line naming --out."""
+    from fri_mpc.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    for argv in (["bench", "--quick", "--out", ""], ["run", "paper", "--out", ""]):
+        assert main(argv) == 2
+        assert "--out = '': expected a folder name" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_example_table_says_diverged_where_the_bench_does():
+    """examples/compare_controllers.py formats lengths with the bench's cells: 7.8e10 m reads 'diverged' in both,
+    a 5.3 m excursion (below the 10 m rule) reads its digits in both."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("example_compare", BENCH.parent / "examples" / "compare_controllers.py")
+    compare = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(compare)
+
+    def row(name, cop_out_m):
+        m = _metrics(fell=True, cop_out_m=cop_out_m)
+        m["controller_step_us"] = {"median": 10.0}
+        return {"controller": name, "metrics": m}
+
+    table = compare.format_table([row("runaway", 7.801e10), row("edge", 5.326)]).splitlines()
+    runaway = next(line for line in table if line.startswith("runaway")).split()
+    edge = next(line for line in table if line.startswith("edge")).split()
+    assert runaway[3] == cells.fmt_value(7.801e13, "mm") == "diverged"
+    assert edge[3] == cells.fmt_value(5326.0, "mm") == "5326"
+    assert table[-1].startswith("diverged: beyond 10 m")
+    # the plot's cut: the series stops at the first sample the same rule calls diverged
+    t, mm, gone = compare._until_diverged(np.array([0.0, 1.0, 2.0]), np.array([1.0, 20.0, np.inf]))
+    assert gone == 1.0 and t.tolist() == [0.0] and mm.tolist() == [1000.0]

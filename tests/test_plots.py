@@ -19,7 +19,7 @@ def _python(code: str) -> str:
 
 def test_importing_the_plotting_modules_does_not_import_matplotlib():
     """fri_mpc.plots, the bench report and ude_response import matplotlib only when a figure is drawn."""
-    out = _python("import sys, fri_mpc.plots, fri_mpc.bench.report, fri_mpc.ude_response; "
+    out = _python("import sys, fri_mpc.plots, fri_mpc.bench.report, fri_mpc.bench.figures, fri_mpc.bench, fri_mpc.ude_response; "
                   "print('matplotlib' in sys.modules)")
     assert out == "False"
 

@@ -1,108 +1,17 @@
-"""The benchmark's report: ``results.md`` tables and the figures.
+"""The benchmark's report, ``results.md``: one function per section.
 
-Every number in a table is read from a record of the run; nothing is typed
-in. Formatting rules (written once here, stated in ``results.md``):
-
-- bold marks the best value of a column among the controllers that did not
-  fall, and only where at least two of them have a value and they differ (a
-  lone survivor is not "best" at anything, least of all speed; nor is anyone
-  when all read 0);
-- a number is printed to three significant digits but never finer than what
-  the column resolves (:data:`RESOLUTION`): a smaller value reads ``< 0.001``
-  (in mm), not ``9.43e-10``;
-- a length beyond :data:`DIVERGED_MM` is not a measurement but a run whose
-  demand ran away after a fall: it reads ``diverged``.
+Each section function takes what its stage returned and gives its lines; the
+cells follow the rules of :mod:`.cells`, and the figures the sections link
+to are drawn by :mod:`.figures`.
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Sequence
 
-import numpy as np
-
-from ..plots import pyplot, save_figure
-
-#: a length in a table beyond this (10 m, a hundred NAO feet) is a numerical
-#: run-away after a fall, not a distance; printed as "diverged", in [mm]
-DIVERGED_MM = 1e4
-
-#: finest step each kind of column resolves, in its unit: lengths to 1 um
-#: (the demanded CoP is tested against the polygon at 1e-9 m, tracking errors
-#: of interest are tenths of a mm), estimation errors to 1e-4 m/s^2, step
-#: times to 0.1 us (perf_counter_ns over a few-us step)
-RESOLUTION = {"mm": 1e-3, "mps2": 1e-4, "us": 0.1, "ratio": 1e-2, "percent": 0.1}
-
-#: (column title, function of a record's metrics -> number or None, kind)
-COLUMNS: tuple[tuple[str, Callable[[dict], Any], str], ...] = (
-    ("FRI RMS x [mm]", lambda m: 1e3 * m["axes"]["x"]["fri_error_rms_m"], "mm"),
-    ("FRI RMS y [mm]", lambda m: 1e3 * m["axes"]["y"]["fri_error_rms_m"], "mm"),
-    ("CoM RMS [mm]", lambda m: 1e3 * max(m["axes"]["x"]["com_error_rms_m"], m["axes"]["y"]["com_error_rms_m"]), "mm"),
-    ("UDE RMS [m/s^2]", lambda m: _maybe_max(m["axes"]["x"]["ude_error_rms_mps2"], m["axes"]["y"]["ude_error_rms_mps2"]), "mps2"),
-    ("CoP outside max [mm]", lambda m: 1e3 * m["support"]["cop_outside_max_m"], "mm"),
-    ("CoP outside [% of run]", lambda m: 100 * m["support"]["cop_outside_fraction"], "percent"),
-    ("step median [us]", lambda m: m["controller_step_us"]["median"], "us"),
-    ("real-time factor", lambda m: m.get("real_time_factor"), "ratio"),
-)
-LARGER_IS_BETTER = {"real-time factor"}
-
-BOLD_RULE = ("Bold: the best value of a column among the controllers that did not fall (where at least two did "
-             "not and their values differ); '< 0.001' is below the table's resolution; 'diverged': the demand ran "
-             "away after a fall.")
-
-
-def _maybe_max(a, b):
-    if a is None or b is None:
-        return None
-    return max(a, b)
-
-
-def _metric(fn: Callable[[dict], Any], m: dict):
-    """A column's value, or None when the metric is null (no sample in the error window)."""
-    try:
-        v = fn(m)
-    except TypeError:  # None * 1e3: the run fell before the error window
-        return None
-    return v
-
-
-def fmt_value(v: Any, kind: str = "") -> str:
-    """One table cell by the rules of this module (three significant digits, the column's resolution)."""
-    if v is None:
-        return "-"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if not isinstance(v, (int, float)):
-        return str(v)
-    v = float(v)
-    if not math.isfinite(v):
-        return "-"
-    if kind == "mm" and abs(v) > DIVERGED_MM:
-        return "diverged"
-    if v == 0:
-        return "0"
-    res = RESOLUTION.get(kind)
-    if res is not None and abs(v) < res / 2:
-        return f"< {res:g}"
-    if res is None:
-        return f"{v:.3g}"
-    decimals = max(0, 2 - math.floor(math.log10(abs(v))))
-    if res is not None:
-        decimals = min(decimals, max(0, -math.floor(math.log10(res) + 1e-9)))
-    return f"{v:.{decimals}f}"
-
-
-def _fmt(v: Any) -> str:
-    return fmt_value(v)
-
-
-def digits_for(tolerance: float) -> int:
-    """Decimals that tell apart two values ``tolerance`` apart: one more than the tolerance's own.
-
-    ``0.01`` -> 3 (1.0156 and 1.0234 read 1.016 and 1.023, not 1.02 twice).
-    """
-    return max(0, 1 - math.floor(math.log10(tolerance)))
+from .cells import BOLD_RULE, COLUMNS, LARGER_IS_BETTER, digits_for, fmt_value, metric
 
 
 def _fell_cell(m: dict) -> str:
@@ -125,7 +34,7 @@ def best_values(records: Sequence[dict]) -> list[float | None]:
     best: list[float | None] = []
     for head, fn, _ in COLUMNS:
         ok = [v for r in records if not r["metrics"]["fell"]
-              for v in [_metric(fn, r["metrics"])] if v is not None and math.isfinite(v)]
+              for v in [metric(fn, r["metrics"])] if v is not None and math.isfinite(v)]
         if len(ok) < 2:
             best.append(None)
         else:
@@ -139,7 +48,7 @@ def scenario_table(records: Sequence[dict]) -> list[str]:
     best = best_values(records)
     for j, (_, fn, kind) in enumerate(COLUMNS):
         # a column in which every run that stood reads the same (all 0 mm outside) has no best
-        texts = {fmt_value(_metric(fn, r["metrics"]), kind) for r in records if not r["metrics"]["fell"]}
+        texts = {fmt_value(metric(fn, r["metrics"]), kind) for r in records if not r["metrics"]["fell"]}
         if len(texts) == 1:
             best[j] = None
     lines = ["| controller | " + " | ".join(heads) + " | fell | MPC fallback / slack steps |"]
@@ -148,7 +57,7 @@ def scenario_table(records: Sequence[dict]) -> list[str]:
         m = r["metrics"]
         cells = []
         for (_, fn, kind), b in zip(COLUMNS, best):
-            v = _metric(fn, m)
+            v = metric(fn, m)
             s = fmt_value(v, kind)
             # the same rounded text as the best: equal as far as the table can tell
             if b is not None and v is not None and not m["fell"] and s == fmt_value(b, kind) and s not in ("-", "diverged"):
@@ -193,6 +102,129 @@ def dominance_lines(dominance: dict) -> list[str]:
     return out
 
 
+def header_section(header: dict) -> list[str]:
+    """The title, the machine and the versions; a word when the run was interrupted."""
+    out = ["# fri-mpc benchmark", ""]
+    out.append(f"Run {header['date']} on {header['machine']}; fri-mpc {header['versions'].get('fri-mpc', '?')}"
+               f"{' (quick)' if header.get('quick') else ''}.")
+    out.append("Versions: " + ", ".join(f"{k} {v}" for k, v in header["versions"].items()) + ".")
+    if header.get("interrupted"):
+        out.append("")
+        out.append("**Interrupted: only the records that were complete are shown.**")
+    return out
+
+
+def summary_section(records: Sequence[dict], names: Sequence[str], controllers: Sequence[str],
+                    dominance: dict | None) -> list[str]:
+    """``## Summary``: controllers x scenarios, then the dominance lines."""
+    out = ["", "## Summary", "",
+           "FRI tracking error (RMS of the worse axis, mm, after the transient); CoP out: the largest distance "
+           "of the demanded CoP outside the support polygon in mm (the foot would rotate).", ""]
+    out += summary_table(records, names, controllers)
+    if dominance:
+        out += ["", "Dominance: in each scenario, does `mpc_ude` survive with the foot flat (no fall, demanded CoP on "
+                "the sole) everything another non-oracle controller survives flat-footed?", ""]
+        out += dominance_lines(dominance)
+    return out
+
+
+def scenario_sections(records: Sequence[dict], scenarios: Sequence[Any]) -> list[str]:
+    """One ``## <scenario>`` per scenario that ran: its table and its figures."""
+    out = ["", "In the tables per scenario below: " + BOLD_RULE]
+    for s in scenarios:
+        recs = [r for r in records if r["scenario"] == s.name]
+        if not recs:
+            continue
+        out += ["", f"## {s.name}", "", s.title, ""]
+        out += scenario_table(recs)
+        out += ["", f"![FRI tracking]({s.name}_fri.png) ![CoP]({s.name}_cop.png)"]
+        if any(r["metrics"]["axes"]["x"]["ude_error_rms_mps2"] is not None for r in recs):
+            out += [f"![estimate]({s.name}_ude.png)"]
+    return out
+
+
+def capability_section(capability: dict) -> list[str]:
+    """``## Disturbance capability``: the paper's shape, every shape per robot, and the paper's shape on MuJoCo."""
+    out = ["", "## Disturbance capability", "",
+           capability["description"], "", "The paper's shape on the NAO left sole:", "",
+           "| controller | largest amplitude survived flat-footed [m/s^2] | first failing [m/s^2] | runs |",
+           "|---|---|---|---|"]
+    # enough decimals to tell apart two amplitudes one bisection tolerance apart
+    nd = digits_for(capability.get("tolerance_mps2", 0.01))
+    amp = lambda v: "-" if v is None else f"{v:.{nd}f}"  # noqa: E731
+    for row in capability["controllers"]:
+        up = "none up to the range" if row["saturated"] else amp(row["upper_mps2"])
+        out.append(f"| {row['controller']} | {amp(row['amplitude_mps2'])} | {up} | {row['runs']} |")
+    out.append(f"| closed-form bound | {capability['bound_mps2']:.{nd + 1}f} | | |")
+    out += ["", "![capability](capability.png)"]
+    if capability.get("sweeps"):
+        robots = {rb["robot"]: rb for rb in capability.get("robots", [])}
+        out += ["", "### Every disturbance shape", "",
+                "Largest amplitude survived flat-footed, against the closed-form bound of that shape and against "
+                "`oracle_dcm` (which knows d(t) for the whole run: the physical limit), on each robot's single "
+                "sole (ankle at the origin):", ""]
+        for rb in robots.values():
+            (x0, x1), (y0, y1) = rb["sole_x_m"], rb["sole_y_m"]
+            out.append(f"- **{rb['label']}** (`capability/{rb['file']}`): m = {rb['mass_kg']:g} kg, "
+                       f"z_c = {rb['com_height_m']:g} m (w2 = {rb['omega2_per_s2']:.2f} 1/s^2), sole x in "
+                       f"[{x0:g}, {x1:g}] m, y in [{y0:g}, {y1:g}] m; {rb['source']}.")
+        out += ["", "| robot | shape | controller | largest A [m/s^2] | bound [m/s^2] | A / bound | A / oracle |",
+                "|---|---|---|---|---|---|---|"]
+        for r in capability["sweeps"]:
+            ratio_o = "-" if r["ratio_to_oracle"] != r["ratio_to_oracle"] else f"{r['ratio_to_oracle']:.3f}"
+            robot = robots.get(r.get("robot"), {}).get("label", r.get("robot", "-"))
+            out.append(f"| {robot} | {r['sweep']} | {r['controller']} | {amp(r['amplitude_mps2'])} | "
+                       f"{r['bound_mps2']:.3f} | {r['ratio_to_bound']:.3f} | {ratio_o} |")
+    if capability.get("mujoco"):
+        mj = capability["mujoco"]
+        out += ["", "### The paper's shape on MuJoCo", "", mj["description"], "",
+                "| controller | largest A, LIPM [m/s^2] | largest A, MuJoCo [m/s^2] |", "|---|---|---|"]
+        lipm = {row["controller"]: row["amplitude_mps2"] for row in capability["controllers"]}
+        for row in mj["controllers"]:
+            out.append(f"| {row['controller']} | {amp(lipm.get(row['controller']))} | {amp(row['amplitude_mps2'])} |")
+    return out
+
+
+def ude_sweep_section(ude_sweep: dict) -> list[str]:
+    """``## UDE estimation error against frequency``: closed form and simulation, then the filter table."""
+    out = ["", "## UDE estimation error against frequency", "",
+           "Relative amplitude of `d - dhat` for `A sin(om t)`: closed form `|1 - Gf(j om)|` and closed-loop "
+           f"simulation (sfc_ude), filters at corner {ude_sweep['corner_radps']:g} rad/s.", ""]
+    filters = list(ude_sweep["analytic_relative_error"])
+    out.append("| om [rad/s] | " + " | ".join(f"{f} closed form | {f} simulated" for f in filters) + " |")
+    out.append("|---" * (2 * len(filters) + 1) + "|")
+    for i, w in enumerate(ude_sweep["omegas_radps"]):
+        cells = []
+        for f in filters:
+            cells += [fmt_value(ude_sweep["analytic_relative_error"][f][i]),
+                      fmt_value(ude_sweep["simulated_relative_error"][f][i])]
+        out.append(f"| {fmt_value(w)} | " + " | ".join(cells) + " |")
+    if ude_sweep.get("filter_table"):
+        out += ["", "Filters at the same corner frequency: estimation error at the paper's 1 rad/s and at "
+                "10 rad/s (A = 2 m/s^2), and the estimate's noise in the sensor_noise scenario.", "",
+                "| filter | error at 1 rad/s [m/s^2] | error at 10 rad/s [m/s^2] | estimate noise RMS [m/s^2] |",
+                "|---|---|---|---|"]
+        for row in ude_sweep["filter_table"]:
+            out.append(f"| {row['filter']} | {fmt_value(row['error_1'])} | {fmt_value(row['error_10'])} | "
+                       f"{fmt_value(row['noise'])} |")
+    out += ["", "![UDE sweep](ude_sweep.png)"]
+    return out
+
+
+def speed_section(engines_md: str | None, speed_md: str | None, peers_md: str | None) -> list[str]:
+    """``## Speed``: the closed-loop step times, then the engines, MPC step-time and peers sections when run."""
+    out = ["", "## Speed", "", "Controller step wall time in closed loop (median and p95 over every scenario's run) "
+           "and real-time factor (simulated seconds per wall second, whole simulation).", "",
+           "![step time](step_time.png)"]
+    if engines_md:
+        out += ["", engines_md.rstrip()]
+    if speed_md:
+        out += ["", speed_md]
+    if peers_md:
+        out += ["", "## Peers", "", peers_md]
+    return out
+
+
 def write_markdown(
     path: Path,
     records: Sequence[dict],
@@ -206,419 +238,17 @@ def write_markdown(
     engines_md: str | None = None,
     dominance: dict | None = None,
 ) -> str:
-    """Write results.md; returns its text."""
+    """Write results.md, its sections in order; returns its text."""
     from ..io import atomic_write_text
 
-    names = [s.name for s in scenarios]
-    out = ["# fri-mpc benchmark", ""]
-    out.append(f"Run {header['date']} on {header['machine']}; fri-mpc {header['versions'].get('fri-mpc', '?')}"
-               f"{' (quick)' if header.get('quick') else ''}.")
-    out.append("Versions: " + ", ".join(f"{k} {v}" for k, v in header["versions"].items()) + ".")
-    if header.get("interrupted"):
-        out.append("")
-        out.append("**Interrupted: only the records that were complete are shown.**")
-    out += ["", "## Summary", "",
-            "FRI tracking error (RMS of the worse axis, mm, after the transient); CoP out: the largest distance "
-            "of the demanded CoP outside the support polygon in mm (the foot would rotate).", ""]
-    out += summary_table(records, names, controllers)
-    if dominance:
-        out += ["", "Dominance: in each scenario, does `mpc_ude` survive with the foot flat (no fall, demanded CoP on "
-                "the sole) everything another non-oracle controller survives flat-footed?", ""]
-        out += dominance_lines(dominance)
-    out += ["", "In the tables per scenario below: " + BOLD_RULE]
-    for s in scenarios:
-        recs = [r for r in records if r["scenario"] == s.name]
-        if not recs:
-            continue
-        out += ["", f"## {s.name}", "", s.title, ""]
-        out += scenario_table(recs)
-        out += ["", f"![FRI tracking]({s.name}_fri.png) ![CoP]({s.name}_cop.png)"]
-        if any(r["metrics"]["axes"]["x"]["ude_error_rms_mps2"] is not None for r in recs):
-            out += [f"![estimate]({s.name}_ude.png)"]
+    out = header_section(header)
+    out += summary_section(records, [s.name for s in scenarios], controllers, dominance)
+    out += scenario_sections(records, scenarios)
     if capability:
-        out += ["", "## Disturbance capability", "",
-                capability["description"], "", "The paper's shape on the NAO left sole:", "",
-                "| controller | largest amplitude survived flat-footed [m/s^2] | first failing [m/s^2] | runs |",
-                "|---|---|---|---|"]
-        # enough decimals to tell apart two amplitudes one bisection tolerance apart
-        nd = digits_for(capability.get("tolerance_mps2", 0.01))
-        amp = lambda v: "-" if v is None else f"{v:.{nd}f}"  # noqa: E731
-        for row in capability["controllers"]:
-            up = "none up to the range" if row["saturated"] else amp(row["upper_mps2"])
-            out.append(f"| {row['controller']} | {amp(row['amplitude_mps2'])} | {up} | {row['runs']} |")
-        out.append(f"| closed-form bound | {capability['bound_mps2']:.{nd + 1}f} | | |")
-        out += ["", "![capability](capability.png)"]
-        if capability.get("sweeps"):
-            robots = {rb["robot"]: rb for rb in capability.get("robots", [])}
-            out += ["", "### Every disturbance shape", "",
-                    "Largest amplitude survived flat-footed, against the closed-form bound of that shape and against "
-                    "`oracle_dcm` (which knows d(t) for the whole run: the physical limit), on each robot's single "
-                    "sole (ankle at the origin):", ""]
-            for rb in robots.values():
-                (x0, x1), (y0, y1) = rb["sole_x_m"], rb["sole_y_m"]
-                out.append(f"- **{rb['label']}** (`capability/{rb['file']}`): m = {rb['mass_kg']:g} kg, "
-                           f"z_c = {rb['com_height_m']:g} m (w2 = {rb['omega2_per_s2']:.2f} 1/s^2), sole x in "
-                           f"[{x0:g}, {x1:g}] m, y in [{y0:g}, {y1:g}] m; {rb['source']}.")
-            out += ["", "| robot | shape | controller | largest A [m/s^2] | bound [m/s^2] | A / bound | A / oracle |",
-                    "|---|---|---|---|---|---|---|"]
-            for r in capability["sweeps"]:
-                ratio_o = "-" if r["ratio_to_oracle"] != r["ratio_to_oracle"] else f"{r['ratio_to_oracle']:.3f}"
-                robot = robots.get(r.get("robot"), {}).get("label", r.get("robot", "-"))
-                out.append(f"| {robot} | {r['sweep']} | {r['controller']} | {amp(r['amplitude_mps2'])} | "
-                           f"{r['bound_mps2']:.3f} | {r['ratio_to_bound']:.3f} | {ratio_o} |")
-        if capability.get("mujoco"):
-            mj = capability["mujoco"]
-            out += ["", "### The paper's shape on MuJoCo", "", mj["description"], "",
-                    "| controller | largest A, LIPM [m/s^2] | largest A, MuJoCo [m/s^2] |", "|---|---|---|"]
-            lipm = {row["controller"]: row["amplitude_mps2"] for row in capability["controllers"]}
-            for row in mj["controllers"]:
-                out.append(f"| {row['controller']} | {amp(lipm.get(row['controller']))} | {amp(row['amplitude_mps2'])} |")
+        out += capability_section(capability)
     if ude_sweep:
-        out += ["", "## UDE estimation error against frequency", "",
-                "Relative amplitude of `d - dhat` for `A sin(om t)`: closed form `|1 - Gf(j om)|` and closed-loop "
-                f"simulation (sfc_ude), filters at corner {ude_sweep['corner_radps']:g} rad/s.", ""]
-        filters = list(ude_sweep["analytic_relative_error"])
-        out.append("| om [rad/s] | " + " | ".join(f"{f} closed form | {f} simulated" for f in filters) + " |")
-        out.append("|---" * (2 * len(filters) + 1) + "|")
-        for i, w in enumerate(ude_sweep["omegas_radps"]):
-            cells = []
-            for f in filters:
-                cells += [_fmt(ude_sweep["analytic_relative_error"][f][i]), _fmt(ude_sweep["simulated_relative_error"][f][i])]
-            out.append(f"| {_fmt(w)} | " + " | ".join(cells) + " |")
-        if ude_sweep.get("filter_table"):
-            out += ["", "Filters at the same corner frequency: estimation error at the paper's 1 rad/s and at "
-                    "10 rad/s (A = 2 m/s^2), and the estimate's noise in the sensor_noise scenario.", "",
-                    "| filter | error at 1 rad/s [m/s^2] | error at 10 rad/s [m/s^2] | estimate noise RMS [m/s^2] |",
-                    "|---|---|---|---|"]
-            for row in ude_sweep["filter_table"]:
-                out.append(f"| {row['filter']} | {_fmt(row['error_1'])} | {_fmt(row['error_10'])} | {_fmt(row['noise'])} |")
-        out += ["", "![UDE sweep](ude_sweep.png)"]
-    out += ["", "## Speed", "", "Controller step wall time in closed loop (median and p95 over every scenario's run) "
-            "and real-time factor (simulated seconds per wall second, whole simulation).", "",
-            "![step time](step_time.png)"]
-    if engines_md:
-        out += ["", engines_md.rstrip()]
-    if speed_md:
-        out += ["", speed_md]
-    if peers_md:
-        out += ["", "## Peers", "", peers_md]
+        out += ude_sweep_section(ude_sweep)
+    out += speed_section(engines_md, speed_md, peers_md)
     text = "\n".join(out) + "\n"
     atomic_write_text(path, text)
     return text
-
-
-# ---------------------------------------------------------------------------
-# figures
-# ---------------------------------------------------------------------------
-
-
-def _arr(rec, name):
-    return np.asarray(rec["plot"][name], dtype=float)
-
-
-def _scenario_series(records: Sequence[dict], name: str) -> tuple[np.ndarray, np.ndarray]:
-    """``(time_s, values)`` of a scenario signal over the whole run (not cut at a fall).
-
-    Records carry ``scenario_time_s`` and ``scenario_<name>`` (the reference
-    and the true disturbance are functions of the scenario and time alone);
-    an older record without them falls back to the longest record's log.
-    """
-    for r in records:
-        if "scenario_time_s" in r["plot"]:
-            return _arr(r, "scenario_time_s"), _arr(r, f"scenario_{name}")
-    longest = max(records, key=lambda r: len(r["plot"]["time_s"]))
-    return _arr(longest, "time_s"), _arr(longest, name)
-
-
-def _label(r: dict) -> str:
-    m = r["metrics"]
-    return r["controller"] + (f" (fell at {m['fall_time_s']:.2f} s)" if m["fell"] else "")
-
-
-def _mark_fall(ax, r: dict, color: str) -> None:
-    """A dotted vertical line at the time the run fell."""
-    if r["metrics"]["fell"] and r["metrics"]["fall_time_s"] is not None:
-        ax.axvline(r["metrics"]["fall_time_s"], color=color, ls=":", lw=1.0)
-
-
-def _in_window(r: dict, name: str) -> np.ndarray:
-    """A record's plot signal from the start of its error window (``metrics.window_s[0]``) on."""
-    start = (r["metrics"].get("window_s") or [0.0])[0]
-    return _arr(r, name)[_arr(r, "time_s") >= start]
-
-
-def _legend_on_top(fig, ax, ncol: int) -> None:
-    """One legend above the panels, where it cannot cover a curve."""
-    handles, labels = ax.get_legend_handles_labels()
-    fig.legend(handles, labels, loc="upper center", ncol=ncol, fontsize=8, frameon=False,
-               bbox_to_anchor=(0.5, 0.955))
-
-
-def signal_limits(curves: Sequence[np.ndarray], pad: float = 0.15) -> tuple[float, float] | None:
-    """y-limits that show every finite sample of ``curves`` with ``pad`` of the span either side."""
-    vals = [c[np.isfinite(c)] for c in curves if c.size]
-    vals = [v for v in vals if v.size]
-    if not vals:
-        return None
-    lo = min(float(v.min()) for v in vals)
-    hi = max(float(v.max()) for v in vals)
-    span = hi - lo
-    if span <= 0:
-        span = max(abs(hi), 1e-3)
-    return lo - pad * span, hi + pad * span
-
-
-def plot_fri_overlay(records: Sequence[dict], title: str, path: Path) -> None:
-    """Desired and actual FRI of every controller, and the absolute error on a log scale.
-
-    The desired FRI is the scenario's, over the whole run; the y-scale of the
-    FRI panels is set by the desired FRI and the runs that did not fall (a
-    fallen run leaves the frame; a dotted line marks its fall).
-    """
-    fig, axs = pyplot().subplots(2, 2, figsize=(12, 6.5), sharex=True, gridspec_kw={"height_ratios": [1.4, 1]})
-    t_ref, ref = _scenario_series(records, "reference_fri_m")
-    survivors = [r for r in records if not r["metrics"]["fell"]]
-    for i, axis in enumerate("xy"):
-        top, bot = axs[0, i], axs[1, i]
-        top.plot(t_ref, 100 * ref[:, i], "k--", lw=1.8, label="desired", zorder=5)
-        floor, peak, peak_all = np.inf, 0.0, 0.0
-        for k, r in enumerate(records):
-            t = _arr(r, "time_s")
-            top.plot(t, 100 * _arr(r, "fri_eq9_m")[:, i], color=f"C{k}", lw=0.9, label=_label(r))
-            err_mm = 1e3 * np.abs(_arr(r, "reference_fri_m")[:, i] - _arr(r, "fri_eq9_m")[:, i])
-            # an error of exactly 0 (no disturbance yet) has no place on a log axis: left out, not clipped
-            shown = np.where(err_mm > 0, err_mm, np.nan)
-            bot.semilogy(t, shown, color=f"C{k}", lw=0.8)
-            if np.any(np.isfinite(shown)):
-                floor = min(floor, float(np.nanmin(shown)))
-                peak_all = max(peak_all, float(np.nanmax(shown)))
-                if not r["metrics"]["fell"]:
-                    peak = max(peak, float(np.nanmax(shown)))
-            _mark_fall(top, r, f"C{k}")
-            _mark_fall(bot, r, f"C{k}")
-        top.set_ylabel(f"{axis}-FRI (eq. 9) [cm]")
-        top.grid(alpha=0.3)
-        bot.set_ylabel("|error| [mm]")
-        bot.set_xlabel("time [s]")
-        bot.grid(alpha=0.3, which="both")
-        # the scale: the desired FRI and the runs that stood, over the error window (the
-        # transient before it, not in the metrics, may leave the frame as a fall does)
-        if survivors:
-            lim = signal_limits([100 * ref[:, i]] + [100 * _in_window(r, "fri_eq9_m")[:, i] for r in survivors])
-        else:  # every run fell: their FRI up to the fall, less the run-away tails (2nd-98th percentile)
-            both = np.concatenate([100 * ref[:, i]] + [100 * _arr(r, "fri_eq9_m")[:, i] for r in records])
-            both = both[np.isfinite(both)]
-            lim = signal_limits([np.percentile(both, [2, 98])]) if both.size else None
-        if lim is not None:
-            top.set_ylim(*lim)
-        peak = peak or peak_all  # the runs that stood set the top; if none stood, all runs
-        if np.isfinite(floor) and peak > 0:
-            # at most eight decades below the largest error (the decay stays visible, float
-            # round-off at 1e-12 mm does not set the scale), at least two (labelled decades, not
-            # "3x10^1" minor ticks)
-            bot.set_ylim(min(max(floor, peak * 1e-8) / 2, peak * 3e-2), peak * 3)
-    _legend_on_top(fig, axs[0, 0], ncol=min(4, len(records) + 1))
-    fig.suptitle(f"{title}: FRI tracking, all controllers (dotted: where a run fell)", fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.955 - 0.028 * math.ceil((len(records) + 1) / 4)))
-    save_figure(fig, path)
-
-
-def _same_as(curves: dict[str, np.ndarray], name: str, tol: float) -> str | None:
-    """The first earlier curve that ``curves[name]`` matches within ``tol`` everywhere, if any."""
-    mine = curves[name]
-    for other, c in curves.items():
-        if other == name:
-            return None
-        if c.shape == mine.shape and np.all(np.abs(c - mine) <= tol):
-            return other
-    return None
-
-
-def plot_ude_overlay(records: Sequence[dict], title: str, path: Path) -> None:
-    """True disturbance (the scenario's, over the whole run) and each estimating controller's estimate.
-
-    The y-scale is set by the true disturbance and the estimates of the runs
-    that did not fall, so an estimate that ran to its clip of +-100 m/s^2 in a
-    fall does not flatten the others; a dotted line marks each fall. Estimates
-    that coincide with an earlier one (within 1 % of the scale) say so in the
-    legend, since they hide each other.
-    """
-    recs = [r for r in records if np.any(np.isfinite(_arr(r, "disturbance_estimate_mps2")))]
-    t_d, d = _scenario_series(records, "disturbance_mps2")
-    fig, axs = pyplot().subplots(1, 2, figsize=(12, 4.2), sharex=True)
-    styles = ["--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1))]
-    lims = [signal_limits([d[:, i]] + [_arr(r, "disturbance_estimate_mps2")[:, i] for r in recs
-                                       if not r["metrics"]["fell"]]) for i in range(2)]
-    scale = max([hi - lo for lo, hi in (lim for lim in lims if lim)] or [1.0])
-    curves = {r["controller"]: _arr(r, "disturbance_estimate_mps2") for r in recs}
-    labels = {}
-    for r in recs:
-        labels[r["controller"]] = _label(r)
-        twin = _same_as(curves, r["controller"], 0.01 * scale)
-        if twin is not None:
-            labels[r["controller"]] += f" (same as {twin}, hidden under it)"
-    for i, axis in enumerate("xy"):
-        ax = axs[i]
-        ax.plot(t_d, d[:, i], "k-", lw=2, label="true d", zorder=1)
-        for k, r in enumerate(recs):
-            ax.plot(_arr(r, "time_s"), _arr(r, "disturbance_estimate_mps2")[:, i], ls=styles[k % len(styles)],
-                    color=f"C{k}", lw=1.2, label=labels[r["controller"]], zorder=2)
-            _mark_fall(ax, r, f"C{k}")
-        if lims[i] is not None:
-            ax.set_ylim(*lims[i])
-        ax.set_ylabel(f"$d_{axis}$ [m/s$^2$]")
-        ax.set_xlabel("time [s]")
-        ax.grid(alpha=0.3)
-    _legend_on_top(fig, axs[0], ncol=min(4, len(recs) + 1))
-    fig.suptitle(f"{title}: disturbance and its estimates (scale: true d and the runs that did not fall; dotted: a fall)",
-                 fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.955 - 0.045 * math.ceil((len(recs) + 1) / 4)))
-    save_figure(fig, path)
-
-
-def plot_cop_grid(records: Sequence[dict], title: str, path: Path) -> None:
-    """Demanded CoP against the support polygon(s), one panel per controller, from above.
-
-    Polygons are filled with one opaque light green and outlined, so the many
-    overlapping polygons of a walk read as one support area with its
-    footprints, not as darkening blobs. The view frames the polygons and the
-    CoM path with a 2 cm margin.
-    """
-    from matplotlib.patches import Polygon as Patch
-
-    n = len(records)
-    cols = min(n, 3)
-    rows = int(math.ceil(n / cols))
-    fig, axs = pyplot().subplots(rows, cols, figsize=(4.2 * cols, 4.1 * rows), squeeze=False)
-    any_polygon = False
-    for k, r in enumerate(records):
-        ax = axs[k // cols, k % cols]
-        for verts in r["plot"]["polygons_m"]:
-            any_polygon = True
-            ax.add_patch(Patch(100 * np.asarray(verts), closed=True, facecolor="#dcefdc", edgecolor="C2",
-                               lw=0.7, zorder=0))
-        cop = _arr(r, "cop_demanded_m")
-        ax.plot(100 * cop[:, 0], 100 * cop[:, 1], lw=0.7, color="C0", label="demanded CoP", zorder=2)
-        com = _arr(r, "com_m")
-        ax.plot(100 * com[:, 0], 100 * com[:, 1], lw=1.0, color="k", label="CoM", zorder=3)
-        m = r["metrics"]
-        out_text = fmt_value(1e3 * m["support"]["cop_outside_max_m"], "mm")
-        out_text += "" if out_text in ("-", "diverged") else " mm"
-        outside = f": outside max {out_text}" if r["plot"]["polygons_m"] else ""
-        ax.set_title(f"{r['controller']}{outside}" + (f", fell at {m['fall_time_s']:.2f} s" if m["fell"] else ""),
-                     fontsize=9)
-        ax.grid(alpha=0.3)
-        ax.set_xlabel("x [cm]")
-        ax.set_ylabel("y [cm]")
-        # the view: the polygons and the CoM path (and the demand when nothing bounds it),
-        # plus 2 cm; a demand that runs away after a fall leaves the frame
-        polys = [100 * np.asarray(v) for v in r["plot"]["polygons_m"]]
-        pts = polys + [100 * com] + ([] if polys else [100 * cop])
-        pts = np.vstack([p for p in pts if len(p)])
-        pts = pts[np.all(np.isfinite(pts), axis=1)]
-        if len(pts):
-            lo, hi = pts.min(axis=0) - 2.0, pts.max(axis=0) + 2.0
-            # widen the shorter side to the panel's shape (about 1.15 wide per 1 high), so that
-            # with equal scales the panel is filled rather than shrunk to a strip
-            centre, span = (lo + hi) / 2, hi - lo
-            span = np.maximum(span, [1.15 * span[1], span[0] / 1.15])
-            ax.set_xlim(centre[0] - span[0] / 2, centre[0] + span[0] / 2)
-            ax.set_ylim(centre[1] - span[1] / 2, centre[1] + span[1] / 2)
-        ax.set_aspect("equal", adjustable="box")
-    for k in range(n, rows * cols):
-        axs[k // cols, k % cols].axis("off")
-    axs[0, 0].legend(fontsize=7, loc="best")
-    what = "the support polygons (green)" if any_polygon else "no support polygon (unbounded: any CoP allowed)"
-    fig.suptitle(f"{title}: demanded CoP and {what}", fontsize=10)
-    fig.tight_layout()
-    save_figure(fig, path)
-
-
-def plot_step_times(records: Sequence[dict], controllers: Sequence[str], path: Path) -> None:
-    """Median and p95 controller step time per controller (median over its runs), on a linear axis from 0."""
-    med, p95 = [], []
-    for c in controllers:
-        ms = [r["metrics"]["controller_step_us"] for r in records if r["controller"] == c]
-        ms = [m for m in ms if m["median"] is not None]
-        med.append(float(np.median([m["median"] for m in ms])) if ms else np.nan)
-        p95.append(float(np.median([m["p95"] for m in ms])) if ms else np.nan)
-    x = np.arange(len(controllers))
-    fig, ax = pyplot().subplots(figsize=(max(6, 1.3 * len(controllers)), 4))
-    b1 = ax.bar(x - 0.2, med, 0.4, label="median")
-    b2 = ax.bar(x + 0.2, p95, 0.4, label="p95")
-    ax.bar_label(b1, fmt="%.0f", fontsize=7, padding=1)
-    ax.bar_label(b2, fmt="%.0f", fontsize=7, padding=1)
-    ax.set_xticks(x, controllers)
-    top = np.nanmax([*med, *p95, 0.0]) if len(controllers) else 0.0
-    ax.set_ylim(0, 1.15 * top if top > 0 else 1.0)
-    ax.set_ylabel("controller step [us]")
-    ax.set_title("controller step time in closed loop (median over scenarios)")
-    ax.grid(alpha=0.3, axis="y")
-    ax.legend(loc="upper left")
-    fig.tight_layout()
-    save_figure(fig, path)
-
-
-def plot_capability(capability: dict, path: Path) -> None:
-    """The capability figure: one panel per robot, ``A / bound`` of every controller on every shape.
-
-    Without per-shape sweeps (an older ``results.json``): the paper's shape on the NAO, in m/s^2.
-    """
-    if not capability.get("sweeps"):
-        _plot_capability_sine(capability, path)
-        return
-    recs = capability["sweeps"]
-    labels = {rb["robot"]: rb for rb in capability.get("robots", [])}
-    robots = list(dict.fromkeys(r["robot"] for r in recs))
-    shapes = list(dict.fromkeys(r["sweep"] for r in recs))
-    ctrls = list(dict.fromkeys(r["controller"] for r in recs))
-    width = 0.8 / max(1, len(ctrls))
-    fig, axes = pyplot().subplots(len(robots), 1, figsize=(max(8, 1.9 * len(shapes)), 3.4 * len(robots)),
-                                  squeeze=False)
-    for ax, robot in zip(axes[:, 0], robots):
-        by = {(r["sweep"], r["controller"]): r for r in recs if r["robot"] == robot}
-        for j, c in enumerate(ctrls):
-            vals = [by[(sh, c)]["ratio_to_bound"] if (sh, c) in by else np.nan for sh in shapes]
-            x = np.arange(len(shapes)) + (j - (len(ctrls) - 1) / 2) * width
-            bars = ax.bar(x, vals, width, label=c, color=f"C{j}",
-                          edgecolor="k" if c == "mpc_ude" else "none", linewidth=0.8)
-            if c == "mpc_ude":  # its ratio, inside the top of its bar (above it would sit on the bound's line)
-                ax.bar_label(bars, fmt="%.2f", fontsize=7, padding=-10)
-        ax.axhline(1.0, color="k", ls="--", lw=1.2, label="closed-form bound")
-        ax.axhline(0.9, color="0.4", ls=":", lw=1.0, label="0.9 of the bound")
-        bounds = [next((r["bound_mps2"] for r in recs if r["robot"] == robot and r["sweep"] == sh), np.nan)
-                  for sh in shapes]
-        ax.set_xticks(range(len(shapes)), [f"{sh}\nbound {b:.3f} m/s$^2$" for sh, b in zip(shapes, bounds)],
-                      fontsize=8)
-        top = np.nanmax([r["ratio_to_bound"] for r in recs if r["robot"] == robot] + [1.0])
-        ax.set_ylim(0, max(1.15, 1.05 * top))
-        ax.set_ylabel("largest A / bound")
-        rb = labels.get(robot)
-        title = robot if rb is None else (f"{rb['label']}: m = {rb['mass_kg']:g} kg, z$_c$ = {rb['com_height_m']:g} m, "
-                                          f"sole {rb['sole_x_m'][1] - rb['sole_x_m'][0]:.3g} x "
-                                          f"{rb['sole_y_m'][1] - rb['sole_y_m'][0]:.3g} m")
-        ax.set_title(f"{title} (rigid foot, from rest; survived with the foot flat)", fontsize=10)
-        ax.grid(alpha=0.3, axis="y")
-    handles, names = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, names, loc="lower center", ncol=min(len(names), 5), fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.07 if len(names) > 5 else 0.04, 1, 1))
-    save_figure(fig, path)
-
-
-def _plot_capability_sine(capability: dict, path: Path) -> None:
-    rows = capability["controllers"]
-    names = [r["controller"] for r in rows]
-    vals = [r["amplitude_mps2"] for r in rows]
-    fig, ax = pyplot().subplots(figsize=(max(6, 1.2 * len(names)), 4))
-    bars = ax.bar(range(len(names)), vals, color=["C0" if not r["saturated"] else "C1" for r in rows])
-    nd = digits_for(capability.get("tolerance_mps2", 0.01))
-    ax.bar_label(bars, fmt=f"%.{nd}f", fontsize=7, padding=1)
-    ax.axhline(capability["bound_mps2"], color="k", ls="--", lw=1.5, label=f"closed-form bound {capability['bound_mps2']:.3f} m/s$^2$")
-    ax.set_xticks(range(len(names)), names)
-    ax.set_ylabel("largest A survived flat-footed [m/s$^2$]")
-    ax.set_title("d = A (sin t, cos t) on the NAO left sole, rigid foot")
-    ax.grid(alpha=0.3, axis="y")
-    ax.set_ylim(0, 1.25 * max([capability["bound_mps2"], *vals]))
-    ax.legend(loc="upper left")
-    fig.tight_layout()
-    save_figure(fig, path)
