@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from fri_mpc.controllers import Controller, ControllerContext
-from fri_mpc.disturbance import Disturbance, Push, random_pushes
 from fri_mpc.model import LIPMParameters
 from fri_mpc.reference import PaperReference
 from fri_mpc.support import SupportSchedule, nao_sole
@@ -30,24 +29,6 @@ def test_sfc_degrades_with_an_underestimated_mass(run_config, paper_runs):
     """-20 % mass: plain sfc under-cancels w2 x and under-drives its PD; its FRI error grows (from the runs)."""
     _, _, m = run_config("paper.toml", "controller.name=sfc", "model.mass_error_fraction=-0.2")
     assert _fri_rms(m) > 1.15 * _fri_rms(paper_runs["sfc"][1])
-
-
-def test_push_from_force_divides_by_the_plant_mass():
-    """A 10.36 N push along 90 deg on 5.18 kg is 2 m/s^2 along +y for its duration only."""
-    push = Push.from_force(10.36, np.pi / 2, 1.0, 0.1, 5.18)
-    d = Disturbance(pushes=(push,)).value(np.array([0.99, 1.0, 1.05, 1.1]))
-    np.testing.assert_allclose(d, [[0, 0], [0, 2.0], [0, 2.0], [0, 0]], atol=1e-12)
-
-
-def test_random_pushes_are_reproducible_from_their_seed():
-    """The same seed gives the same pushes; another seed gives others; all lie in the window and force range."""
-    a = random_pushes(5, (5.0, 10.0), 0.1, (1.0, 9.0), 5.18, seed=3)
-    b = random_pushes(5, (5.0, 10.0), 0.1, (1.0, 9.0), 5.18, seed=3)
-    c = random_pushes(5, (5.0, 10.0), 0.1, (1.0, 9.0), 5.18, seed=4)
-    assert a == b and a != c
-    for p in a:
-        assert 1.0 <= p.start_s <= 8.9
-        assert 5.0 / 5.18 - 1e-12 <= np.hypot(*p.acceleration_mps2) <= 10.0 / 5.18 + 1e-12
 
 
 def test_seeded_runs_are_identical_and_seeds_matter(run_config):

@@ -353,3 +353,21 @@ def test_reference_is_vectorised_like_paper_reference():
     s = ref.sample(grid)
     assert s.com_velocity_mps.shape == (3, 4, 2)
     np.testing.assert_array_equal(s.com_m[1, 2], ref.sample(grid[1, 2]).com_m)
+
+
+def test_the_plans_bounds_are_the_settings_ranges():
+    """One rule in one place: each bound of the generated walks is the range of its [reference] key, so a value
+    the settings accept the plan accepts, and the one just beyond is refused by both."""
+    import fri_mpc.walking as walking
+    from fri_mpc.config.settings import ReferenceSettings, field_spec
+
+    spec = lambda name: field_spec(ReferenceSettings, name)  # noqa: E731
+    assert walking.MAX_STEPS == spec("n_steps").high
+    assert (-walking.MAX_STEP_LENGTH_M, walking.MAX_STEP_LENGTH_M) == (spec("step_length_m").low, spec("step_length_m").high)
+    assert walking.STEP_WIDTH_RANGE_M == (spec("step_width_m").low, spec("step_width_m").high)
+    assert walking.MAX_TURN_PER_STEP_RAD == spec("turn_per_step_rad").high == -spec("turn_per_step_rad").low
+    for name in ("single_support_s", "double_support_s", "initial_double_support_s", "final_double_support_s"):
+        assert walking.MAX_PHASE_S == spec(name).high
+    FootstepPlan.straight(step_length_m=spec("step_length_m").high)
+    with pytest.raises(ParameterError, match="reference.step_length_m"):
+        FootstepPlan.straight(step_length_m=spec("step_length_m").high + 1e-3)
