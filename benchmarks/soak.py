@@ -122,6 +122,17 @@ class StepDiagnostics:
         }
 
 
+def drift_line(drift, simulated_s: float) -> str:
+    """The estimate-drift line: the largest per-window mean of ``d - dhat`` and the real span it covers.
+
+    Windows are one minute long, the last one shorter: a 0.5 min run has one window of 30 s, not "1 minutes".
+    """
+    d = np.abs(np.array(drift))
+    n = len(drift)
+    return (f"estimate drift: |mean(d - dhat)| per window of up to 1 min, largest {d.max():.2e} m/s^2 "
+            f"(x, y; {n} window{'' if n == 1 else 's'} over {simulated_s:.4g} s = {simulated_s / 60:.4g} min)")
+
+
 def main(argv=None) -> int:
     from fri_mpc.build import build_run
     from fri_mpc.config import load_config
@@ -209,8 +220,7 @@ def main(argv=None) -> int:
         print(f"RSS: {rss[0]:.1f} MiB after 1 %, {rss[-1]:.1f} MiB at the end, peak {max(rss):.1f} MiB "
               f"(growth {rss[-1] - rss[0]:+.1f} MiB over the run)")
     if drift:
-        d = np.abs(np.array(drift))
-        print(f"estimate drift: |mean(d - dhat)| per minute, largest {d.max():.2e} m/s^2 (x, y over {len(drift)} minutes)")
+        print(drift_line(drift, out["simulated_s"]))
     print(f"faults: {out['faults']}")
     if out["mpc"]:
         mp = out["mpc"]

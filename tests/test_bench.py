@@ -426,3 +426,21 @@ def test_the_example_table_says_diverged_where_the_bench_does():
     # the plot's cut: the series stops at the first sample the same rule calls diverged
     t, mm, gone = compare._until_diverged(np.array([0.0, 1.0, 2.0]), np.array([1.0, 20.0, np.inf]))
     assert gone == 1.0 and t.tolist() == [0.0] and mm.tolist() == [1000.0]
+
+
+def test_soak_reports_the_span_it_ran_not_whole_minutes():
+    """benchmarks/soak.py --minutes 0.5: one drift window of 30 s, printed as 30 s = 0.5 min, not '1 minutes'."""
+    import importlib.util
+    import sys
+
+    sys.path.insert(0, str(BENCH))
+    try:
+        spec = importlib.util.spec_from_file_location("soak_script", BENCH / "soak.py")
+        soak = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(soak)
+    finally:
+        sys.path.remove(str(BENCH))
+    line = soak.drift_line([[1e-3, -2e-3]], 30.0)
+    assert "1 window over 30 s = 0.5 min" in line and "minutes" not in line
+    assert "largest 2.00e-03" in line  # the larger |mean| of the two axes
+    assert "3 windows over 150 s = 2.5 min" in soak.drift_line([[0, 0]] * 3, 150.0)
