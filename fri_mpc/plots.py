@@ -52,6 +52,45 @@ def error_limit(t: np.ndarray, err: np.ndarray, start_s: float, margin: float = 
     return margin * lim if lim > 0 and np.isfinite(lim) else None
 
 
+def signal_limits(t: np.ndarray, always: np.ndarray, windowed: np.ndarray, start_s: float,
+                  pad: float = 0.08) -> tuple[float, float] | None:
+    """y-limits that show ``always`` in full and ``windowed`` from ``start_s`` on, ``pad`` of the span either side.
+
+    The start-up transient of ``windowed`` (before ``start_s``: not in the
+    metrics) may leave the frame, so that a spike of a few cm in the first
+    0.1 s does not squash a ramp of mm to a line. ``None`` when nothing is finite.
+    """
+    vals = [always[np.isfinite(always)], windowed[(t >= start_s) & np.isfinite(windowed)]]
+    vals = [v for v in vals if v.size]
+    if not vals:
+        return None
+    lo = min(float(v.min()) for v in vals)
+    hi = max(float(v.max()) for v in vals)
+    span = hi - lo if hi > lo else max(abs(hi), 1e-3)
+    return lo - pad * span, hi + pad * span
+
+
+def mark_off_scale(ax, t: np.ndarray, y: np.ndarray, lim: tuple[float, float], unit: str, color: str) -> int:
+    """A marker at the frame's edge for each side ``y`` leaves, labelled with how far it goes; returns how many.
+
+    The farthest sample beyond each limit gets a triangle on that edge,
+    at its time, and its value in ``unit``.
+    """
+    lo, hi = lim
+    drawn = 0
+    for side, beyond in ((hi, y > hi), (lo, y < lo)):
+        if not np.any(beyond):
+            continue
+        k = int(np.nanargmax(np.where(beyond, np.abs(y - side), -np.inf)))
+        up = side == hi
+        ax.plot([t[k]], [side], marker="^" if up else "v", color=color, ms=7, clip_on=False, zorder=6,
+                ls="none")
+        ax.annotate(f"{y[k]:.3g} {unit}, off scale", (t[k], side), xytext=(6, -10 if up else 4), textcoords="offset points",
+                    fontsize=7, color=color)
+        drawn += 1
+    return drawn
+
+
 def _window(ax, log: SimulationLog) -> None:
     ax.axvspan(0.0, log.settings.transient_s, color="0.92", lw=0, zorder=0)
 
@@ -64,6 +103,13 @@ def plot_fri(log: SimulationLog, path: str | Path, title: str = "") -> None:
         top, bot = axs[0, i], axs[1, i]
         top.plot(t, 100 * log["reference_fri_m"][:, i], "k--", lw=1.6, label=f"desired $x_{{FRI,des}}$" if i == 0 else "desired $y_{FRI,des}$")
         top.plot(t, 100 * log["fri_eq9_m"][:, i], color="C0", lw=1.0, label="actual, eq. (9)")
+        # the scale: the desired FRI and the actual one after the transient; a start-up spike is marked at the edge
+        fri_cm = 100 * log["fri_eq9_m"][:, i]
+        lim = signal_limits(t, 100 * log["reference_fri_m"][:, i], fri_cm, log.settings.transient_s)
+        if lim is not None:
+            top.set_ylim(*lim)
+            mark_off_scale(top, t, fri_cm, lim, "cm", "C0")
+        _window(top, log)
         top.set_ylabel(f"{axis}-FRI [cm]")
         top.set_title(f"({'ab'[i]}) {axis}-axis")
         top.grid(alpha=0.3)
@@ -77,7 +123,8 @@ def plot_fri(log: SimulationLog, path: str | Path, title: str = "") -> None:
         lim = error_limit(t, 1000 * err, log.settings.transient_s)
         if lim is not None:
             bot.set_ylim(-lim, lim)
-    fig.suptitle(title or "FRI trajectory tracking (grey: transient, excluded from metrics)", fontsize=11)
+    fig.suptitle(title or "FRI trajectory tracking (grey: transient, excluded from metrics; a triangle: off scale)",
+                 fontsize=11)
     fig.tight_layout()
     save_figure(fig, path)
 

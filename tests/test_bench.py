@@ -444,3 +444,81 @@ def test_soak_reports_the_span_it_ran_not_whole_minutes():
     assert "1 window over 30 s = 0.5 min" in line and "minutes" not in line
     assert "largest 2.00e-03" in line  # the larger |mean| of the two axes
     assert "3 windows over 150 s = 2.5 min" in soak.drift_line([[0, 0]] * 3, 150.0)
+
+
+def test_a_fall_is_drawn_unlike_any_estimate(monkeypatch):
+    """No estimate is dotted; a fall is a thin solid line with an X at the top, and the legend names the X."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    figs = _capture_figure(monkeypatch)
+    recs = [_plot_record(f"c{k}", 10.0 if k % 2 else 3.0, lambda t, d: d + 0.1, fell=not k % 2) for k in range(5)]
+    figures.plot_ude_overlay(recs, "s", Path("unused.png"))
+    ax = figs[0].axes[0]
+    estimates = [line for line in ax.get_lines() if line.get_label().startswith("c")]
+    assert len(estimates) == 5 and all(line.get_linestyle() != ":" for line in estimates)
+    falls = [line for line in ax.get_lines() if line.get_marker() == "X"]
+    assert len(falls) == 3 and all(line.get_xdata()[0] == 3.0 for line in falls)  # c0, c2, c4 fell at 3 s
+    assert not any(line.get_marker() == "X" for line in estimates)
+    assert "X: where a run fell" in [t.get_text() for t in figs[0].legends[0].get_texts()]
+
+
+def test_runs_that_all_end_early_set_the_time_axis(monkeypatch):
+    """Every run fell by 0.43 s of a 10 s scenario: the time axis ends at 1.03 x 0.43 s, not at 10 s; a run
+    that went the whole way keeps the scenario's 10 s."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    figs = _capture_figure(monkeypatch)
+    early = [_plot_record("a", 0.40, lambda t, d: d, fell=True), _plot_record("b", 0.43, lambda t, d: d, fell=True)]
+    figures.plot_fri_overlay(early, "s", Path("unused.png"))
+    figures.plot_ude_overlay(early + [_plot_record("c", 10.0, lambda t, d: d, fell=False)], "s", Path("unused.png"))
+    assert figs[0].axes[0].get_xlim() == pytest.approx((0.0, 1.03 * 0.43))
+    assert figs[1].axes[0].get_xlim() == pytest.approx((0.0, 10.0))
+
+
+def test_a_demand_beyond_the_frame_is_marked_at_its_edge_with_its_value():
+    """A CoP demand that runs 4.79 m off a 16 cm sole: an arrow ends on the frame's top edge, over the demand's
+    x, labelled with the distance outside (4788 mm); a demand inside the frame draws nothing."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    ax = Figure().subplots()
+    ax.set_xlim(-5, 13)
+    ax.set_ylim(-7, 10)
+    cop_cm = np.array([[0.0, 0.0], [0.1, 5.0], [0.2, 479.0]])
+    assert figures.mark_demand_off_frame(ax, cop_cm, 4.788)
+    note = ax.texts[-1]
+    assert "4788 mm" in note.get_text()
+    assert note.xy == pytest.approx((0.2, 10.0))  # the frame's point nearest the farthest demand
+    ax2 = Figure().subplots()
+    ax2.set_xlim(-5, 13)
+    ax2.set_ylim(-7, 10)
+    assert not figures.mark_demand_off_frame(ax2, cop_cm[:2], 0.0) and not ax2.texts
+
+
+def test_capability_labels_sit_inside_their_own_bars(monkeypatch, tmp_path):
+    """Five controllers on five shapes: every value label's drawn extent lies within its bar's width (so none
+    covers a neighbouring bar) and reads the bar's ratio to 3 decimals."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    figs = _capture_figure(monkeypatch)
+    shapes, ctrls = ["sine", "cx", "cy", "cd", "px"], ["sfc", "sfc_ude", "preview_ude", "mpc_ude", "oracle_dcm"]
+    sweeps = [{"sweep": sh, "robot": "nao", "controller": c, "ratio_to_bound": 0.5 + 0.1 * j, "bound_mps2": 1.5}
+              for sh in shapes for j, c in enumerate(ctrls)]
+    figures.plot_capability({"sweeps": sweeps, "robots": [], "controllers": []}, tmp_path / "c.png")
+    fig = figs[0]
+    ax = fig.axes[0]
+    renderer = fig.canvas.get_renderer()
+    bars = [p for p in ax.patches if abs(p.get_height() - 0.8) < 1e-12]  # mpc_ude's: 0.5 + 0.1 * 3
+    labels = [t for t in ax.texts if t.get_text()]
+    assert len(bars) == len(labels) == 5
+    for text in labels:
+        box = text.get_window_extent(renderer)
+        bar = min(bars, key=lambda b: abs(b.get_window_extent(renderer).x0 + b.get_window_extent(renderer).width / 2
+                                          - (box.x0 + box.x1) / 2)).get_window_extent(renderer)
+        assert bar.x0 - 0.5 <= box.x0 and box.x1 <= bar.x1 + 0.5
+        assert text.get_text() == "0.800"

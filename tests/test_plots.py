@@ -68,3 +68,25 @@ def test_error_limit_without_a_window_sample_leaves_autoscale():
     assert error_limit(t, np.ones_like(t), 2.0) is None
     assert error_limit(t, np.zeros_like(t), 0.0) is None
     assert error_limit(t, np.full_like(t, np.nan), 0.0) is None
+
+
+def test_signal_limits_let_the_start_up_spike_leave_the_frame():
+    """Fig. 4: a ramp from 0 to 2.8 cm with a -6.6 cm spike before the 0.5 s transient ends: the limits are the
+    ramp's, padded by 8 % of its 2.8 cm span, and the spike is marked at the lower edge with its value."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    from fri_mpc.plots import mark_off_scale, signal_limits
+
+    t = np.linspace(0.0, 10.0, 1001)
+    ramp = 0.28 * t
+    actual = np.where(t < 0.05, -6.6, ramp)
+    lo, hi = signal_limits(t, ramp, actual, 0.5)
+    assert (lo, hi) == pytest.approx((-0.08 * 2.8, 2.8 + 0.08 * 2.8))
+    ax = Figure().subplots()
+    ax.set_ylim(lo, hi)
+    assert mark_off_scale(ax, t, actual, (lo, hi), "cm", "C0") == 1
+    assert ax.texts[0].get_text() == "-6.6 cm, off scale"
+    assert signal_limits(t, np.full_like(t, np.nan), np.full_like(t, np.nan), 0.5) is None

@@ -38,10 +38,41 @@ def _label(r: dict) -> str:
     return r["controller"] + (f" (fell at {m['fall_time_s']:.2f} s)" if m["fell"] else "")
 
 
-def _mark_fall(ax, r: dict, color: str) -> None:
-    """A dotted vertical line at the time the run fell."""
+#: how a fall is drawn: a thin solid line in the run's colour with an X at the top of the panel; no curve of
+#: these figures is solid-and-thin with a marker, so it cannot be read as an estimate's or a run's line style
+FALL_STYLE = {"ls": "-", "lw": 0.7, "alpha": 0.6}
+FALL_MARKER = {"marker": "X", "ms": 7, "ls": "none", "clip_on": False, "zorder": 7}
+
+#: line styles of the estimates: none of them is the fall marker's
+ESTIMATE_STYLES = ("--", "-.", (0, (6, 2)), (0, (3, 1, 1, 1)), (0, (8, 2, 2, 2)))
+
+
+def _mark_fall(ax, r: dict, color: str, top: bool = True) -> None:
+    """A thin solid line at the time the run fell, with an X on the panel's top edge (``top``)."""
     if r["metrics"]["fell"] and r["metrics"]["fall_time_s"] is not None:
-        ax.axvline(r["metrics"]["fall_time_s"], color=color, ls=":", lw=1.0)
+        t = r["metrics"]["fall_time_s"]
+        ax.axvline(t, color=color, **FALL_STYLE)
+        if top:
+            ax.plot([t], [1.0], color=color, transform=ax.get_xaxis_transform(), **FALL_MARKER)
+
+
+def _fall_handle():
+    """The legend entry of the fall marker."""
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], color="0.3", lw=FALL_STYLE["lw"], marker=FALL_MARKER["marker"], ms=6, label="X: where a run fell")
+
+
+def _x_end(records: Sequence[dict]) -> float:
+    """The right end of a time axis: the longest run's end, with 3 % to spare when it ended early (a fall)."""
+    end = _end_of_longest_run(records)
+    full = max(float(_arr(r, "scenario_time_s")[-1]) if "scenario_time_s" in r["plot"] else end for r in records)
+    return end if end >= full - 1e-9 else min(full, 1.03 * end)
+
+
+def _end_of_longest_run(records: Sequence[dict]) -> float:
+    """The last logged time of the longest run, in [s] (the x range of a figure whose runs all ended early)."""
+    return max(float(_arr(r, "time_s")[-1]) for r in records if len(r["plot"]["time_s"]))
 
 
 def _in_window(r: dict, name: str) -> np.ndarray:
@@ -50,9 +81,10 @@ def _in_window(r: dict, name: str) -> np.ndarray:
     return _arr(r, name)[_arr(r, "time_s") >= start]
 
 
-def _legend_on_top(fig, ax, ncol: int) -> None:
-    """One legend above the panels, where it cannot cover a curve."""
+def _legend_on_top(fig, ax, ncol: int, extra=()) -> None:
+    """One legend above the panels, where it cannot cover a curve (``extra``: handles to add, e.g. the fall's)."""
     handles, labels = ax.get_legend_handles_labels()
+    handles, labels = handles + list(extra), labels + [h.get_label() for h in extra]
     fig.legend(handles, labels, loc="upper center", ncol=ncol, fontsize=8, frameon=False,
                bbox_to_anchor=(0.5, 0.955))
 
@@ -76,7 +108,9 @@ def plot_fri_overlay(records: Sequence[dict], title: str, path: Path) -> None:
 
     The desired FRI is the scenario's, over the whole run; the y-scale of the
     FRI panels is set by the desired FRI and the runs that did not fall (a
-    fallen run leaves the frame; a dotted line marks its fall).
+    fallen run leaves the frame; an X on a thin line marks its fall). The time
+    axis ends with the longest run: when every run fell early the figure shows
+    them, not 10 s of the desired FRI alone.
     """
     fig, axs = pyplot().subplots(2, 2, figsize=(12, 6.5), sharex=True, gridspec_kw={"height_ratios": [1.4, 1]})
     t_ref, ref = _scenario_series(records, "reference_fri_m")
@@ -98,7 +132,7 @@ def plot_fri_overlay(records: Sequence[dict], title: str, path: Path) -> None:
                 if not r["metrics"]["fell"]:
                     peak = max(peak, float(np.nanmax(shown)))
             _mark_fall(top, r, f"C{k}")
-            _mark_fall(bot, r, f"C{k}")
+            _mark_fall(bot, r, f"C{k}", top=False)
         top.set_ylabel(f"{axis}-FRI (eq. 9) [cm]")
         top.grid(alpha=0.3)
         bot.set_ylabel("|error| [mm]")
@@ -120,9 +154,11 @@ def plot_fri_overlay(records: Sequence[dict], title: str, path: Path) -> None:
             # round-off at 1e-12 mm does not set the scale), at least two (labelled decades, not
             # "3x10^1" minor ticks)
             bot.set_ylim(min(max(floor, peak * 1e-8) / 2, peak * 3e-2), peak * 3)
-    _legend_on_top(fig, axs[0, 0], ncol=min(4, len(records) + 1))
-    fig.suptitle(f"{title}: FRI tracking, all controllers (dotted: where a run fell)", fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.955 - 0.028 * math.ceil((len(records) + 1) / 4)))
+    falls = any(r["metrics"]["fell"] for r in records)
+    axs[0, 0].set_xlim(0.0, _x_end(records))
+    _legend_on_top(fig, axs[0, 0], ncol=min(4, len(records) + 1 + falls), extra=[_fall_handle()] if falls else [])
+    fig.suptitle(f"{title}: FRI tracking, all controllers", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.955 - 0.028 * math.ceil((len(records) + 1 + falls) / 4)))
     save_figure(fig, path)
 
 
@@ -142,14 +178,15 @@ def plot_ude_overlay(records: Sequence[dict], title: str, path: Path) -> None:
 
     The y-scale is set by the true disturbance and the estimates of the runs
     that did not fall, so an estimate that ran to its clip of +-100 m/s^2 in a
-    fall does not flatten the others; a dotted line marks each fall. Estimates
+    fall does not flatten the others; an X on a thin line marks each fall (no
+    estimate is drawn dotted, so none looks like that marker). Estimates
     that coincide with an earlier one (within 1 % of the scale) say so in the
     legend, since they hide each other.
     """
     recs = [r for r in records if np.any(np.isfinite(_arr(r, "disturbance_estimate_mps2")))]
     t_d, d = _scenario_series(records, "disturbance_mps2")
     fig, axs = pyplot().subplots(1, 2, figsize=(12, 4.2), sharex=True)
-    styles = ["--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1))]
+    styles = ESTIMATE_STYLES
     lims = [signal_limits([d[:, i]] + [_arr(r, "disturbance_estimate_mps2")[:, i] for r in recs
                                        if not r["metrics"]["fell"]]) for i in range(2)]
     scale = max([hi - lo for lo, hi in (lim for lim in lims if lim)] or [1.0])
@@ -172,10 +209,12 @@ def plot_ude_overlay(records: Sequence[dict], title: str, path: Path) -> None:
         ax.set_ylabel(f"$d_{axis}$ [m/s$^2$]")
         ax.set_xlabel("time [s]")
         ax.grid(alpha=0.3)
-    _legend_on_top(fig, axs[0], ncol=min(4, len(recs) + 1))
-    fig.suptitle(f"{title}: disturbance and its estimates (scale: true d and the runs that did not fall; dotted: a fall)",
+    falls = any(r["metrics"]["fell"] for r in recs)
+    axs[0].set_xlim(0.0, _x_end(records))
+    _legend_on_top(fig, axs[0], ncol=min(4, len(recs) + 1 + falls), extra=[_fall_handle()] if falls else [])
+    fig.suptitle(f"{title}: disturbance and its estimates (scale: true d and the runs that did not fall)",
                  fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.955 - 0.045 * math.ceil((len(recs) + 1) / 4)))
+    fig.tight_layout(rect=(0, 0, 1, 0.955 - 0.045 * math.ceil((len(recs) + 1 + falls) / 4)))
     save_figure(fig, path)
 
 
@@ -227,6 +266,7 @@ def plot_cop_grid(records: Sequence[dict], title: str, path: Path) -> None:
             span = np.maximum(span, [1.15 * span[1], span[0] / 1.15])
             ax.set_xlim(centre[0] - span[0] / 2, centre[0] + span[0] / 2)
             ax.set_ylim(centre[1] - span[1] / 2, centre[1] + span[1] / 2)
+            mark_demand_off_frame(ax, 100 * cop, m["support"]["cop_outside_max_m"])
         ax.set_aspect("equal", adjustable="box")
     for k in range(n, rows * cols):
         axs[k // cols, k % cols].axis("off")
@@ -235,6 +275,29 @@ def plot_cop_grid(records: Sequence[dict], title: str, path: Path) -> None:
     fig.suptitle(f"{title}: demanded CoP and {what}", fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
+
+
+def mark_demand_off_frame(ax, cop_cm: np.ndarray, outside_max_m: float | None) -> bool:
+    """An arrow at the frame's edge towards the demanded CoP's farthest point beyond it, with how far outside
+    the sole the demand went; nothing when the whole demand is in the frame. Returns whether it drew one."""
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    pts = cop_cm[np.all(np.isfinite(cop_cm), axis=1)]
+    centre, half = np.array([(x0 + x1) / 2, (y0 + y1) / 2]), np.array([(x1 - x0) / 2, (y1 - y0) / 2])
+    beyond = np.any(np.abs(pts - centre) > half, axis=1) if len(pts) else np.zeros(0, bool)
+    if not np.any(beyond):
+        return False
+    far = pts[beyond][int(np.argmax(np.max(np.abs(pts[beyond] - centre) / half, axis=1)))]
+    tip = np.clip(far, centre - half, centre + half)  # the frame's point nearest the farthest demand
+    out = (far - tip) / np.linalg.norm(far - tip)
+    tail = tip - 0.3 * float(np.min(half)) * out
+    tail[0] = np.clip(tail[0], centre[0] - 0.3 * half[0], centre[0] + 0.3 * half[0])  # the label stays in the panel
+    text = fmt_value(None if outside_max_m is None else 1e3 * outside_max_m, "mm")
+    text = ("demand beyond the frame: " + ("it diverged" if text == "diverged" else
+                                           f"up to {text} mm outside the sole" if text != "-" else "off the frame"))
+    ax.annotate(text, xy=tip, xytext=tail, fontsize=7, color="C3", ha="center", va="center", zorder=8,
+                arrowprops={"arrowstyle": "-|>", "color": "C3", "lw": 1.2},
+                bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.8})
+    return True
 
 
 def plot_step_times(records: Sequence[dict], controllers: Sequence[str], path: Path) -> None:
@@ -285,8 +348,9 @@ def plot_capability(capability: dict, path: Path) -> None:
             x = np.arange(len(shapes)) + (j - (len(ctrls) - 1) / 2) * width
             bars = ax.bar(x, vals, width, label=c, color=f"C{j}",
                           edgecolor="k" if c == "mpc_ude" else "none", linewidth=0.8)
-            if c == "mpc_ude":  # its ratio, inside the top of its bar (above it would sit on the bound's line)
-                ax.bar_label(bars, fmt="%.2f", fontsize=7, padding=-10)
+            if c == "mpc_ude":  # its ratio written up the middle of its own bar: never over a neighbour or the bound
+                ax.bar_label(bars, fmt="%.3f", fontsize=7, label_type="center", rotation=90, color="white",
+                             fontweight="bold")
         ax.axhline(1.0, color="k", ls="--", lw=1.2, label="closed-form bound")
         ax.axhline(0.9, color="0.4", ls=":", lw=1.0, label="0.9 of the bound")
         bounds = [next((r["bound_mps2"] for r in recs if r["robot"] == robot and r["sweep"] == sh), np.nan)
