@@ -9,8 +9,8 @@ README.md holds each table between two marker lines::
 :func:`fill` replaces what lies between them with the table this module
 draws from a ``results.json``, so every number in those tables comes from
 one run; ``tests/test_readme_numbers.py`` checks that README.md is what
-:func:`fill` makes of the committed ``docs/results.json``. After a new
-benchmark::
+:func:`fill` makes of the committed ``docs/results.json``. Only the blocks
+present in README.md are filled. After a new benchmark::
 
     python -m fri_mpc.bench.readme results/bench/results.json README.md
     cp results/bench/results.json docs/results.json
@@ -43,7 +43,7 @@ def run_line(results: dict) -> str:
     """When and on what the run was made: date, machine and the versions that set the numbers."""
     h = results["header"]
     v = h.get("versions", {})
-    keys = [k for k in ("fri-mpc", "python", "numpy", "scipy", "casadi", "osqp", "qpsolvers", "daqp", "mujoco") if k in v]
+    keys = [k for k in ("fri-mpc", "numpy", "scipy", "casadi", "osqp", "qpsolvers", "daqp", "mujoco") if k in v]
     return (f"From the run of {h['date']} ({h['machine']}; " + ", ".join(f"{k} {v[k]}" for k in keys)
             + ("; quick" if h.get("quick") else "") + "), `docs/results.json`:")
 
@@ -103,13 +103,13 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     results = json.loads(args.results.read_text())
     text = args.readme.read_text()
-    missing = [name for name in BLOCKS if name not in blocks_in(text)]
-    if missing:
-        print(f"readme: {args.readme} has no block for {', '.join(missing)} (<!-- results:NAME --> ... "
+    present = list(blocks_in(text))
+    if not present:
+        print(f"readme: {args.readme} has no block of {', '.join(BLOCKS)} (<!-- results:NAME --> ... "
               f"<!-- /results:NAME -->)", file=sys.stderr)
         return 2
     args.readme.write_text(fill(text, results))
-    print(f"filled {', '.join(BLOCKS)} in {args.readme} from {args.results}")
+    print(f"filled {', '.join(present)} in {args.readme} from {args.results}")
     return 0
 
 
