@@ -100,7 +100,7 @@ def cmd_run(args) -> int:
         from .render import prepare_video
 
         prepare_video(run.plant, name="--video")  # refused before the run, else the plant records
-    out = prepare_output_dir(Path(args.out) if args.out else Path("results") / cfg.name, "--out")
+    out = prepare_output_dir(args.out if args.out is not None else Path("results") / cfg.name, "--out")
     label = f"{cfg.name} [{run.controller_name}]"
     log, metrics = run.simulate(fraction_callback(label, enabled=False if args.quiet else None))
     write_run(out, cfg, run, log, metrics, video=args.video, quiet=args.quiet)
