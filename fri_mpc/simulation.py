@@ -81,8 +81,8 @@ class SimulationLog:
     fall_time_s: float | None
     controller_report: dict
     settings: SimulationSettings
-    engine: str = "lipm"
-    contact: str = "ideal"
+    engine: str  # the plant's registry name
+    contact: str  # the plant's contact_name
     fall_reason: str | None = None
     extra_signals: tuple[str, ...] = field(default_factory=tuple)
 

@@ -23,7 +23,7 @@ def _log(duration_s=2.0 * np.pi, transient_s=0.0, **signals) -> SimulationLog:
     for name, fn in signals.items():
         sig[name] = fn(t)
     settings = SimulationSettings(duration_s=duration_s, transient_s=transient_s)
-    return SimulationLog(sig, False, None, {}, settings)
+    return SimulationLog(sig, False, None, {}, settings, "lipm", "ideal")
 
 
 def test_percentiles_of_one_to_hundred():
