@@ -527,6 +527,53 @@ class MujocoSettings(Settings):
         return self
 
 
+class HumanoidSettings(Settings):
+    """``[humanoid]``: the robot of ``plant.engine = "humanoid"`` and its whole-body controller (docs/humanoid.md)."""
+
+    section: ClassVar[str] = "humanoid"
+
+    model: choice(("g1",)) = Field("g1", description="shipped robot: 'g1' the Unitree G1 of example-robot-data")
+    urdf: Text = Field("", description="path of a user's URDF (empty: the shipped model); its feet and torso below")
+    left_foot_link: Text = Field("left_ankle_roll_link", description="link of the left foot (its collision spheres touch)")
+    right_foot_link: Text = Field("right_ankle_roll_link", description="link of the right foot")
+    torso_link: Text = Field("torso_link", description="link that carries the payload and whose orientation is held")
+    push_body: Text = Field("pelvis", description="body on which [disturbance] pushes act as a force")
+    knee_angle_rad: real(0.0, 2.0, unit="rad") = Field(0.6, description="knee bend of the solved standing posture")
+    payload_kg: real(0.0, 100.0, unit="kg") = Field(0.0, description="unmodelled point mass fixed to the torso")
+    payload_offset_m: Annotated[tuple[float, float, float], BeforeValidator(_sequence(3)), Spec("pair", "m", -2.0, 2.0,
+                                pair_meaning="[x, y, z] in the torso frame")] = Field(
+        (0.0, 0.0, 0.0), description="payload position in the torso frame")
+    timestep_s: real(1e-4, 0.005, unit="s") = Field(0.001, description="MuJoCo step = whole-body control period")
+    contact_timeconst_s: real(0.0, 1.0, low_open=True, unit="s") = Field(0.004, description="solref time constant")
+    contact_dampratio: real(0.0, 100.0, low_open=True) = Field(1.0, description="solref damping ratio")
+    friction_coefficient: real(0.0, 10.0, low_open=True) = Field(1.0, description="friction of the feet on the floor")
+    wbc_friction_coefficient: real(0.0, 10.0, low_open=True) = Field(
+        0.7, description="friction of the whole-body QP's pyramids (below the floor's: a margin)")
+    settle_s: real(0.0, 10.0, unit="s") = Field(0.5, description="standing under the WBC before time 0")
+    touch_height_m: real(0.0, 0.05, low_open=True, unit="m") = Field(
+        0.002, description="a contact point this close to the floor touches")
+    foot_damping_radps: real(0.0, 1000.0, unit="1/s") = Field(20.0, description="held foot: v decays at this rate")
+    cop_weight: real(0.0, 1e9, unit="1/m^2") = Field(1e4, description="CoP task weight")
+    com_weight: real(0.0, 1e9, unit="s^4/m^2") = Field(10.0, description="CoM horizontal force task weight")
+    height_weight: real(0.0, 1e9, unit="s^4/m^2") = Field(100.0, description="CoM height task weight")
+    height_gains: pair(0.0, 1e6, unit="1/s^2, 1/s", meaning="[kp, kd]") = Field((100.0, 20.0), description="CoM height PD")
+    orientation_weight: real(0.0, 1e9, unit="s^4/rad^2") = Field(10.0, description="pelvis and torso orientation weight")
+    orientation_gains: pair(0.0, 1e6, unit="1/s^2, 1/s", meaning="[kp, kd]") = Field(
+        (100.0, 20.0), description="pelvis and torso orientation PD")
+    posture_weight_legs: real(0.0, 1e9, unit="s^4/rad^2") = Field(0.1, description="posture weight of the leg joints")
+    posture_weight_upper: real(0.0, 1e9, unit="s^4/rad^2") = Field(1.0, description="posture weight of waist and arms")
+    posture_gains: pair(0.0, 1e6, unit="1/s^2, 1/s", meaning="[kp, kd]") = Field((100.0, 20.0), description="posture PD")
+    regularisation_qdd: real(0.0, 1e3, low_open=True) = Field(1e-4, description="weight on joint accelerations")
+    regularisation_force: real(0.0, 1e3, low_open=True) = Field(1e-5, description="weight on the pyramid coefficients")
+
+    @model_validator(mode="after")
+    def _contact(self) -> "HumanoidSettings":
+        if self.contact_timeconst_s < 2.0 * self.timestep_s:
+            raise ConfigError("humanoid.contact_timeconst_s", self.contact_timeconst_s,
+                              f"at least 2 timestep_s = {2 * self.timestep_s:g} s (MuJoCo clamps it there)")
+        return self
+
+
 #: TOML section name -> its settings model, in the order ``--explain`` lists them
 SECTIONS: dict[str, type[Settings]] = {
     "plant": PlantSettings,
@@ -539,6 +586,7 @@ SECTIONS: dict[str, type[Settings]] = {
     "controller": ControllerSettings,
     "estimator": EstimatorSettings,
     "mujoco": MujocoSettings,
+    "humanoid": HumanoidSettings,
 }
 
 

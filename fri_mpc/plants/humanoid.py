@@ -1,0 +1,275 @@
+"""A humanoid on MuJoCo under the whole-body QP, seen by the simulator as one more LIPM plant.
+
+The LIPM controllers are unchanged: :meth:`HumanoidPlant.state` returns the
+measured whole-body CoM (``subtree_com`` of the root body, its velocity from
+``mj_subtreeVel``; an unmodelled payload is left out, as a real robot's
+kinematics would), and :meth:`HumanoidPlant.advance` turns the controller's
+ankle torque into the ground CoP it demands (``p = -u / (m g)``: the
+robot's LIPM has its ankle at the ground, ``plant.ankle_height_m = 0``, with
+the robot's mass and standing CoM height, :attr:`HumanoidPlant.params`),
+then runs the whole-body controller (:class:`~fri_mpc.wbc.formulation.WholeBodyQP`)
+at the MuJoCo step (1 kHz by default) over the control period: one QP, the
+torques to the motors, one ``mj_step``.
+
+The world's disturbance ``d(t)``: a push component acts as the force
+``m a`` on ``[humanoid] push_body`` (default the pelvis), at its CoM; the rest
+(the paper's sinusoid, constants, steps) as ``m_i d`` on every body, i.e.
+the force ``m d`` at the whole-body CoM with no moment about it.
+
+What the LIPM leaves out is measured every period: the residual
+``xdd - w2 (x - p_measured) - d_applied`` (``lipm_residual_mps2``, with the
+CoM acceleration from the total external force, ``m xdd = F_contact +
+F_applied``) and the total disturbance the controllers' estimator should
+see, ``d_applied + residual`` (``disturbance_seen_mps2``).
+
+Falls (:meth:`HumanoidPlant.fall_reason`): the pelvis below
+``PELVIS_FALL_FRACTION`` of its standing height (the legs do not collide
+with the floor, so a fallen robot would sink through it), a foot tilted
+beyond ``TILT_FALL_RAD``, a diverged simulation; the simulator adds the DCM
+test on the support polygon (the hull of the feet's contact points).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+
+from ..disturbance import Disturbance
+from ..errors import ConfigError, ParameterError
+from ..humanoid.posture import standing_posture
+from ..humanoid.robot import PACKAGED_MODELS, ContactParameters, RobotDescription, build_robot, locate_packaged_urdf
+from ..model import LIPMParameters
+from ..wbc.formulation import WholeBodyQP
+from .base import PlantState, PlantStep
+from .mujoco import install_warning_handler
+
+#: falls: pelvis height as a fraction of its standing height; foot tilt from vertical [rad]
+PELVIS_FALL_FRACTION = 0.7
+TILT_FALL_RAD = 0.5
+GRAVITY_MPS2 = 9.81
+#: a DCM gain of the settling hold before time 0, in [1/s] (xi decays at this rate)
+SETTLE_DCM_GAIN = 3.0
+
+
+def robot_from_settings(settings, payload: bool = True) -> RobotDescription:
+    """The robot of ``[humanoid]`` (ConfigError naming the key for a bad model, URDF or link)."""
+    if settings.urdf:
+        path = settings.urdf
+        from pathlib import Path
+
+        if not Path(path).is_file():
+            raise ConfigError("humanoid.urdf", path, "the path of an existing URDF file")
+        feet, torso = (settings.left_foot_link, settings.right_foot_link), settings.torso_link
+    else:
+        path = str(locate_packaged_urdf(settings.model))
+        _, feet, torso = PACKAGED_MODELS[settings.model]
+        feet = (settings.left_foot_link, settings.right_foot_link) if settings.left_foot_link else feet
+        torso = settings.torso_link or torso
+    contact = ContactParameters(settings.timestep_s, settings.contact_timeconst_s, settings.contact_dampratio,
+                                (0.9, 0.95, 0.001), settings.friction_coefficient)
+    kg = settings.payload_kg if payload else 0.0
+    return build_robot(path, tuple(feet), torso, contact, float(kg), tuple(float(v) for v in settings.payload_offset_m))
+
+
+class HumanoidPlant:
+    """The humanoid behind the :class:`~fri_mpc.plants.base.Plant` protocol.
+
+    Parameters
+    ----------
+    settings:
+        The ``[humanoid]`` settings (robot, contact, WBC weights and gains).
+    disturbance:
+        ``d(t)``: pushes on ``settings.push_body``, the rest at the CoM.
+    control_period_s:
+        Period of :meth:`advance`, in [s]: a whole number of MuJoCo steps.
+    """
+
+    engine = "humanoid"
+    contact_name = "humanoid_wbc"
+
+    def __init__(self, settings, disturbance: Disturbance, control_period_s: float) -> None:
+        self.settings = settings
+        self.robot = robot_from_settings(settings)
+        self.nominal = robot_from_settings(settings, payload=False) if settings.payload_kg > 0 else self.robot
+        m = self.robot.model
+        try:
+            self.push_body = m.body(settings.push_body).id
+        except KeyError:
+            names = [m.body(i).name for i in range(1, min(m.nbody, 6))]
+            raise ConfigError("humanoid.push_body", settings.push_body, f"a body of the robot (e.g. {names})") from None
+        self.posture = standing_posture(self.nominal, settings.knee_angle_rad)
+        n = round(control_period_s / settings.timestep_s)
+        if n < 1 or abs(n * settings.timestep_s - control_period_s) > 1e-9 * control_period_s:
+            raise ConfigError("humanoid.timestep_s", settings.timestep_s,
+                              f"a divisor of simulation.control_period_s = {control_period_s:g} s")
+        self._n_sub = n
+        self.control_period_s = float(control_period_s)
+        #: the robot's LIPM: its mass (without a payload), its standing CoM height, the ankle at the ground
+        self.params = LIPMParameters(self.nominal.mass_kg, float(self.posture.com_m[2]), GRAVITY_MPS2, 0.0)
+        self.support = self.posture.support
+        self.disturbance_at_com = replace(disturbance, pushes=())
+        self.pushes = Disturbance(pushes=disturbance.pushes)
+        install_warning_handler()
+        self.data = mujoco.MjData(m)
+        self.data_nominal = mujoco.MjData(self.nominal.model) if self.nominal is not self.robot else self.data
+        g = self.params.gravity_mps2
+        self.qp = WholeBodyQP(self.nominal, settings, self.posture.qpos, self.params.com_height_m,
+                              self.params.omega2, self.params.mass_kg, g)
+        self._body_mass = m.body_mass.copy()
+        self._mass_total = float(np.sum(self._body_mass))
+        self._pelvis_height = float(self.posture.qpos[2])
+        self._residuals: list[np.ndarray] = []
+        self.reset(self.posture.com_m[:2], np.zeros(2))
+
+    # -- helpers -----------------------------------------------------------------
+
+    def _sync_nominal(self) -> None:
+        """The controller's model (no payload) at the true joint state: positions and velocities stages."""
+        if self.data_nominal is self.data:
+            return
+        dn, d = self.data_nominal, self.data
+        dn.qpos[:] = d.qpos
+        dn.qvel[:] = d.qvel
+        mujoco.mj_fwdPosition(self.nominal.model, dn)
+        mujoco.mj_fwdVelocity(self.nominal.model, dn)
+
+    def _wbc_step(self, cop_demand_m: np.ndarray) -> None:
+        """One QP on the state of ``mj_step1``, the torques to the motors."""
+        self._sync_nominal()
+        self.qp.update(self.data_nominal, cop_demand_m)
+        self.data.ctrl[:] = self.qp.solve()
+
+    def _measured_com(self) -> tuple[np.ndarray, np.ndarray]:
+        """The controllers' CoM position and velocity (world, x y z), without the payload."""
+        dn = self.data_nominal
+        mujoco.mj_subtreeVel(self.nominal.model, dn)
+        root = self.nominal.root_body
+        return dn.subtree_com[root].copy(), dn.subtree_linvel[root].copy()
+
+    def measured_cop(self) -> np.ndarray:
+        """Ground CoP of MuJoCo's contact forces of the last step, in [m] (NaN without contact)."""
+        m, d = self.robot.model, self.data
+        f6 = np.zeros(6)
+        fz_sum, px, py = 0.0, 0.0, 0.0
+        for i in range(d.ncon):
+            mujoco.mj_contactForce(m, d, i, f6)
+            c = d.contact[i]
+            fz = f6[0] * c.frame[2]  # normal force along the contact normal, its world z part
+            fz_sum += fz
+            px += fz * c.pos[0]
+            py += fz * c.pos[1]
+        if not fz_sum > 0.0:
+            return np.full(2, np.nan)
+        return np.array([px / fz_sum, py / fz_sum])
+
+    def foot_tilt_rad(self) -> float:
+        """The larger angle of the feet's soles from horizontal now, in [rad]."""
+        d = self.data
+        return max(math.acos(min(1.0, max(-1.0, float(d.xmat[b][8])))) for b in self.robot.foot_bodies)
+
+    def _apply_disturbance(self, time_s: float) -> np.ndarray:
+        """Set ``xfrc_applied`` for a step at ``time_s``; the disturbance acceleration of the CoM [m/s^2]."""
+        d = self.data
+        d_com = self.disturbance_at_com.value(time_s)
+        a_push = self.pushes.value(time_s)
+        xfrc = d.xfrc_applied
+        xfrc[:, :2] = self._body_mass[:, None] * d_com
+        xfrc[self.push_body, :2] += a_push * self.params.mass_kg
+        return d_com + a_push * self.params.mass_kg / self._mass_total
+
+    # -- the Plant protocol -------------------------------------------------------
+
+    def reset(self, com_m, com_velocity_mps) -> None:
+        """Standing posture, settled under the WBC for ``settle_s`` (the CoM held above the feet), then time 0.
+
+        The CoM starts where the posture puts it (above the middle of the
+        feet): ``com_m`` must be within 1 cm of it, and the velocity zero.
+        """
+        com = np.asarray(com_m, dtype=float)
+        if np.linalg.norm(com - self.posture.com_m[:2]) > 0.01:
+            raise ParameterError("plant.initial_com_m", com.round(4).tolist(),
+                                 f"the humanoid's standing CoM {self.posture.com_m[:2].round(4).tolist()} (within 1 cm)")
+        if np.any(np.asarray(com_velocity_mps, dtype=float) != 0.0):
+            raise ParameterError("plant.initial_com_velocity_mps", list(com_velocity_mps), "[0, 0] on the humanoid")
+        m, d = self.robot.model, self.data
+        mujoco.mj_resetData(m, d)
+        d.qpos[:] = self.posture.qpos
+        w = self.params.omega
+        target = self.posture.com_m[:2]
+        for _ in range(int(round(self.settings.settle_s / self.settings.timestep_s))):
+            mujoco.mj_step1(m, d)
+            self._sync_nominal()
+            c, v = self._measured_com()
+            xi = c[:2] + v[:2] / w
+            self._wbc_step(xi + SETTLE_DCM_GAIN / w * (xi - target))
+            mujoco.mj_step2(m, d)
+        d.time = 0.0
+        mujoco.mj_step1(m, d)
+        self._sync_nominal()
+        self._steps = 0
+        self._diverged = False
+        self._residuals = []
+        self.qp.failures = 0
+
+    def state(self) -> PlantState:
+        c, v = self._measured_com()
+        return PlantState(c[:2], v[:2])
+
+    def advance(self, time_s: float, torque_Nm) -> PlantStep:
+        m, d = self.robot.model, self.data
+        u = np.array(torque_Nm, dtype=float)
+        cop_demand = -u / self.params.weight_N  # ground_cop_from_torque with h_a = 0
+        h = self.settings.timestep_s
+        x = self._measured_com()[0]
+        acc = np.zeros(2)
+        cop = np.full(2, np.nan)
+        d_applied = np.zeros(2)
+        for k in range(self._n_sub):
+            t = time_s + k * h
+            dist = self._apply_disturbance(t)
+            self._wbc_step(cop_demand)
+            mujoco.mj_step2(m, d)
+            if k == 0:  # read at the start of the period: this step's contact forces
+                cop = self.measured_cop()
+                acc = (d.qfrc_constraint[:2] + d.xfrc_applied[:, :2].sum(axis=0)) / self._mass_total
+                d_applied = dist
+                tilt = self.foot_tilt_rad()
+            mujoco.mj_step1(m, d)
+        self._steps += self._n_sub
+        if abs(d.time - self._steps * h) > 0.5 * h:
+            self._diverged = True  # MuJoCo resets the state after a non-finite acceleration
+        residual = acc - self.params.omega2 * (x[:2] - cop) - d_applied
+        self._residuals.append(residual)
+        u_applied = -self.params.weight_N * cop
+        extra = {"cop_measured_m": cop, "foot_tilt_rad": tilt, "lipm_residual_mps2": residual,
+                 "disturbance_seen_mps2": d_applied + residual, "disturbance_applied_mps2": d_applied}
+        return PlantStep(u_applied, cop, acc, extra)
+
+    def report(self) -> dict:
+        """Plant figures for ``metrics.json``: QP counts and failures, contact changes, MuJoCo warnings."""
+        qp = self.qp
+        n = int(sum(int(w.number) for w in self.data.warning))
+        out = {"faults": {"mujoco_warnings": n, "wbc_qp_failures": int(qp.failures)},
+               "wbc": {"solves": int(qp.solves), "kkt_solves": int(qp.kkt_solves), "daqp_solves": int(qp.daqp_solves),
+                       "daqp_iterations_max": int(max(qp.iterations, default=0)),
+                       "contact_changes": int(qp.contacts.changes), "unheld_steps": int(qp.contacts.unheld_steps)}}
+        if self._residuals:
+            r = np.linalg.norm(np.array(self._residuals), axis=1)
+            r = r[np.isfinite(r)]
+            if r.size:
+                out["lipm_residual"] = {"rms_mps2": float(np.sqrt(np.mean(r * r))), "max_mps2": float(r.max())}
+        return out
+
+    def fall_reason(self) -> str | None:
+        if self._diverged:
+            return "physics diverged (MuJoCo: non-finite acceleration)"
+        z = float(self.data.qpos[2])
+        if not math.isfinite(z) or z < PELVIS_FALL_FRACTION * self._pelvis_height:
+            return f"pelvis height {z:.3g} m < {PELVIS_FALL_FRACTION} of standing"
+        tilt = self.foot_tilt_rad()
+        if tilt > TILT_FALL_RAD:
+            return f"foot tilt {tilt:.3g} rad > {TILT_FALL_RAD} rad"
+        return None

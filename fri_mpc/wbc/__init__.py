@@ -1,0 +1,1 @@
+"""The whole-body controller: one torque-level QP per control step (tasks, contacts, formulation)."""

@@ -1,0 +1,118 @@
+"""Tasks of the whole-body QP: each a weighted residual ``sqrt(w) (a z - b)`` with its own gains.
+
+The QP's unknowns are ``z = [beta, qdd]`` (contact-force coefficients in the
+pyramid basis, :mod:`fri_mpc.wbc.contacts`, then the joint accelerations).
+A task fills rows of the formulation's task matrix ``T`` and vector ``t`` in
+place; the cost is ``|T z - t|^2`` plus the constant diagonal terms
+(posture, regularisation). Units of each residual are in the class
+docstring; the weight's unit is its inverse square.
+
+How the LIPM's CoP demand ``p`` is realised (docs/humanoid.md, "The
+whole-body controller"): **directly on the contact forces**. Two residuals,
+both linear in ``beta``:
+
+- :class:`CoPTask`: ``sum_i (c_i - p) f_z,i / (m g)``, [m], the ground CoP
+  of the contact forces minus ``p``, scaled by the weight over the total
+  normal force (exact at ``sum f_z = m g``);
+- :class:`CoMForceTask`: ``sum_i f_i / m - a_des``, [m/s^2], with
+  ``a_des = (w2 (x - p), kp (z0 - z) - kd zd + g)``: the horizontal
+  contact force the LIPM's pendulum would feel with its CoP at ``p`` (its
+  CoM acceleration, since ``m xdd = sum f_xy`` plus the unknown push) and
+  the CoM height PD.
+
+Together the two make the contact wrench the LIPM's: its CoP at ``p`` and
+no moment about the CoM. A large CoP weight keeps the measured CoP on the
+demand (what the ankle-torque controllers command) at the price of
+centroidal angular momentum when the body's inertia cannot follow; the CoM
+force weight keeps ``xdd = w2 (x - p)`` (what the controllers' model
+predicts) at the price of the CoP. The orientation tasks hold the pelvis and
+torso upright (they fight the angular momentum a push injects), the posture
+task returns the limbs to the standing angles (lower weights on the legs,
+which must move the CoM), the regularisation makes the QP strictly convex.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+
+class CoPTask:
+    """Ground CoP of the contact forces minus the demand, [m] (2 rows: x, y)."""
+
+    rows = 2
+
+    def __init__(self, weight: float, n_beta: int, points_per_contact: int, mass_kg: float, gravity_mps2: float) -> None:
+        self.scale = np.sqrt(weight) / (mass_kg * gravity_mps2)
+        self.n_beta = n_beta
+        self.edges = points_per_contact
+
+    def fill(self, T: np.ndarray, t: np.ndarray, points_xy: np.ndarray, cop_demand_m: np.ndarray) -> None:
+        """``points_xy``: the contact points' world x, y, shape (n_points, 2)."""
+        lever = (points_xy - cop_demand_m) * self.scale  # (n_points, 2)
+        T[:, : self.n_beta] = np.repeat(lever.T, self.edges, axis=1)
+        t[:] = 0.0
+
+
+class CoMForceTask:
+    """Contact force over the mass minus the demanded CoM acceleration (plus g in z), [m/s^2] (3 rows)."""
+
+    rows = 3
+
+    def __init__(self, weight_xy: float, weight_z: float, edges_sum: np.ndarray, mass_kg: float,
+                 gravity_mps2: float, height_gains: tuple[float, float]) -> None:
+        """``edges_sum``: (3, n_beta), the total contact force per unit beta (the stacked edge matrices)."""
+        self.scale = np.sqrt(np.array([weight_xy, weight_xy, weight_z]))
+        self.rows_const = edges_sum * (self.scale[:, None] / mass_kg)
+        self.g = gravity_mps2
+        self.kp, self.kd = height_gains
+
+    def fill(self, T: np.ndarray, t: np.ndarray, omega2: float, com_m: np.ndarray, com_vel_mps: np.ndarray,
+             cop_demand_m: np.ndarray, height_m: float) -> None:
+        n = self.rows_const.shape[1]
+        T[:, :n] = self.rows_const
+        t[0] = omega2 * (com_m[0] - cop_demand_m[0])
+        t[1] = omega2 * (com_m[1] - cop_demand_m[1])
+        t[2] = self.kp * (height_m - com_m[2]) - self.kd * com_vel_mps[2] + self.g
+        t *= self.scale
+
+
+class OrientationTask:
+    """Angular acceleration of a body minus a PD towards its upright orientation, [rad/s^2] (3 rows)."""
+
+    rows = 3
+
+    def __init__(self, model: mujoco.MjModel, body: int, weight: float, gains: tuple[float, float], n_beta: int,
+                 reference_quat: np.ndarray) -> None:
+        self.model, self.body = model, int(body)
+        self.scale = float(np.sqrt(weight))
+        self.kp, self.kd = gains
+        self.n_beta = n_beta
+        self.ref = np.array(reference_quat, dtype=float)
+        self.jacr = np.zeros((3, model.nv))
+        self.jacr_dot = np.zeros((3, model.nv))
+        self._err = np.zeros(3)
+
+    def fill(self, T: np.ndarray, t: np.ndarray, data: mujoco.MjData) -> None:
+        m, b = self.model, self.body
+        mujoco.mj_jacBody(m, data, None, self.jacr, b)
+        mujoco.mj_jacDot(m, data, None, self.jacr_dot, data.xpos[b], b)
+        mujoco.mju_subQuat(self._err, self.ref, data.xquat[b])  # body frame: rotate by err to reach ref
+        err_world = data.xmat[b].reshape(3, 3) @ self._err
+        qd = data.qvel
+        omega = self.jacr @ qd
+        T[:, : self.n_beta] = 0.0
+        np.multiply(self.jacr, self.scale, out=T[:, self.n_beta :])
+        t[:] = self.scale * (self.kp * err_world - self.kd * omega - self.jacr_dot @ qd)
+
+
+class PostureTask:
+    """Hinge accelerations minus a PD towards the standing angles, [rad/s^2]: constant diagonal weights."""
+
+    def __init__(self, weights: np.ndarray, gains: tuple[float, float], qpos_ref: np.ndarray) -> None:
+        self.weights = np.asarray(weights, dtype=float)
+        self.kp, self.kd = gains
+        self.q_ref = np.asarray(qpos_ref, dtype=float)
+
+    def target(self, hinge_q: np.ndarray, hinge_qd: np.ndarray) -> np.ndarray:
+        return self.kp * (self.q_ref - hinge_q) - self.kd * hinge_qd
