@@ -36,6 +36,21 @@ def _foot_figures(log: SimulationLog, outside: np.ndarray, T: float) -> dict[str
         "foot_rotation_time_s": float(np.sum(finite > FOOT_ROTATION_TILT_RAD) * T),
         "foot_tilt_max_rad": float(np.max(finite)) if finite.size else 0.0,
     }
+
+
+def _lipm_residual_figures(sig: dict, win: np.ndarray, has_estimate: bool) -> dict[str, Any]:
+    """On an engine that measures the LIPM's residual (the humanoid): its RMS and max over the error window,
+    and the UDE's error against what it should estimate, the applied disturbance plus that residual."""
+    r = sig["lipm_residual_mps2"][win]
+    r = r[np.all(np.isfinite(r), axis=1)]
+    norm = np.linalg.norm(r, axis=1)
+    out: dict[str, Any] = {"rms_mps2": _rms(norm), "max_mps2": _max(norm), "ude_error_rms_mps2": None,
+                           "ude_error_max_mps2": None}
+    if has_estimate:
+        e = sig["disturbance_seen_mps2"][win] - sig["disturbance_estimate_mps2"][win]
+        e = np.linalg.norm(e[np.all(np.isfinite(e), axis=1)], axis=1)
+        out["ude_error_rms_mps2"], out["ude_error_max_mps2"] = _rms(e), _max(e)
+    return out
 # --- end engine figures ------------------------------------------------------------------------
 
 
@@ -123,6 +138,8 @@ def compute_metrics(log: SimulationLog, controller: str, config: str) -> dict[st
         "controller_step_us": {"median": step_us["median"], "p95": step_us["p95"], "max": step_us["max"]},
         "simulated_time_s": end,
     }
+    if "lipm_residual_mps2" in sig:
+        out["lipm_residual"] = _lipm_residual_figures(sig, win, has_estimate)
     for key, value in log.controller_report.items():
         out.setdefault(key, value)
     return out

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from types import MappingProxyType
 
 import mujoco
 import numpy as np
@@ -89,6 +90,35 @@ class HumanoidPlant:
 
     engine = "humanoid"
     contact_name = "humanoid_wbc"
+    can_walk = False
+    extra_signals = MappingProxyType({"cop_measured_m": 2, "foot_tilt_rad": 1, "lipm_residual_mps2": 2,
+                                      "disturbance_seen_mps2": 2, "disturbance_applied_mps2": 2})
+
+    @classmethod
+    def from_context(cls, ctx) -> "HumanoidPlant":
+        """The registry's factory: refuses a ``[plant]`` or ``[support]`` that is not this robot's LIPM."""
+        plant = cls(ctx.settings, ctx.disturbance, ctx.control_period_s)
+        plant.check_lipm(ctx.params, ctx.support.polygon_at(0.0))
+        return plant
+
+    def check_lipm(self, params: LIPMParameters, polygon) -> None:
+        """ConfigError unless ``params`` and ``polygon`` are the robot's (mass and CoM height within 1 %,
+        the ankle at the ground, the polygon the hull of the feet's contact points within 1 mm)."""
+        mine = self.params
+        for key, theirs, ours in (("plant.mass_kg", params.mass_kg, mine.mass_kg),
+                                  ("plant.com_height_m", params.com_height_m, mine.com_height_m),
+                                  ("plant.gravity_mps2", params.gravity_mps2, mine.gravity_mps2)):
+            if abs(theirs - ours) > 0.01 * ours:
+                raise ConfigError(key, theirs, f"the humanoid's own value {ours:.4f} within 1 % (its LIPM)")
+        if params.ankle_height_m != 0.0:
+            raise ConfigError("plant.ankle_height_m", params.ankle_height_m, "0 on the humanoid (p = -u / (m g))")
+        theirs = np.asarray(getattr(polygon, "vertices_m", np.zeros((0, 2))))
+        ours = self.support.vertices_m
+        far = theirs.shape != ours.shape or max(
+            float(np.min(np.linalg.norm(theirs - v, axis=1))) for v in ours) > 1e-3
+        if far:
+            raise ConfigError("support.vertices_m", np.round(theirs, 4).tolist(),
+                              f"the hull of the humanoid's contact points {np.round(ours, 4).tolist()} (kind = 'polygon')")
 
     def __init__(self, settings, disturbance: Disturbance, control_period_s: float) -> None:
         self.settings = settings
@@ -256,12 +286,15 @@ class HumanoidPlant:
                "wbc": {"solves": int(qp.solves), "kkt_solves": int(qp.kkt_solves), "daqp_solves": int(qp.daqp_solves),
                        "daqp_iterations_max": int(max(qp.iterations, default=0)),
                        "contact_changes": int(qp.contacts.changes), "unheld_steps": int(qp.contacts.unheld_steps)}}
-        if self._residuals:
-            r = np.linalg.norm(np.array(self._residuals), axis=1)
-            r = r[np.isfinite(r)]
-            if r.size:
-                out["lipm_residual"] = {"rms_mps2": float(np.sqrt(np.mean(r * r))), "max_mps2": float(r.max())}
         return out
+
+    def residual_figures(self) -> dict[str, float]:
+        """RMS and max of the LIPM residual's norm over every period so far, in [m/s^2] (metrics.json has the
+        error window's, from the log)."""
+        r = np.linalg.norm(np.array(self._residuals), axis=1) if self._residuals else np.zeros(0)
+        r = r[np.isfinite(r)]
+        return {"rms_mps2": float(np.sqrt(np.mean(r * r))) if r.size else float("nan"),
+                "max_mps2": float(r.max()) if r.size else float("nan")}
 
     def fall_reason(self) -> str | None:
         if self._diverged:

@@ -24,7 +24,7 @@ def test_stands_two_seconds_with_tiny_drift():
     assert np.linalg.norm(plant.state().com_m - x0) < 1e-4
     assert max(o.extra["foot_tilt_rad"] for o in outs) < 1e-4
     # standing still, the LIPM is exact: xdd = w2 (x - p) to within 1e-3 m/s^2
-    assert plant.report()["lipm_residual"]["max_mps2"] < 1e-3
+    assert plant.residual_figures()["max_mps2"] < 1e-3
     assert plant.report()["faults"]["wbc_qp_failures"] == 0
 
 
@@ -48,7 +48,7 @@ def test_every_qp_satisfies_its_constraints_under_a_push():
     qp = plant.qp
     assert qp.kkt_solves > 0 and qp.daqp_solves > 0 and qp.failures == 0
     # the push pitches the body: the LIPM residual is no longer negligible (the prototype: ~0.25 m/s^2 RMS)
-    res = plant.report()["lipm_residual"]
+    res = plant.residual_figures()
     assert 0.01 < res["rms_mps2"] < 2.0
 
 
