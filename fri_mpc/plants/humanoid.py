@@ -149,6 +149,8 @@ class HumanoidPlant:
         self.qp = WholeBodyQP(self.nominal, settings, self.posture.qpos, self.params.com_height_m,
                               self.params.omega2, self.params.mass_kg, g)
         self._body_mass = m.body_mass.copy()
+        self._edge_offsets = np.arange(4)  # condim 3, pyramidal: 4 edges per contact
+        self._dist_t0, self._dist_chunk = -1e30, None
         self._mass_total = float(np.sum(self._body_mass))
         self._pelvis_height = float(self.posture.qpos[2])
         self._residuals: list[np.ndarray] = []
@@ -180,35 +182,46 @@ class HumanoidPlant:
         return dn.subtree_com[root].copy(), dn.subtree_linvel[root].copy()
 
     def measured_cop(self) -> np.ndarray:
-        """Ground CoP of MuJoCo's contact forces of the last step, in [m] (NaN without contact)."""
-        m, d = self.robot.model, self.data
-        f6 = np.zeros(6)
-        fz_sum, px, py = 0.0, 0.0, 0.0
-        for i in range(d.ncon):
-            mujoco.mj_contactForce(m, d, i, f6)
-            c = d.contact[i]
-            fz = f6[0] * c.frame[2]  # normal force along the contact normal, its world z part
-            fz_sum += fz
-            px += fz * c.pos[0]
-            py += fz * c.pos[1]
-        if not fz_sum > 0.0:
+        """Ground CoP of MuJoCo's contact forces of the last step, in [m] (NaN without contact).
+
+        With the pyramidal cone a contact's normal force is the sum of its
+        ``2 (condim - 1)`` pyramid-edge forces (MuJoCo's ``mj_contactForce``
+        does the same sum); every contact is a sphere on the floor, its
+        normal vertical, its point on the floor plane, so the CoP is the
+        normal-force-weighted mean of the contact points.
+        """
+        d = self.data
+        con = d.contact
+        if len(con.efc_address) == 0:
             return np.full(2, np.nan)
-        return np.array([px / fz_sum, py / fz_sum])
+        fn = d.efc_force[con.efc_address[:, None] + self._edge_offsets].sum(axis=1)
+        total = float(fn.sum())
+        if not total > 0.0:
+            return np.full(2, np.nan)
+        return fn @ con.pos[:, :2] / total
 
     def foot_tilt_rad(self) -> float:
         """The larger angle of the feet's soles from horizontal now, in [rad]."""
         d = self.data
         return max(math.acos(min(1.0, max(-1.0, float(d.xmat[b][8])))) for b in self.robot.foot_bodies)
 
+    def _disturbance_at(self, time_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(d at the CoM, push acceleration)`` at ``time_s``, evaluated 1024 MuJoCo steps at a time."""
+        h = self.settings.timestep_s
+        k = round((time_s - self._dist_t0) / h)
+        if not 0 <= k < 1024 or abs(self._dist_t0 + k * h - time_s) > 1e-6 * h:
+            self._dist_t0, k = float(time_s), 0
+            times = time_s + h * np.arange(1024)
+            self._dist_chunk = (self.disturbance_at_com.value(times), self.pushes.value(times))
+        return self._dist_chunk[0][k], self._dist_chunk[1][k]
+
     def _apply_disturbance(self, time_s: float) -> np.ndarray:
         """Set ``xfrc_applied`` for a step at ``time_s``; the disturbance acceleration of the CoM [m/s^2]."""
-        d = self.data
-        d_com = self.disturbance_at_com.value(time_s)
-        a_push = self.pushes.value(time_s)
-        xfrc = d.xfrc_applied
-        xfrc[:, :2] = self._body_mass[:, None] * d_com
+        d_com, a_push = self._disturbance_at(time_s)
+        xfrc = self.data.xfrc_applied
+        np.multiply(self._body_mass[:, None], d_com, out=xfrc[:, :2])
         xfrc[self.push_body, :2] += a_push * self.params.mass_kg
-        return d_com + a_push * self.params.mass_kg / self._mass_total
+        return d_com + a_push * (self.params.mass_kg / self._mass_total)
 
     # -- the Plant protocol -------------------------------------------------------
 
