@@ -11,6 +11,7 @@ from .settings import (
     ModelErrorSettings,
     MPCSettings,
     MujocoSettings,
+    HumanoidSettings,
     PlantSettings,
     PreviewSettings,
     ReferenceSettings,
@@ -23,7 +24,7 @@ from .settings import (
 
 __all__ = [
     "Config", "ControllerSettings", "DisturbanceSettings", "EstimatorSettings", "HorizonSettings", "Key",
-    "MPCSettings", "ModelErrorSettings", "MujocoSettings", "PlantSettings", "PreviewSettings", "ReferenceSettings", "SCHEMA",
+    "MPCSettings", "ModelErrorSettings", "MujocoSettings", "HumanoidSettings", "PlantSettings", "PreviewSettings", "ReferenceSettings", "SCHEMA",
     "SECTIONS", "SFCSettings", "SensorSettings", "Settings", "SimulationSettings", "SupportSettings", "explain",
     "load_config", "parse_override", "read_toml", "resolve_config", "to_toml", "validate",
 ]

@@ -26,6 +26,7 @@ from .settings import (
     ControllerSettings,
     DisturbanceSettings,
     EstimatorSettings,
+    HumanoidSettings,
     ModelErrorSettings,
     MujocoSettings,
     PlantSettings,
@@ -56,6 +57,7 @@ class Config:
     controller: ControllerSettings = field(default_factory=ControllerSettings)
     estimator: EstimatorSettings = field(default_factory=EstimatorSettings)
     mujoco: MujocoSettings = field(default_factory=MujocoSettings)
+    humanoid: HumanoidSettings = field(default_factory=HumanoidSettings)
     source: str = "<defaults>"
 
     def __getitem__(self, section: str) -> Settings:
