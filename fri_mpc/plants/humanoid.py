@@ -151,6 +151,9 @@ class HumanoidPlant:
         self._body_mass = m.body_mass.copy()
         self._edge_offsets = np.arange(4)  # condim 3, pyramidal: 4 edges per contact
         self._dist_t0, self._dist_chunk = -1e30, None
+        self._clock = None
+        #: with :meth:`time_phases` on: (QP build, QP solve, MuJoCo step) per WBC step, in [ns]
+        self.timings_ns: list[tuple[int, int, int]] = []
         self._mass_total = float(np.sum(self._body_mass))
         self._pelvis_height = float(self.posture.qpos[2])
         self._residuals: list[np.ndarray] = []
@@ -270,17 +273,34 @@ class HumanoidPlant:
         acc = np.zeros(2)
         cop = np.full(2, np.nan)
         d_applied = np.zeros(2)
+        clock = self._clock
         for k in range(self._n_sub):
             t = time_s + k * h
             dist = self._apply_disturbance(t)
-            self._wbc_step(cop_demand)
+            if clock is not None:
+                t0 = clock()
+                self._sync_nominal()
+                self.qp.update(self.data_nominal, cop_demand)
+                t1 = clock()
+                self.data.ctrl[:] = self.qp.solve()
+                t2 = clock()
+            else:
+                self._wbc_step(cop_demand)
             mujoco.mj_step2(m, d)
             if k == 0:  # read at the start of the period: this step's contact forces
+                t3 = clock() if clock is not None else 0
                 cop = self.measured_cop()
                 acc = (d.qfrc_constraint[:2] + d.xfrc_applied[:, :2].sum(axis=0)) / self._mass_total
                 d_applied = dist
                 tilt = self.foot_tilt_rad()
-            mujoco.mj_step1(m, d)
+                t4 = clock() if clock is not None else 0
+            if clock is not None:
+                mujoco.mj_step1(m, d)
+                t5 = clock()
+                mj = t5 - t2 - ((t4 - t3) if k == 0 else 0)
+                self.timings_ns.append((t1 - t0, t2 - t1, mj))
+            else:
+                mujoco.mj_step1(m, d)
         self._steps += self._n_sub
         if abs(d.time - self._steps * h) > 0.5 * h:
             self._diverged = True  # MuJoCo resets the state after a non-finite acceleration
@@ -290,6 +310,13 @@ class HumanoidPlant:
         extra = {"cop_measured_m": cop, "foot_tilt_rad": tilt, "lipm_residual_mps2": residual,
                  "disturbance_seen_mps2": d_applied + residual, "disturbance_applied_mps2": d_applied}
         return PlantStep(u_applied, cop, acc, extra)
+
+    def time_phases(self, on: bool = True) -> None:
+        """Record the cost of each WBC step's phases in :attr:`timings_ns` (``benchmarks/humanoid_speed.py``)."""
+        import time
+
+        self._clock = time.perf_counter_ns if on else None
+        self.timings_ns = []
 
     def report(self) -> dict:
         """Plant figures for ``metrics.json``: QP counts and failures, contact changes, MuJoCo warnings."""
