@@ -125,7 +125,17 @@ def _hull(points: np.ndarray) -> np.ndarray:
 
 
 def check_stands(robot: RobotDescription, data: mujoco.MjData, posture: Posture) -> None:
-    """ConfigError unless both soles are flat on the floor and the CoM's ground point is inside their hull."""
+    """ConfigError unless the joints are within their limits, both soles are flat on the floor and the CoM's
+    ground point is inside their hull."""
+    m = robot.model
+    for j in range(m.njnt):
+        if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and m.jnt_limited[j]:
+            q = float(posture.qpos[m.jnt_qposadr[j]])
+            lo, hi = m.jnt_range[j]
+            if not lo - 1e-9 <= q <= hi + 1e-9:
+                raise ConfigError("humanoid.knee_angle_rad", "posture",
+                                  f"a standing posture within the joint limits ({m.joint(j).name} = {q:.3g} rad "
+                                  f"outside [{lo:.3g}, {hi:.3g}])")
     for b in robot.foot_bodies:
         tilt = float(np.arccos(np.clip(data.xmat[b][8], -1.0, 1.0)))
         if tilt > FLAT_TOLERANCE_RAD:

@@ -112,3 +112,21 @@ def test_missing_package_names_the_extra(monkeypatch):
     monkeypatch.setattr(importlib.metadata, "distribution", missing)
     with pytest.raises(ConfigError, match=r"\.\[humanoid\]"):
         locate_packaged_urdf("g1")
+
+
+def test_unknown_model_is_refused():
+    with pytest.raises(ConfigError, match="humanoid.model"):
+        HumanoidSettings(model="h1")
+
+
+def test_posture_that_cannot_stand_is_refused(g1):
+    """A 2 rad knee bend leaves no hip pitch that puts the CoM above the feet."""
+    with pytest.raises(ConfigError) as err:
+        standing_posture(g1, 2.0)
+    assert err.value.name == "humanoid.knee_angle_rad"
+
+
+def test_posture_outside_the_joint_limits_is_refused(g1):
+    """Angles given by name are checked against the URDF's limits (the elbow at most 2.0944 rad)."""
+    with pytest.raises(ConfigError, match="joint limits"):
+        standing_posture(g1, 0.6, {"left_elbow_joint": 3.0})
