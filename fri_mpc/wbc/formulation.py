@@ -107,12 +107,15 @@ class WholeBodyQP:
         # --- MuJoCo buffers ---
         self.M = np.zeros((nv, nv))
         self.h_a = np.zeros(na)
-        self.Jc = np.zeros((self.n_points, 3, nv))
         self.B = np.zeros((nv, nb))
-        self._Bp = np.zeros((self.n_points, nv, EDGES))
         self.Jfoot = np.zeros((2, 6, nv))
         self.Jfoot_dot = np.zeros((2, 6, nv))
         self.points_w = np.zeros((self.n_points, 3))
+        self._feet = np.array(robot.foot_bodies)
+        self._points_local = np.ascontiguousarray(robot.contact_points_m)  # (2, k, 3), foot frames
+        self._lever = np.zeros((2, k, 3))
+        self._W = np.zeros((2, 6, k, EDGES))
+        self._Bf = np.zeros((2, nv, k * EDGES))
         self.com_m = np.zeros(3)
         self.com_vel_mps = np.zeros(3)
         self._model_daqp = None
@@ -139,15 +142,22 @@ class WholeBodyQP:
         mujoco.mj_fullM(m, data, self.M)
         h = data.qfrc_bias
         qd = data.qvel
-        # contact points and their Jacobians
+        # the feet's 6-D Jacobians (at the foot frames' origins) and the contact points in the world
         for i, b in enumerate(r.foot_bodies):
-            R = data.xmat[b].reshape(3, 3)
-            self.points_w[i * self.k : (i + 1) * self.k] = data.xpos[b] + r.contact_points_m[i] @ R.T
-        for p in range(self.n_points):
-            mujoco.mj_jac(m, data, self.Jc[p], None, self.points_w[p], r.foot_bodies[p // self.k])
-        # B = sum_i J_i^T G, columns grouped per point
-        np.matmul(self.Jc.transpose(0, 2, 1), self.G, out=self._Bp)  # (points, nv, edges)
-        self.B.reshape(nv, self.n_points, EDGES)[...] = self._Bp.transpose(1, 0, 2)
+            J = self.Jfoot[i]
+            mujoco.mj_jacBody(m, data, J[:3], J[3:], b)
+        np.matmul(self._points_local, data.xmat[self._feet].reshape(2, 3, 3).transpose(0, 2, 1), out=self._lever)
+        np.add(self._lever, data.xpos[self._feet][:, None, :], out=self.points_w.reshape(2, self.k, 3))
+        # B = sum_i J_i^T G: per foot J6^T W, W the foot's wrench [f; r x f] per unit beta (r: point - origin)
+        rx, ry, rz = (self._lever[..., j][..., None] for j in range(3))  # (2, k, 1)
+        gx, gy, gz = self.G
+        W = self._W  # (2, 6, k, edges)
+        W[:, 0], W[:, 1], W[:, 2] = gx, gy, gz
+        W[:, 3] = ry * gz - rz * gy
+        W[:, 4] = rz * gx - rx * gz
+        W[:, 5] = rx * gy - ry * gx
+        np.matmul(self.Jfoot.transpose(0, 2, 1), W.reshape(2, 6, -1), out=self._Bf)  # (2, nv, k edges)
+        self.B.reshape(nv, 2, -1)[...] = self._Bf.transpose(1, 0, 2)
         # contact state: which points touch, which feet are held
         changed = self.contacts.update(self.points_w[:, 2])
         if changed or self.solves == 0:
@@ -166,7 +176,6 @@ class WholeBodyQP:
         kd = self.settings.foot_damping_radps
         for i, b in enumerate(r.foot_bodies):
             J, Jd = self.Jfoot[i], self.Jfoot_dot[i]
-            mujoco.mj_jacBody(m, data, J[:3], J[3:], b)
             mujoco.mj_jacDot(m, data, Jd[:3], Jd[3:], data.xpos[b], b)
             rows = slice(6 + 6 * i, 12 + 6 * i)
             A[rows, nb:] = J
