@@ -99,6 +99,13 @@ class HumanoidPlant:
         """The registry's factory: refuses a ``[plant]`` or ``[support]`` that is not this robot's LIPM."""
         plant = cls(ctx.settings, ctx.disturbance, ctx.control_period_s)
         plant.check_lipm(ctx.params, ctx.support.polygon_at(0.0))
+        start = np.asarray(ctx.plant.initial_com_m, dtype=float)
+        if np.linalg.norm(start - plant.posture.com_m[:2]) > 0.01:
+            raise ConfigError("plant.initial_com_m", start.tolist(),
+                              f"the humanoid's standing CoM {plant.posture.com_m[:2].round(4).tolist()} (within 1 cm)")
+        if np.any(np.asarray(ctx.plant.initial_com_velocity_mps, dtype=float) != 0.0):
+            raise ConfigError("plant.initial_com_velocity_mps", list(ctx.plant.initial_com_velocity_mps),
+                              "[0, 0] on the humanoid (it starts standing)")
         return plant
 
     def check_lipm(self, params: LIPMParameters, polygon) -> None:
@@ -157,7 +164,17 @@ class HumanoidPlant:
         self._mass_total = float(np.sum(self._body_mass))
         self._pelvis_height = float(self.posture.qpos[2])
         self._residuals: list[np.ndarray] = []
-        self.reset(self.posture.com_m[:2], np.zeros(2))
+        self._place()
+
+    def _place(self) -> None:
+        """The standing posture at rest, not settled, MjData after ``mj_step1`` (what :meth:`reset` starts from)."""
+        m, d = self.robot.model, self.data
+        mujoco.mj_resetData(m, d)
+        d.qpos[:] = self.posture.qpos
+        mujoco.mj_step1(m, d)
+        self._sync_nominal()
+        self._steps = 0
+        self._diverged = False
 
     # -- helpers -----------------------------------------------------------------
 
@@ -241,17 +258,16 @@ class HumanoidPlant:
         if np.any(np.asarray(com_velocity_mps, dtype=float) != 0.0):
             raise ParameterError("plant.initial_com_velocity_mps", list(com_velocity_mps), "[0, 0] on the humanoid")
         m, d = self.robot.model, self.data
-        mujoco.mj_resetData(m, d)
-        d.qpos[:] = self.posture.qpos
+        self._place()
         w = self.params.omega
         target = self.posture.com_m[:2]
         for _ in range(int(round(self.settings.settle_s / self.settings.timestep_s))):
-            mujoco.mj_step1(m, d)
-            self._sync_nominal()
             c, v = self._measured_com()
             xi = c[:2] + v[:2] / w
             self._wbc_step(xi + SETTLE_DCM_GAIN / w * (xi - target))
             mujoco.mj_step2(m, d)
+            mujoco.mj_step1(m, d)
+            self._sync_nominal()
         d.time = 0.0
         mujoco.mj_step1(m, d)
         self._sync_nominal()

@@ -25,6 +25,7 @@ def dcm_drive(plant, steps: int, each=None):
     A stand-in for the project's controllers, as the prototype used: it keeps
     these tests about the plant and its whole-body controller.
     """
+    plant.reset(plant.posture.com_m[:2], np.zeros(2))
     p = plant.params
     w = p.omega
     x0 = plant.state().com_m.copy()
