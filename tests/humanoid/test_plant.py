@@ -73,3 +73,26 @@ def test_payload_is_not_in_the_measured_com():
     expected = (33.34114202 * measured + 3.0 * payload) / (33.34114202 + 3.0)
     np.testing.assert_allclose(true_com, expected, atol=1e-9)
     assert true_com[0] - measured[0] > 0.005
+
+
+def test_a_failed_qp_keeps_the_last_torques_and_is_counted(monkeypatch):
+    """When neither the KKT answer nor DAQP is usable, the motors keep the last torques; the failure is counted."""
+    plant = HumanoidPlant(HumanoidSettings(settle_s=0.0), Disturbance(), T)
+    qp = plant.qp
+    qp.update(plant.data, np.zeros(2))
+    tau = qp.solve().copy()
+    monkeypatch.setattr(qp, "_solve_kkt", lambda: False)
+    monkeypatch.setattr(qp, "_solve_daqp", lambda: False)
+    np.testing.assert_array_equal(qp.solve(), tau)
+    assert qp.failures == 1
+    assert plant.report()["faults"]["wbc_qp_failures"] == 1
+
+
+def test_a_push_far_beyond_the_bound_is_a_named_fall():
+    """A 0.1 s, 600 N forward push (4.6x the hull's LIPM bound of ~130 N) topples the robot: the fall is named."""
+    push = Push.from_force(600.0, 0.0, 0.02, 0.1, 33.34)
+    plant = HumanoidPlant(HumanoidSettings(settle_s=0.0), Disturbance(pushes=(push,)), T)
+    outs = dcm_drive(plant, 1500)
+    reason = plant.fall_reason()
+    assert len(outs) < 1500 and reason is not None
+    assert reason.startswith(("pelvis height", "foot tilt"))
