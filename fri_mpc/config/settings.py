@@ -141,6 +141,13 @@ def pair(low: float = -INF, high: float = INF, *, low_open: bool = False, unit: 
     return Annotated[tuple[elem, elem], BeforeValidator(_sequence(2)), spec]
 
 
+def triple(low: float = -INF, high: float = INF, *, unit: str = "-", meaning: str = "[x, y, z]"):
+    """Three floats (a point in space)."""
+    elem = Annotated[float, BeforeValidator(_number), Field(allow_inf_nan=False, **_constraints(low, high, False))]
+    spec = Spec("pair", unit, low, high, pair_meaning=meaning)
+    return Annotated[tuple[elem, elem, elem], BeforeValidator(_sequence(3)), spec]
+
+
 def points(low: float = -INF, high: float = INF, *, unit: str = "-"):
     """A list of ``[x, y]`` pairs."""
     elem = Annotated[float, BeforeValidator(_number), Field(allow_inf_nan=False, **_constraints(low, high, False))]
@@ -540,8 +547,7 @@ class HumanoidSettings(Settings):
     push_body: Text = Field("pelvis", description="body on which [disturbance] pushes act as a force")
     knee_angle_rad: real(0.0, 2.0, unit="rad") = Field(0.6, description="knee bend of the solved standing posture")
     payload_kg: real(0.0, 100.0, unit="kg") = Field(0.0, description="unmodelled point mass fixed to the torso")
-    payload_offset_m: Annotated[tuple[float, float, float], BeforeValidator(_sequence(3)), Spec("pair", "m", -2.0, 2.0,
-                                pair_meaning="[x, y, z] in the torso frame")] = Field(
+    payload_offset_m: triple(-2.0, 2.0, unit="m", meaning="[x, y, z] in the torso frame") = Field(
         (0.0, 0.0, 0.0), description="payload position in the torso frame")
     timestep_s: real(1e-4, 0.005, unit="s") = Field(0.001, description="MuJoCo step = whole-body control period")
     contact_timeconst_s: real(0.0, 1.0, low_open=True, unit="s") = Field(0.004, description="solref time constant")
