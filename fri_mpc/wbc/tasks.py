@@ -101,8 +101,7 @@ class OrientationTask:
         err_world = data.xmat[b].reshape(3, 3) @ self._err
         qd = data.qvel
         omega = self.jacr @ qd
-        T[:, : self.n_beta] = 0.0
-        np.multiply(self.jacr, self.scale, out=T[:, self.n_beta :])
+        np.multiply(self.jacr, self.scale, out=T[:, self.n_beta :])  # no beta part: T's zeros there stay
         t[:] = self.scale * (self.kp * err_world - self.kd * omega - self.jacr_dot @ qd)
 
 
