@@ -92,16 +92,26 @@ class OrientationTask:
         self.jacr = np.zeros((3, model.nv))
         self.jacr_dot = np.zeros((3, model.nv))
         self._err = np.zeros(3)
+        #: the root of a floating base: its angular velocity is R qd[3:6] (MuJoCo's free joint turns in the body
+        #: frame), so its Jacobian is R on those dofs and Jdot qd = R [w]x w = 0; no mj_jacBody / mj_jacDot needed
+        self.is_root = int(model.jnt_type[model.body_jntadr[body]]) == int(mujoco.mjtJoint.mjJNT_FREE)
 
     def fill(self, T: np.ndarray, t: np.ndarray, data: mujoco.MjData) -> None:
         m, b = self.model, self.body
+        R = data.xmat[b].reshape(3, 3)
+        mujoco.mju_subQuat(self._err, self.ref, data.xquat[b])  # body frame: rotate by err to reach ref
+        err_world = R @ self._err
+        qd = data.qvel
+        nb = self.n_beta
+        if self.is_root:
+            omega = R @ qd[3:6]
+            np.multiply(R, self.scale, out=T[:, nb + 3 : nb + 6])  # the other columns stay zero
+            t[:] = self.scale * (self.kp * err_world - self.kd * omega)
+            return
         mujoco.mj_jacBody(m, data, None, self.jacr, b)
         mujoco.mj_jacDot(m, data, None, self.jacr_dot, data.xpos[b], b)
-        mujoco.mju_subQuat(self._err, self.ref, data.xquat[b])  # body frame: rotate by err to reach ref
-        err_world = data.xmat[b].reshape(3, 3) @ self._err
-        qd = data.qvel
         omega = self.jacr @ qd
-        np.multiply(self.jacr, self.scale, out=T[:, self.n_beta :])  # no beta part: T's zeros there stay
+        np.multiply(self.jacr, self.scale, out=T[:, nb:])  # no beta part: T's zeros there stay
         t[:] = self.scale * (self.kp * err_world - self.kd * omega - self.jacr_dot @ qd)
 
 

@@ -44,3 +44,28 @@ def test_kkt_and_daqp_agree():
     assert qp._solve_daqp()
     # same optimum: the QP is strictly convex; DAQP stops at its own tolerances
     np.testing.assert_allclose(qp.z, z_kkt, atol=1e-5 * max(1.0, np.abs(z_kkt).max()))
+
+
+def test_root_orientation_rows_equal_mujoco_jacobians():
+    """The pelvis task's shortcut (Jacobian R on the free joint's angular dofs, Jdot qd = 0) is MuJoCo's."""
+    from fri_mpc.wbc.tasks import OrientationTask
+
+    plant = HumanoidPlant(HumanoidSettings(settle_s=0.0), Disturbance(), 0.001)
+    m, d, b = plant.robot.model, plant.data, plant.robot.root_body
+    rng = np.random.default_rng(2)
+    d.qpos[3:7] = rng.normal(size=4) / 2 + np.array([1, 0, 0, 0])
+    d.qpos[3:7] /= np.linalg.norm(d.qpos[3:7])
+    d.qvel[:] = rng.normal(0, 1, m.nv)
+    mujoco.mj_forward(m, d)
+    task = OrientationTask(m, b, 4.0, (100.0, 20.0), 0, np.array([1.0, 0, 0, 0]))
+    assert task.is_root
+    T, t = np.zeros((3, m.nv)), np.zeros(3)
+    task.fill(T, t, d)
+    jr, jd = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    mujoco.mj_jacBody(m, d, None, jr, b)
+    mujoco.mj_jacDot(m, d, None, jd, d.xpos[b], b)
+    np.testing.assert_allclose(T, 2.0 * jr, atol=1e-12)
+    task.is_root = False  # the general route, from MuJoCo's Jacobians
+    T2, t2 = np.zeros((3, m.nv)), np.zeros(3)
+    task.fill(T2, t2, d)
+    np.testing.assert_allclose(t, t2, atol=1e-9)
