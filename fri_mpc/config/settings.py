@@ -260,7 +260,7 @@ class PlantSettings(Settings):
     initial_com_velocity_mps: pair(-10.0, 10.0, unit="m/s") = Field((0.0, 0.0), description="initial CoM velocity")
     engine: choice(_plant_names) = Field(
         "lipm", description="physics, from the plant registry: 'lipm' the exact pendulum; 'mujoco' the "
-                            "telescopic-leg multibody ([mujoco])")
+                            "telescopic-leg multibody ([mujoco]); 'humanoid' the G1 under a whole-body QP ([humanoid])")
     ankle_height_m: real(0.0, 1.0, unit="m") = Field(
         0.0, description="height of the ankle axis above the sole (0: the paper's LIPM; NAO about 0.045)")
 

@@ -42,10 +42,12 @@ from ..disturbance import Disturbance
 from ..errors import ConfigError, ParameterError
 from ..humanoid.posture import standing_posture
 from ..humanoid.robot import PACKAGED_MODELS, ContactParameters, RobotDescription, build_robot, locate_packaged_urdf
+from ..config.settings import HumanoidSettings
 from ..model import LIPMParameters
 from ..wbc.formulation import WholeBodyQP
 from .base import PlantState, PlantStep
 from .mujoco import install_warning_handler
+from .registry import register_plant
 
 #: falls: pelvis height as a fraction of its standing height; foot tilt from vertical [rad]
 PELVIS_FALL_FRACTION = 0.7
@@ -362,3 +364,11 @@ class HumanoidPlant:
         if tilt > TILT_FALL_RAD:
             return f"foot tilt {tilt:.3g} rad > {TILT_FALL_RAD} rad"
         return None
+
+
+#: why the humanoid cannot walk yet (the end of the refusal of a walking configuration)
+CANNOT_WALK = "the whole-body controller holds both feet and has no swing-foot task yet"
+
+register_plant("humanoid", HumanoidSettings, HumanoidPlant.from_context, can_walk=HumanoidPlant.can_walk,
+               cannot_walk_reason=CANNOT_WALK,
+               summary="a humanoid (the Unitree G1) on MuJoCo under a whole-body QP ([humanoid])")

@@ -42,6 +42,7 @@ from ..errors import ParameterError, UnknownNameError
 BUILTIN_MODULES = {
     "lipm": "lipm",
     "mujoco": "mujoco",
+    "humanoid": "humanoid",
 }
 
 
