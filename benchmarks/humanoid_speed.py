@@ -48,7 +48,7 @@ def measure(config: str, controller: str, duration_s: float, timed: bool = True)
     t0 = time.perf_counter()
     log, metrics = run.simulate()
     wall = time.perf_counter() - t0 - reset_s
-    tim = np.array(plant.timings_ns[-int(round(metrics["simulated_time_s"] / run.config.humanoid.timestep_s)):]
+    tim = np.array(plant.timings_ns[-round(metrics["simulated_time_s"] / run.config.humanoid.timestep_s):]
                    if timed else np.zeros((1, 3)))
     qp = plant.qp
     return {"config": config, "controller": controller, "simulated_s": metrics["simulated_time_s"],

@@ -147,7 +147,7 @@ def build_robot(urdf_path: str, foot_links: tuple[str, str], torso_link: str,
     head_end = text.find(">", text.find("<robot")) + 1
     try:
         spec = mujoco.MjSpec.from_string(text[:head_end] + compiler + text[head_end:])
-    except Exception as exc:  # MuJoCo's parser raises ValueError with its own message
+    except ValueError as exc:  # MuJoCo's parser raises ValueError with its own message
         raise ConfigError(key, str(path), f"a URDF MuJoCo can load ({str(exc).splitlines()[0]})") from None
     spec.option.timestep = contact.timestep_s
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST

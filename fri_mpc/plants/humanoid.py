@@ -38,11 +38,17 @@ from types import MappingProxyType
 import mujoco
 import numpy as np
 
+from ..config.settings import HumanoidSettings
 from ..disturbance import Disturbance
 from ..errors import ConfigError, ParameterError
 from ..humanoid.posture import standing_posture
-from ..humanoid.robot import PACKAGED_MODELS, ContactParameters, RobotDescription, build_robot, locate_packaged_urdf
-from ..config.settings import HumanoidSettings
+from ..humanoid.robot import (
+    PACKAGED_MODELS,
+    ContactParameters,
+    RobotDescription,
+    build_robot,
+    locate_packaged_urdf,
+)
 from ..model import LIPMParameters
 from ..wbc.formulation import WholeBodyQP
 from .base import PlantState, PlantStep
@@ -97,7 +103,7 @@ class HumanoidPlant:
                                       "disturbance_seen_mps2": 2, "disturbance_applied_mps2": 2})
 
     @classmethod
-    def from_context(cls, ctx) -> "HumanoidPlant":
+    def from_context(cls, ctx) -> HumanoidPlant:
         """The registry's factory: refuses a ``[plant]`` or ``[support]`` that is not this robot's LIPM."""
         plant = cls(ctx.settings, ctx.disturbance, ctx.control_period_s)
         plant.check_lipm(ctx.params, ctx.support.polygon_at(0.0))
@@ -263,7 +269,7 @@ class HumanoidPlant:
         self._place()
         w = self.params.omega
         target = self.posture.com_m[:2]
-        for _ in range(int(round(self.settings.settle_s / self.settings.timestep_s))):
+        for _ in range(round(self.settings.settle_s / self.settings.timestep_s)):
             c, v = self._measured_com()
             xi = c[:2] + v[:2] / w
             self._wbc_step(xi + SETTLE_DCM_GAIN / w * (xi - target))

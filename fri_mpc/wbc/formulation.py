@@ -26,8 +26,6 @@ torques (counted in :attr:`WholeBodyQP.failures`).
 
 from __future__ import annotations
 
-import math
-
 import daqp
 import mujoco
 import numpy as np

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from fri_mpc.config.settings import HumanoidSettings
-from fri_mpc.humanoid.robot import PACKAGED_MODELS, build_robot, locate_packaged_urdf
 
 DCM_GAIN = 3.0  # [1/s]: the DCM's error decays at this rate under the driver's law
 

@@ -22,7 +22,7 @@ def _run(name: str, *overrides: str):
 @pytest.mark.parametrize("controller", ["sfc_ude", "mpc_ude"])
 def test_g1_push_survives_under_the_ude_controllers(controller):
     """g1_push's 70 N forward push (about half the hull's LIPM bound) is survived; the residual is reported."""
-    run, log, m = _run("g1_push.toml", f"controller.name={controller}", "simulation.duration_s=1.6",
+    _, _, m = _run("g1_push.toml", f"controller.name={controller}", "simulation.duration_s=1.6",
                        "humanoid.settle_s=0.1")
     assert m["engine"] == "humanoid" and not m["fell"]
     res = m["lipm_residual"]
@@ -36,7 +36,7 @@ def test_payload_error_is_smaller_with_the_ude():
     """A 3 kg unmodelled payload: sfc keeps a steady CoM offset, sfc_ude removes it (at least 3x smaller)."""
     errs = {}
     for controller in ("sfc", "sfc_ude"):
-        _, log, m = _run("g1_payload.toml", f"controller.name={controller}", "simulation.duration_s=2.0",
+        _, _, m = _run("g1_payload.toml", f"controller.name={controller}", "simulation.duration_s=2.0",
                          "simulation.transient_s=1.5", "humanoid.settle_s=0.1")
         assert not m["fell"]
         errs[controller] = m["axes"]["x"]["com_error_rms_m"]
