@@ -27,6 +27,7 @@ from .settings import (
     ControllerSettings,
     DisturbanceSettings,
     EstimatorSettings,
+    HumanoidSettings,
     ModelErrorSettings,
     MujocoSettings,
     PlantSettings,
@@ -57,6 +58,7 @@ class Config:
     controller: ControllerSettings = field(default_factory=ControllerSettings)
     estimator: EstimatorSettings = field(default_factory=EstimatorSettings)
     mujoco: MujocoSettings = field(default_factory=MujocoSettings)
+    humanoid: HumanoidSettings = field(default_factory=HumanoidSettings)
     source: str = "<defaults>"
     #: sections of plants registered from Python (:func:`fri_mpc.register_plant`): name -> settings
     plant_sections: Mapping[str, Settings] = field(default_factory=dict, hash=False)
