@@ -4,8 +4,12 @@ Modules, in the order a reader needs them:
 
 - :mod:`~fri_mpc.mpc.problem`: what to solve (horizon, period, weights,
   reserve) and the equations of the cost and constraints;
-- :mod:`~fri_mpc.mpc.qp`: the condensed QP formulated once with CasADi, with
-  cheap per-step updates and the exact fast path;
+- :mod:`~fri_mpc.mpc.qp`: the condensed QP, in three files of one job each:
+  :mod:`~fri_mpc.mpc.formulation` (the CasADi expressions),
+  :mod:`~fri_mpc.mpc.structure` (the constant part, built once) and
+  :mod:`~fri_mpc.mpc.workspace` (cheap per-step updates, the exact fast path);
+- :mod:`~fri_mpc.mpc.polygons`: support polygons as the QP's rows (padding,
+  the CoP reserve capped at half the inradius);
 - :mod:`~fri_mpc.mpc.window`: the reference and support polygons over the
   horizon, sampled from a cache on the control lattice;
 - :mod:`~fri_mpc.mpc.backends`: one module per QP backend, and the registry

@@ -7,7 +7,8 @@ the FRI reference at ``k = 0..N-1``, the DCM reference
 ``xi_ref = x_ref + xdot_ref / w`` at ``k = 1..N``, and the support polygon at
 ``k = 0..N`` as padded half-planes ``A (N+1, R, 2)``, ``b (N+1, R)`` with the
 CoP reserve of each (the problem's reserve, capped at half the polygon's
-inradius so that the tightened polygon is never empty).
+inradius so that the tightened polygon is never empty;
+:func:`~fri_mpc.mpc.polygons.polygon_table`).
 
 Sampling the reference and the schedule afresh every control step costs more
 than the rest of the MPC step. When the control times lie on a lattice
@@ -20,47 +21,12 @@ lattice, the window samples directly.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linprog
 
-from ..errors import ParameterError
 from ..reference import Reference
 from ..support import SupportPolygon, SupportSchedule
-from .qp import PAD_OFFSET_M
+from .polygons import padded_halfplanes, polygon_table
 
 _LATTICE_TOL_S = 1e-9
-
-
-def padded_halfplanes(polygon: SupportPolygon, rows: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(A (rows, 2), b (rows,))`` of ``polygon``, padded with ``0 p <= 1`` rows.
-
-    Raises :class:`ParameterError` (``controller.max_polygon_edges``) when the
-    polygon has more edges than ``rows``.
-    """
-    n = polygon.A.shape[0]
-    if n > rows:
-        raise ParameterError(
-            "controller.max_polygon_edges", rows, f"at least the {n} edges of a support polygon in the schedule"
-        )
-    A = np.zeros((rows, 2))
-    b = np.full(rows, PAD_OFFSET_M)
-    A[:n] = polygon.A
-    b[:n] = polygon.b
-    return A, b
-
-
-def inradius(polygon: SupportPolygon) -> float:
-    """Radius of the largest disc inside ``polygon`` (Chebyshev radius), in [m]; inf when unbounded."""
-    if not polygon.is_bounded:
-        return float("inf")
-    A, b = polygon.A, polygon.b  # unit normals: A c + r <= b
-    res = linprog(
-        [0.0, 0.0, -1.0],
-        A_ub=np.column_stack([A, np.ones(len(b))]),
-        b_ub=b,
-        bounds=[(None, None)] * 2 + [(0, None)],
-        method="highs",
-    )
-    return float(res.x[2]) if res.success else 0.0
 
 
 class Window:
@@ -219,11 +185,10 @@ class HorizonWindow:
             self._poly_ids[key] = i
             self._table_A = np.concatenate([self._table_A, A[None]])
             self._table_b = np.concatenate([self._table_b, b[None]])
-            reserve = min(self._reserve, 0.5 * inradius(polygon)) if self._reserve > 0 else 0.0
+            reserve, tightened, padded = polygon_table(A[None], b[None], self._reserve)
             self._table_r = np.append(self._table_r, reserve)
-            real = np.any(A != 0.0, axis=-1)
-            self._table_bt = np.concatenate([self._table_bt, (b - np.where(real, reserve, 0.0))[None]])
-            self._table_pad = np.concatenate([self._table_pad, (~real)[None]])
+            self._table_bt = np.concatenate([self._table_bt, tightened])
+            self._table_pad = np.concatenate([self._table_pad, padded])
         return i
 
     def _intern_all(self, polygons) -> np.ndarray:

@@ -9,8 +9,8 @@ from fri_mpc.controllers import ControllerContext, make_controller
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.model import LIPMParameters
 from fri_mpc.mpc.problem import MPCProblem
-from fri_mpc.mpc.qp import PAD_OFFSET_M
-from fri_mpc.mpc.window import Window, inradius, padded_halfplanes
+from fri_mpc.mpc.polygons import PAD_OFFSET_M, padded_halfplanes, polygon_table
+from fri_mpc.mpc.window import Window
 from fri_mpc.reference import PaperReference, Reference, ReferenceSample
 from fri_mpc.config import SimulationSettings
 from fri_mpc.plants.lipm import LIPMPlant
@@ -28,7 +28,7 @@ def constant_window(problem: MPCProblem, polygon: SupportPolygon, fri_ref=(0.0, 
     """A window with one polygon and constant references."""
     N, R = problem.horizon, problem.max_polygon_edges
     A, b = padded_halfplanes(polygon, R)
-    reserve = min(problem.cop_reserve_m, 0.5 * inradius(polygon))
+    reserve = float(polygon_table(A[None], b[None], problem.cop_reserve_m)[0][0])
     return Window(
         np.tile(np.asarray(fri_ref, float), (N, 1)),
         np.tile(np.asarray(dcm_ref, float), (N, 1)),

@@ -116,7 +116,7 @@ def test_daqp_split_of_a_polygon_into_bounds_and_general_rows():
     import math
 
     from fri_mpc.mpc.backends.daqp_ import DAQP_INF, split_polygon
-    from fri_mpc.mpc.window import padded_halfplanes
+    from fri_mpc.mpc.polygons import padded_halfplanes
     from fri_mpc.support import SupportPolygon, nao_sole
 
     sole = nao_sole("left")

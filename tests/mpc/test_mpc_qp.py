@@ -6,20 +6,20 @@ import math
 
 import numpy as np
 import pytest
-from mpc_helpers import MODEL, SMALL, constant_window
+from mpc_helpers import MODEL, SMALL, StepReference, constant_window
 
 from fri_mpc.errors import ParameterError
 from fri_mpc.mpc.problem import MPCProblem, MPCWeights
 from fri_mpc.mpc.qp import build_qp
 from fri_mpc.mpc.solver import MPCSolver
-from fri_mpc.support import SupportPolygon, nao_double_support, nao_sole
+from fri_mpc.support import SupportPolygon, SupportSchedule, nao_double_support, nao_sole
 
 RNG = np.random.default_rng(7)
 
 
 def _random_step(qp, polygons):
     N, R = qp.horizon, qp.rows
-    from fri_mpc.mpc.window import padded_halfplanes
+    from fri_mpc.mpc.polygons import padded_halfplanes
 
     A = np.empty((N + 1, R, 2))
     b = np.empty((N + 1, R))
@@ -84,6 +84,32 @@ def test_reserve_tightens_only_the_planned_samples():
     np.testing.assert_array_equal(b[-1, :4], foot.b)
     np.testing.assert_allclose(b[1:-1, :4], np.broadcast_to(foot.b - 0.01, (SMALL.horizon - 1, 4)))
     np.testing.assert_array_equal(b[:, 4:], 1.0)  # padding rows untouched
+
+
+def test_a_small_polygon_is_tightened_to_half_its_inradius_not_to_nothing():
+    """A 1 cm square (inradius 5 mm) under the 15 mm default reserve keeps a 2.5 mm square.
+
+    Tightening every edge by the full reserve would put each offset at
+    0.005 - 0.015 < 0: an empty polygon, an infeasible QP. The reserve is capped
+    at half the inradius (mpc/polygons.py), so each offset of samples 1..N-1 is
+    0.005 - 0.0025; the horizon window's table and set_polygons give the same rows.
+    """
+    from fri_mpc.mpc.polygons import halfplane_inradius
+    from fri_mpc.mpc.window import HorizonWindow
+
+    square = SupportPolygon.from_vertices([[-0.005, -0.005], [0.005, -0.005], [0.005, 0.005], [-0.005, 0.005]])
+    assert SMALL.cop_reserve_m == pytest.approx(0.015)  # the default reserve, three times the inradius
+    qp = build_qp(SMALL)
+    win = constant_window(SMALL, square)
+    qp.set_polygons(win.poly_A, win.poly_b)  # no reserve given: the problem's, capped per polygon
+    A, b = qp.polygon_window
+    np.testing.assert_allclose(b[1:-1, :4], 0.0025, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(b[0, :4], square.b)
+    for k in range(1, SMALL.horizon):  # a disc of half the inradius still fits
+        assert halfplane_inradius(A[k], b[k]) == pytest.approx(0.0025, abs=1e-12)
+    hw = HorizonWindow(StepReference(0.0, (0.0, 0.0)), SupportSchedule(square), MODEL.omega, SMALL.horizon,
+                       SMALL.period_s, SMALL.period_s, SMALL.max_polygon_edges, SMALL.cop_reserve_m)
+    np.testing.assert_array_equal(hw.at(0.0).poly_b_used, b)
 
 
 def test_fast_path_is_the_constrained_optimum_when_feasible():

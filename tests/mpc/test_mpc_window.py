@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from mpc_helpers import MODEL
 
-from fri_mpc.mpc.window import HorizonWindow, inradius
+from fri_mpc.mpc.polygons import inradius
+from fri_mpc.mpc.window import HorizonWindow
 from fri_mpc.reference import PaperReference
 from fri_mpc.support import SupportSchedule, nao_double_support, nao_sole
 from fri_mpc.walking import FootstepPlan, WalkingReference, WalkingSchedule
