@@ -33,13 +33,14 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from fri_mpc.config import PlantSettings
 from fri_mpc.config.settings import MujocoSettings
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.model import LIPMParameters, discretise, ground_cop_from_torque
 from fri_mpc.plants.mujoco import MujocoPlant
 from fri_mpc.support import nao_double_support, nao_sole
 
-PARAMS = LIPMParameters()
+PARAMS = LIPMParameters.from_settings(PlantSettings())
 T = 0.001
 KP, KD = 1600.0, 80.0
 UDE_TIME_CONSTANT_S = 0.01

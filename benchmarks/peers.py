@@ -8,7 +8,7 @@ extra not installed").
 
 The problem. One closed loop of ``mpc`` (our :class:`MPCSolver`, backend
 ``daqp``, fast path OFF so that every step is a constrained solve) on the
-exact ZOH LIPM at a 1 ms control period: ``MPCProblem()`` defaults (NAO
+exact ZOH LIPM at a 1 ms control period: ``default_problem()``, the settings' defaults (NAO
 model, N = 40, T = 0.025 s, default weights and CoP reserve; ``--horizon`` and
 ``--mpc-period-s`` choose another grid), the paper's
 reference (:class:`PaperReference`), the push ``d = A (sin t, cos t)`` with
@@ -104,7 +104,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from fri_mpc.disturbance import Disturbance  # noqa: E402
-from fri_mpc.model import discretise  # noqa: E402
+from fri_mpc.config import MPCSettings, PlantSettings  # noqa: E402
+from fri_mpc.model import LIPMParameters, discretise  # noqa: E402
 from fri_mpc.mpc.problem import MPCProblem  # noqa: E402
 from fri_mpc.mpc.solver import MPCSolver  # noqa: E402
 from fri_mpc.mpc.window import HorizonWindow, Window  # noqa: E402
@@ -144,13 +145,18 @@ def _frozen(win: Window) -> Window:
                   win.poly_token, win.uniform, win.current_polygon, np.array(win.reserve_m))
 
 
+def default_problem(**controller_keys) -> MPCProblem:
+    """The controller's problem on the NAO: the [plant] and [controller] defaults, ``controller_keys`` on top."""
+    return MPCProblem.from_settings(LIPMParameters.from_settings(PlantSettings()), MPCSettings(**controller_keys))
+
+
 def make_sequence(scenario: str, steps: int, problem: MPCProblem, start_s: float = 0.5) -> list[Step]:
     """Closed loop of our solver (daqp, no fast path); record each step's data after ``start_s``."""
     model = problem.model
     make_polygon, amplitude = SCENARIOS[scenario]
     window = HorizonWindow(PaperReference(model), SupportSchedule(make_polygon()), model.omega, problem.horizon,
                            problem.period_s, CONTROL_PERIOD_S, problem.max_polygon_edges, problem.cop_reserve_m)
-    solver = MPCSolver(problem, backend="daqp", fast_path=False)
+    solver = MPCSolver(problem, "daqp", solver="auto", time_limit_s=0.0, fast_path=False)
     dist = Disturbance.paper(amplitude)
     disc = discretise(model, CONTROL_PERIOD_S, form="cop")
     state = np.zeros((2, 2))
@@ -179,7 +185,7 @@ class Solution:
 
 
 def _ours(problem: MPCProblem):
-    solver = MPCSolver(problem, backend="daqp", fast_path=False)
+    solver = MPCSolver(problem, "daqp", solver="auto", time_limit_s=0.0, fast_path=False)
 
     def step(s: Step) -> Solution:
         plan = solver.solve(s.time_s, s.x0, s.dhat, s.cop_prev, s.window)
@@ -502,7 +508,7 @@ def _table(rows: list[list[str]], header: list[str]) -> str:
 
 
 def run(steps: int, scenarios: list[str], budget_s: float, log=sys.stderr, problem: MPCProblem | None = None):
-    problem = problem if problem is not None else MPCProblem()
+    problem = problem if problem is not None else default_problem()
     installed = {m: have(m) for m in ("qpmpc", "do_mpc")}
     rows, notes = [], []
     for m, ok in installed.items():
@@ -576,7 +582,7 @@ def markdown(rows, notes, problem: MPCProblem | None = None) -> str:
                       f"{r['objective_rel_diff']:.1e}", agree])
     text = _table(table, ["case", "peer", "usage", "step median / p95 us", "x ours", "steps",
                           "max abs first-CoP diff m", "objective rel. diff", "agree"])
-    p = problem if problem is not None else MPCProblem()
+    p = problem if problem is not None else default_problem()
     text += (f"\n\nSame problem per step (N = {p.horizon}, T = {p.period_s:g} s, NAO, default weights, CoP reserve 1.5 cm, "
              f"`dhat = d`), same recorded closed-loop sequence for every solver, timed in one run. Ours: "
              f"`MPCSolver` backend daqp, fast path off. Agreement: first CoP within {COP_TOL_M:g} m and objective "
@@ -599,9 +605,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cases", nargs="*", default=list(SCENARIOS), choices=list(SCENARIOS))
     ap.add_argument("--quick", action="store_true", help="short pass: 30 steps per case, 20 s cap per peer")
     ap.add_argument("--json", metavar="PATH", help="write {markdown, rows} to PATH")
-    ap.add_argument("--horizon", type=int, default=MPCProblem().horizon,
+    ap.add_argument("--horizon", type=int, default=default_problem().horizon,
                     help="predicted samples N (default: the controller's, %(default)s)")
-    ap.add_argument("--mpc-period-s", type=float, default=MPCProblem().period_s,
+    ap.add_argument("--mpc-period-s", type=float, default=default_problem().period_s,
                     help="sample period T of the prediction grid in s (default: the controller's, %(default)s)")
     args = ap.parse_args(argv)
     if args.quick:
@@ -611,7 +617,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"peers: {key} = {value!r}: expected a positive number", file=sys.stderr)
             return 2
     try:  # the grid is checked as the controller checks it (controller.horizon, controller.mpc_period_s)
-        problem = MPCProblem(horizon=args.horizon, period_s=args.mpc_period_s)
+        problem = default_problem(horizon=args.horizon, mpc_period_s=args.mpc_period_s)
     except ValueError as exc:
         print(f"peers: {exc}", file=sys.stderr)
         return 2

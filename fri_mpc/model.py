@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.linalg import expm
@@ -40,7 +41,7 @@ from .errors import check_positive
 
 @dataclass(frozen=True)
 class LIPMParameters:
-    """Physical parameters of the pendulum. Defaults: NAO, paper Table I.
+    """Physical parameters of the pendulum (:meth:`from_settings` for a ``[plant]`` section).
 
     Attributes
     ----------
@@ -62,10 +63,10 @@ class LIPMParameters:
         estimator's mean acceleration). With ``h_a = 0`` the two coincide.
     """
 
-    mass_kg: float = 5.18
-    com_height_m: float = 0.32
-    gravity_mps2: float = 9.81
-    ankle_height_m: float = 0.0
+    mass_kg: float
+    com_height_m: float
+    gravity_mps2: float
+    ankle_height_m: float
 
     def __post_init__(self) -> None:
         check_positive("mass_kg", self.mass_kg, "kg")
@@ -77,6 +78,15 @@ class LIPMParameters:
 
             raise ParameterError("ankle_height_m", self.ankle_height_m,
                                  f"a height in [0, {self.com_height_m:g}) m (the CoM above the ankle: below Zc)")
+
+    @classmethod
+    def from_settings(cls, plant: Any) -> "LIPMParameters":
+        """The pendulum of a ``[plant]`` section (a :class:`~fri_mpc.config.PlantSettings`, read by attribute).
+
+        ``LIPMParameters.from_settings(PlantSettings())`` is the NAO of the
+        paper's Table I: the defaults live in the settings only.
+        """
+        return cls(plant.mass_kg, plant.com_height_m, plant.gravity_mps2, plant.ankle_height_m)
 
     @property
     def omega2(self) -> float:

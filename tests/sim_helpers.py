@@ -5,13 +5,14 @@ from __future__ import annotations
 from fri_mpc.config import SensorSettings, SimulationSettings
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.model import LIPMParameters
+from fri_mpc.config import PlantSettings
 from fri_mpc.plants.contact import make_contact
 from fri_mpc.plants.lipm import LIPMPlant
 from fri_mpc.reference import PaperReference
 from fri_mpc.simulation import Simulator
 from fri_mpc.support import SupportSchedule, nao_sole
 
-NAO = LIPMParameters()
+NAO = LIPMParameters.from_settings(PlantSettings())
 
 
 def simulate(ctrl, *, duration_s, support=None, disturbance=None, contact="ideal", initial_com_m=(0.0, 0.0),

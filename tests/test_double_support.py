@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from fri_mpc.config import PlantSettings
 from fri_mpc.bench.capability import push_bound_N
 from fri_mpc.model import LIPMParameters
 
@@ -29,7 +30,7 @@ def test_sfc_demands_a_cop_outside_the_same_hull(double_support):
 
 def test_push_well_inside_the_bound_is_survived_flat_footed(run_config):
     """A lateral push at half the closed-form bound: mpc_ude survives with the demanded CoP on the hull."""
-    force = 0.5 * push_bound_N(LIPMParameters(), 0.100, 0.1)
+    force = 0.5 * push_bound_N(LIPMParameters.from_settings(PlantSettings()), 0.100, 0.1)
     _, _, m = run_config(
         "push.toml", "controller.name=mpc_ude", "plant.contact=rigid_foot", "disturbance.random_push_count=0",
         f"disturbance.push_force_N={force}", "disturbance.push_duration_s=0.1", "disturbance.push_start_s=1.0",

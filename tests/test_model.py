@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import math
 
+from dataclasses import replace
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
+from fri_mpc.config import PlantSettings
 from fri_mpc.errors import ParameterError
 from fri_mpc.model import (
     LIPMParameters,
@@ -24,7 +26,7 @@ from fri_mpc.model import (
     torque_from_cop,
 )
 
-NAO = LIPMParameters()
+NAO = LIPMParameters.from_settings(PlantSettings())
 
 
 def test_table_one_defaults():
@@ -39,7 +41,7 @@ def test_table_one_defaults():
 def test_invalid_parameters_are_refused_by_name(field, bad):
     """A non-positive or non-finite parameter raises ParameterError naming the field."""
     with pytest.raises(ParameterError, match=field):
-        LIPMParameters(**{field: bad})
+        replace(NAO, **{field: bad})
 
 
 def test_fri_identities_hold_for_any_torque():
@@ -110,7 +112,7 @@ def test_dcm_is_the_unstable_mode():
 
 from fri_mpc.model import ground_cop_from_acceleration, ground_cop_from_torque, torque_from_ground_cop, zoh  # noqa: E402
 
-NAO_ANKLE = LIPMParameters(ankle_height_m=0.045)  # NAO's ankle is about 45 mm above its sole
+NAO_ANKLE = replace(NAO, ankle_height_m=0.045)  # NAO's ankle is about 45 mm above its sole
 
 
 def test_two_forms_of_the_ankle_height_model_agree():
@@ -130,7 +132,7 @@ def test_two_forms_of_the_ankle_height_model_agree():
     np.testing.assert_allclose(torque_from_ground_cop(NAO_ANKLE, p, x), u, rtol=1e-12, atol=1e-12)
     # the forms' matrices: torque form of (Zc, h_a) = the paper's model of a pendulum Zc - h_a long
     A_t, B_t, _ = continuous_matrices(NAO_ANKLE, "torque")
-    A_s, B_s, _ = continuous_matrices(LIPMParameters(com_height_m=0.32 - 0.045), "torque")
+    A_s, B_s, _ = continuous_matrices(replace(NAO, com_height_m=0.32 - 0.045), "torque")
     np.testing.assert_allclose(A_t, A_s, rtol=1e-15)
     np.testing.assert_allclose(B_t, B_s, rtol=1e-15)
     A_c, B_c, _ = continuous_matrices(NAO_ANKLE, "cop")
@@ -156,7 +158,7 @@ def test_ankle_on_the_sole_is_the_paper_model_bit_for_bit():
 
 def test_ankle_at_or_above_the_com_is_refused():
     with pytest.raises(ParameterError) as e:
-        LIPMParameters(ankle_height_m=0.32)
+        replace(NAO, ankle_height_m=0.32)
     assert e.value.name == "ankle_height_m" and "\n" not in str(e.value)
     with pytest.raises(ParameterError):
-        LIPMParameters(ankle_height_m=-0.01)
+        replace(NAO, ankle_height_m=-0.01)

@@ -20,7 +20,7 @@ def _peers():
 @pytest.fixture(scope="module")
 def case():
     mod = _peers()
-    problem = mod.MPCProblem()
+    problem = mod.default_problem()
     seq = mod.make_sequence("sole", 1, problem)
     step, qp = mod._ours(problem)
     return mod, problem, seq[0], step(seq[0]), qp

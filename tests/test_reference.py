@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from fri_mpc.config import PlantSettings
 from fri_mpc.model import LIPMParameters
 from fri_mpc.reference import PaperReference
 
-NAO = LIPMParameters()
+NAO = LIPMParameters.from_settings(PlantSettings())
 
 
 def _eq10_acceleration(ref, t):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from fri_mpc.config import PlantSettings
 from fri_mpc.controllers import Controller, ControllerContext
 from fri_mpc.disturbance import Disturbance, Push, random_pushes
 from fri_mpc.model import LIPMParameters
@@ -12,7 +13,7 @@ from fri_mpc.reference import PaperReference
 from fri_mpc.support import SupportSchedule, nao_sole
 from sim_helpers import simulate
 
-NAO = LIPMParameters()
+NAO = LIPMParameters.from_settings(PlantSettings())
 
 
 def _fri_rms(metrics):

@@ -8,14 +8,14 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from fri_mpc.config import ControllerSettings, EstimatorSettings
+from fri_mpc.config import ControllerSettings, EstimatorSettings, PlantSettings
 from fri_mpc.controllers import ControllerContext, Measurement, make_controller
 from fri_mpc.controllers.sfc import PDGains, fri_error_pd_polynomial, settling_time_2pct
 from fri_mpc.model import LIPMParameters, continuous_matrices
 from fri_mpc.reference import PaperReference
 from fri_mpc.support import SupportSchedule, nao_sole
 
-NAO = LIPMParameters()
+NAO = LIPMParameters.from_settings(PlantSettings())
 
 
 def test_table_one_gains():

@@ -16,7 +16,7 @@ from fri_mpc.reference import PaperReference
 from fri_mpc.support import SupportSchedule, nao_sole
 from sim_helpers import simulate
 
-NAO = LIPMParameters()
+NAO = LIPMParameters.from_settings(PlantSettings())
 
 
 class ConstantTorque(Controller):

@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from fri_mpc.config import PlantSettings
 from fri_mpc.errors import ParameterError
 from fri_mpc.model import LIPMParameters
 from fri_mpc.walking import Footstep, FootstepPlan, WalkingReference, WalkingSchedule
 
-NAO = LIPMParameters()
+NAO = LIPMParameters.from_settings(PlantSettings())
 W, W2 = NAO.omega, NAO.omega2
 STRAIGHT = FootstepPlan.straight()
 TURNING = FootstepPlan.turning()

@@ -52,7 +52,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..config import validate
+from ..config import PlantSettings, validate
 from ..config.settings import HorizonSettings
 from ..controllers import ControllerContext, Measurement, make_controller
 from ..disturbance import Disturbance
@@ -102,7 +102,7 @@ def closed_loop(backend: str, solver: str, scenario: str, steps: int, horizon: i
 
     Returns the step times (us), totals over the episodes and RSS samples.
     """
-    model = LIPMParameters()
+    model = LIPMParameters.from_settings(PlantSettings())
     make_polygon, amplitude, fast_path = SCENARIOS[scenario]
     polygon = make_polygon()
     reference = PaperReference(model)

@@ -116,9 +116,9 @@ def preview_gains(
     params: LIPMParameters,
     period_s: float,
     n_preview: int,
-    zmp_weight: float = 1.0,
-    jerk_weight: float = 1e-6,
-    state_weight: float = 0.0,
+    zmp_weight: float,
+    jerk_weight: float,
+    state_weight: float,
 ) -> PreviewGains:
     """Kajita's preview gains for the cart-table at ``period_s`` (module docstring)."""
     if isinstance(n_preview, bool) or not isinstance(n_preview, int) or n_preview < 1:

@@ -87,8 +87,8 @@ class DisturbancePredictor:
         ``(2,)`` lag ``L`` of the estimator's filter per axis, in [s].
     """
 
-    def __init__(self, model: str, offsets_s, omega: float, control_period_s: float, frequency_radps: float = 1.0,
-                 rate_time_constant_s: float = 0.05, lag_s=(0.0, 0.0)) -> None:
+    def __init__(self, model: str, offsets_s, omega: float, control_period_s: float, frequency_radps: float,
+                 rate_time_constant_s: float, lag_s=(0.0, 0.0)) -> None:
         if model not in MODELS:
             raise ParameterError("controller.disturbance_model", model, "one of " + ", ".join(repr(m) for m in MODELS))
         if not (math.isfinite(frequency_radps) and frequency_radps > 0):

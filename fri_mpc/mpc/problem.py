@@ -86,12 +86,14 @@ keeps it shut (0 steps).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
-import numpy as np
+import math
+from dataclasses import dataclass
 from typing import Any
 
-from ..errors import ParameterError, check_positive
+import numpy as np
+
+from ..config.settings import MPCSettings, field_spec
+from ..errors import ParameterError
 from ..model import LIPMParameters
 
 
@@ -99,6 +101,22 @@ from ..model import LIPMParameters
 #: Hessian's condition number grows like e^(2 w N T) (1.6e4 at 1 s, 1e9 at 2 s on
 #: the NAO; its Cholesky factorisation fails between 3 and 4 s)
 MAX_HORIZON_S = 3.0
+
+
+def _check(key: str, value: Any) -> None:
+    """Refuse ``value`` unless it is in the range ``[controller] key`` accepts (the one range, read off the settings).
+
+    The settings' :class:`~fri_mpc.config.settings.Spec` holds each key's kind
+    and range; a problem built in Python without a configuration is held to
+    the same, with the same message (:class:`~fri_mpc.errors.ParameterError`
+    naming ``controller.key``).
+    """
+    spec = field_spec(MPCSettings, key)
+    number = not isinstance(value, bool) and isinstance(value, int if spec.kind == "int" else (int, float))
+    ok = number and math.isfinite(value) and value <= spec.high
+    ok = ok and (value > spec.low if spec.low_open else value >= spec.low)
+    if not ok:
+        raise ParameterError(f"controller.{key}", value, spec.expected())
 
 
 @dataclass(frozen=True)
@@ -121,18 +139,32 @@ class MPCWeights:
         terminal constraint can be met and its multiplier is below ``rho_1``.
     """
 
-    fri_per_m2: float = 1.0e4
-    dcm_per_m2: float = 1.0e8
-    cop_rate_per_m2: float = 1.0e3
-    terminal_slack_per_m2: float = 1.0e10
-    terminal_slack_linear_per_m: float = 1.0e10
+    fri_per_m2: float
+    dcm_per_m2: float
+    cop_rate_per_m2: float
+    terminal_slack_per_m2: float
+    terminal_slack_linear_per_m: float
 
     def __post_init__(self) -> None:
-        check_positive("controller.fri_weight", self.fri_per_m2, "1/m^2")
-        check_positive("controller.dcm_weight", self.dcm_per_m2, "1/m^2")
-        check_positive("controller.cop_rate_weight", self.cop_rate_per_m2, "1/m^2", allow_zero=True)
-        check_positive("controller.terminal_slack_weight", self.terminal_slack_per_m2, "1/m^2")
-        check_positive("controller.terminal_slack_linear_weight", self.terminal_slack_linear_per_m, "1/m", allow_zero=True)
+        for key, value in self._keys().items():
+            _check(key, value)
+
+    def _keys(self) -> dict[str, float]:
+        """``[controller]`` key -> this field's value."""
+        return {"fri_weight": self.fri_per_m2, "dcm_weight": self.dcm_per_m2, "cop_rate_weight": self.cop_rate_per_m2,
+                "terminal_slack_weight": self.terminal_slack_per_m2,
+                "terminal_slack_linear_weight": self.terminal_slack_linear_per_m}
+
+    @classmethod
+    def from_settings(cls, settings: Any) -> "MPCWeights":
+        """Weights from the validated ``[controller]`` settings (an :class:`~fri_mpc.config.MPCSettings`)."""
+        return cls(
+            fri_per_m2=settings.fri_weight,
+            dcm_per_m2=settings.dcm_weight,
+            cop_rate_per_m2=settings.cop_rate_weight,
+            terminal_slack_per_m2=settings.terminal_slack_weight,
+            terminal_slack_linear_per_m=settings.terminal_slack_linear_weight,
+        )
 
 
 @dataclass(frozen=True)
@@ -164,20 +196,17 @@ class MPCProblem:
         exactly that long (see *First sample* above).
     """
 
-    model: LIPMParameters = field(default_factory=LIPMParameters)
-    horizon: int = 40
-    period_s: float = 0.025
-    weights: MPCWeights = field(default_factory=MPCWeights)
-    max_polygon_edges: int = 8
-    cop_reserve_m: float = 0.015
+    model: LIPMParameters
+    horizon: int
+    period_s: float
+    weights: MPCWeights
+    max_polygon_edges: int
+    cop_reserve_m: float
     first_period_s: float = 0.0
 
     def __post_init__(self) -> None:
-        if isinstance(self.horizon, bool) or not isinstance(self.horizon, int) or not 2 <= self.horizon <= 1000:
-            raise ParameterError("controller.horizon", self.horizon, "an integer in [2, 1000] (samples)")
-        check_positive("controller.mpc_period_s", self.period_s, "s")
-        if self.period_s > 1.0:
-            raise ParameterError("controller.mpc_period_s", self.period_s, "a period in (0, 1] s")
+        _check("horizon", self.horizon)
+        _check("mpc_period_s", self.period_s)
         if self.horizon * self.period_s > MAX_HORIZON_S + 1e-12:
             raise ParameterError(
                 "controller.horizon",
@@ -185,12 +214,8 @@ class MPCProblem:
                 f"horizon x mpc_period_s <= {MAX_HORIZON_S} s (got {self.horizon * self.period_s:g} s: the pendulum's "
                 "unstable mode grows as e^(w N T) and the condensed QP becomes numerically singular)",
             )
-        e = self.max_polygon_edges
-        if isinstance(e, bool) or not isinstance(e, int) or not 3 <= e <= 64:
-            raise ParameterError("controller.max_polygon_edges", e, "an integer in [3, 64]")
-        check_positive("controller.cop_reserve_m", self.cop_reserve_m, "m", allow_zero=True)
-        if self.cop_reserve_m > 0.1:
-            raise ParameterError("controller.cop_reserve_m", self.cop_reserve_m, "a reserve in [0, 0.1] m")
+        _check("max_polygon_edges", self.max_polygon_edges)
+        _check("cop_reserve_m", self.cop_reserve_m)
         f = self.first_period_s
         if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 <= f <= self.period_s * (1 + 1e-12):
             raise ParameterError("controller.mpc_first_period_s", f, f"a duration in [0, mpc_period_s = {self.period_s:g}] s")
@@ -219,18 +244,11 @@ class MPCProblem:
         """
         first = settings.mpc_first_period_s if settings.mpc_first_period_s > 0 else control_period_s
         first = min(float(first), float(settings.mpc_period_s))
-        weights = MPCWeights(
-            fri_per_m2=settings.fri_weight,
-            dcm_per_m2=settings.dcm_weight,
-            cop_rate_per_m2=settings.cop_rate_weight,
-            terminal_slack_per_m2=settings.terminal_slack_weight,
-            terminal_slack_linear_per_m=settings.terminal_slack_linear_weight,
-        )
         return cls(
             model=model,
             horizon=settings.horizon,
             period_s=settings.mpc_period_s,
-            weights=weights,
+            weights=MPCWeights.from_settings(settings),
             max_polygon_edges=settings.max_polygon_edges,
             cop_reserve_m=settings.cop_reserve_m,
             first_period_s=first,

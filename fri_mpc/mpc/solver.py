@@ -40,6 +40,10 @@ FAST_PATH_SKIP_STEPS = 4
 class MPCSolver:
     """QP + backend + fast path.
 
+    No argument has a default: the defaults are the ``[controller]``
+    settings' (:class:`~fri_mpc.config.MPCSettings`), and
+    :meth:`from_settings` builds a solver from them.
+
     Parameters
     ----------
     problem:
@@ -58,10 +62,10 @@ class MPCSolver:
     def __init__(
         self,
         problem: MPCProblem,
-        backend: str = "osqp",
-        solver: str = "auto",
-        time_limit_s: float = 0.0,
-        fast_path: bool = True,
+        backend: str,
+        solver: str,
+        time_limit_s: float,
+        fast_path: bool,
         backend_options: Mapping[str, Any] | None = None,
     ) -> None:
         self.problem = problem
@@ -70,6 +74,11 @@ class MPCSolver:
         self.backend = make_backend(self.qp.structure, backend, solver, time_limit_s, backend_options)
         self.fast_path = bool(fast_path)
         self.reset()
+
+    @classmethod
+    def from_settings(cls, problem: MPCProblem, settings: Any) -> "MPCSolver":
+        """The solver the validated ``[controller]`` settings ask for (backend, solver, time limit, fast path)."""
+        return cls(problem, settings.backend, settings.solver, settings.solver_time_limit_s, settings.fast_path)
 
     def reset(self) -> None:
         """Forget the warm start and the counters."""

@@ -8,20 +8,26 @@ from fri_mpc.config import validate
 from fri_mpc.controllers import ControllerContext, make_controller
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.model import LIPMParameters
+from fri_mpc.config import PlantSettings
 from fri_mpc.mpc.problem import MPCProblem
 from fri_mpc.mpc.polygons import PAD_OFFSET_M, padded_halfplanes, polygon_table
 from fri_mpc.mpc.window import Window
 from fri_mpc.reference import PaperReference, Reference, ReferenceSample
-from fri_mpc.config import SimulationSettings
+from fri_mpc.config import MPCSettings, SimulationSettings
 from fri_mpc.plants.lipm import LIPMPlant
 from fri_mpc.simulation import Simulator
 from fri_mpc.support import SupportPolygon, SupportSchedule
 
-MODEL = LIPMParameters()
+MODEL = LIPMParameters.from_settings(PlantSettings())
 #: the paper's UDE: first-order filter, tau = 0.05 s (Table I)
 ESTIMATOR = {"filter": "first_order", "time_constant_s": [0.05, 0.05]}
 #: a problem small enough for fast unit tests
-SMALL = MPCProblem(MODEL, horizon=30, period_s=0.02)
+def make_problem(**controller_keys) -> MPCProblem:
+    """An MPC problem on the paper's NAO from ``[controller]`` keys; the rest are the settings' defaults."""
+    return MPCProblem.from_settings(MODEL, MPCSettings(**controller_keys))
+
+
+SMALL = make_problem(horizon=30, mpc_period_s=0.02)
 
 
 def constant_window(problem: MPCProblem, polygon: SupportPolygon, fri_ref=(0.0, 0.0), dcm_ref=(0.0, 0.0)) -> Window:
@@ -84,4 +90,4 @@ def fri_rms(log, t0_s: float, t1_s: float) -> np.ndarray:
     return np.sqrt(np.mean(e**2, axis=0))
 
 
-__all__ = ["ESTIMATOR", "MODEL", "PAD_OFFSET_M", "SMALL", "StepReference", "constant_window", "controller", "fri_rms", "simulate"]
+__all__ = ["ESTIMATOR", "MODEL", "PAD_OFFSET_M", "SMALL", "make_problem", "StepReference", "constant_window", "controller", "fri_rms", "simulate"]

@@ -33,7 +33,7 @@ CASES = {
 def _solve(backend, solver, case):
     poly, x0, dhat = CASES[case]
     win = constant_window(SMALL, poly, fri_ref=(0.01, 0.02), dcm_ref=(0.01, 0.02))
-    s = MPCSolver(SMALL, backend, solver, fast_path=False, backend_options=TIGHT.get((backend, solver)))
+    s = MPCSolver(SMALL, backend, solver, time_limit_s=0.0, fast_path=False, backend_options=TIGHT.get((backend, solver)))
     return s.solve(0.0, x0, dhat, [0.03, 0.04], win)
 
 

@@ -20,7 +20,7 @@ TAU, OM, DT = 0.05, 1.0, 1e-3
 
 def test_held_forecast_is_the_estimate_and_the_qp_reads_it_as_a_constant_forecast():
     """A (2,) estimate and the (N + 1, 2) forecast repeating it give the same g and h (same QP)."""
-    p = DisturbancePredictor("held", OFFSETS, MODEL.omega, DT)
+    p = DisturbancePredictor("held", OFFSETS, MODEL.omega, DT, OM, TAU)
     dhat = np.array([0.7, -1.2])
     assert p.forecast(dhat) is dhat or np.array_equal(p.forecast(dhat), dhat)
     qp = build_qp(SMALL)

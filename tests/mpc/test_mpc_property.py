@@ -46,7 +46,7 @@ def polygons(draw):
 def test_cop_inside_any_convex_polygon(poly, x0, v0, dhat, fri, cop, backend):
     """The first CoP (and every planned CoP) lies inside the polygon: within 1e-6 m (DAQP), 1e-5 m (OSQP)."""
     win = constant_window(SMALL, poly, fri_ref=fri, dcm_ref=fri)
-    plan = MPCSolver(SMALL, backend, fast_path=True).solve(0.0, [*x0, *v0], dhat, cop, win)
+    plan = MPCSolver(SMALL, backend, solver="auto", time_limit_s=0.0, fast_path=True).solve(0.0, [*x0, *v0], dhat, cop, win)
     if backend == "osqp" and not plan.ok:  # ADMM may stop at max_iter: the controller falls back
         assert plan.status in ("max_iter", "inaccurate")
         return

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
-from mpc_helpers import MODEL, SMALL, StepReference, constant_window
+from mpc_helpers import MODEL, SMALL, StepReference, constant_window, make_problem
 
 from fri_mpc.errors import ParameterError
 from fri_mpc.mpc.problem import MPCProblem, MPCWeights
@@ -116,8 +117,8 @@ def test_fast_path_is_the_constrained_optimum_when_feasible():
     """When the unconstrained minimiser is feasible the fast path takes it, and DAQP finds the same point."""
     win = constant_window(SMALL, nao_double_support())
     args = (0.0, [0.005, 0.0, 0.0, 0.01], [0.2, -0.1], [0.0, 0.0], win)
-    fast = MPCSolver(SMALL, "daqp", fast_path=True)
-    slow = MPCSolver(SMALL, "daqp", fast_path=False)
+    fast = MPCSolver(SMALL, "daqp", solver="auto", time_limit_s=0.0, fast_path=True)
+    slow = MPCSolver(SMALL, "daqp", solver="auto", time_limit_s=0.0, fast_path=False)
     p_fast, p_slow = fast.solve(*args), slow.solve(*args)
     assert p_fast.fast_path and not p_slow.fast_path and fast.fast_path_steps == 1
     np.testing.assert_allclose(p_fast.cops_m, p_slow.cops_m, atol=1e-10)
@@ -127,7 +128,7 @@ def test_fast_path_is_the_constrained_optimum_when_feasible():
 def test_fast_path_declines_when_the_minimiser_leaves_the_polygon():
     """A state whose unconstrained plan leaves the foot is handed to the backend (fast path not taken)."""
     win = constant_window(SMALL, nao_sole("left"))
-    s = MPCSolver(SMALL, "daqp", fast_path=True)
+    s = MPCSolver(SMALL, "daqp", solver="auto", time_limit_s=0.0, fast_path=True)
     plan = s.solve(0.0, [0.0, 0.0, 0.0, 0.3], [0.0, 1.0], [0.0, 0.0], win)
     assert not plan.fast_path and s.backend_solves == 1
     assert nao_sole("left").signed_margin(plan.cops_m).max() <= 1e-9
@@ -135,14 +136,14 @@ def test_fast_path_declines_when_the_minimiser_leaves_the_polygon():
 
 def test_terminal_slack_is_the_present_time_shortfall():
     """With the CoP pinned at the edge the slack is e^{-wNT} (q_N - edge) = the capture point's excess now."""
-    problem = MPCProblem(MODEL, horizon=40, period_s=0.01, cop_reserve_m=0.0)
+    problem = make_problem(horizon=40, mpc_period_s=0.01, cop_reserve_m=0.0)
     foot = nao_sole("left")
     win = constant_window(problem, foot)
     edge = foot.b[1]  # front edge x = 0.110 m (normal +x)
     delta = 0.004
     x, v = 0.09, 0.0
     dhat_x = (edge + delta - x - v / MODEL.omega) * MODEL.omega2  # capture point x + v/w + d/w2 = edge + delta
-    plan = MPCSolver(problem, "daqp", fast_path=False).solve(0.0, [x, 0.03, v, 0.0], [dhat_x, 0.0], [x, 0.03], win)
+    plan = MPCSolver(problem, "daqp", solver="auto", time_limit_s=0.0, fast_path=False).solve(0.0, [x, 0.03, v, 0.0], [dhat_x, 0.0], [x, 0.03], win)
     np.testing.assert_allclose(plan.cops_m[:, 0], edge, atol=1e-12)
     assert plan.slack_m == pytest.approx(delta, rel=1e-9)
     growth = math.exp(MODEL.omega * problem.horizon_s)
@@ -153,7 +154,7 @@ def test_polygon_with_too_many_edges_is_refused():
     """A support polygon with more edges than max_polygon_edges raises ParameterError naming the key."""
     octagon = SupportPolygon.from_vertices([[np.cos(a), np.sin(a)] for a in np.linspace(0, 2 * np.pi, 9)[:-1]])
     with pytest.raises(ParameterError, match="controller.max_polygon_edges"):
-        constant_window(MPCProblem(MODEL, horizon=5, max_polygon_edges=6), octagon)
+        constant_window(make_problem(horizon=5, max_polygon_edges=6), octagon)
 
 
 @pytest.mark.parametrize(
@@ -168,23 +169,20 @@ def test_polygon_with_too_many_edges_is_refused():
 def test_problem_validation_names_the_key(kwargs, key):
     """Bad problem parameters raise ParameterError whose message names the configuration key."""
     with pytest.raises(ParameterError, match=key):
-        MPCProblem(MODEL, **kwargs)
+        dataclasses.replace(SMALL, **kwargs)
 
 
 def test_weight_validation_names_the_key():
     """A negative weight raises ParameterError naming controller.fri_weight."""
     with pytest.raises(ParameterError, match="controller.fri_weight"):
-        MPCWeights(fri_per_m2=-1.0)
+        dataclasses.replace(SMALL.weights, fri_per_m2=-1.0)
 
 
 def test_a_horizon_beyond_three_seconds_is_refused():
     """N T = 4 s would make the condensed Hessian numerically singular (e^(w N T) ~ 4e9): refused by name."""
-    from fri_mpc.errors import ParameterError
-    from fri_mpc.mpc.problem import MPCProblem
-
     with pytest.raises(ParameterError, match="controller.horizon"):
-        MPCProblem(horizon=100, period_s=0.04)
-    assert MPCProblem(horizon=100, period_s=0.03).horizon_s == pytest.approx(3.0)
+        dataclasses.replace(SMALL, horizon=100, period_s=0.04)
+    assert dataclasses.replace(SMALL, horizon=100, period_s=0.03).horizon_s == pytest.approx(3.0)
 
 
 def test_workspaces_share_constants_and_keep_their_own_window():
@@ -217,17 +215,63 @@ def test_workspaces_share_constants_and_keep_their_own_window():
     np.testing.assert_array_equal(ua2.G_csc(a.structure).toarray(), ub.G_csc(b.structure).toarray())
 
 
-def test_the_solver_level_defaults_are_the_config_defaults():
-    """MPCProblem() (the API below the config) plans on the grid a default [controller] section gives:
-    N = 40 samples of T = 0.025 s, the same 1 s horizon as the first release's 100 x 0.01 s."""
-    from fri_mpc.config import validate
+def test_the_blocks_below_the_config_hold_no_defaults_of_their_own():
+    """MPCProblem, MPCWeights, MPCSolver and LIPMParameters take every setting from their caller.
 
-    c = validate({}).controller
-    p = MPCProblem()
+    A default written in a block as well as in the settings drifts (MPCSolver
+    once defaulted to OSQP while the settings said DAQP), so the blocks have
+    none and ``from_settings`` is the route from a configuration: the default
+    [controller] section plans N = 40 samples of T = 0.025 s, the same 1 s
+    horizon as the first release's 100 x 0.01 s.
+    """
+    import inspect
+
+    from fri_mpc.config import MPCSettings, PlantSettings
+    from fri_mpc.model import LIPMParameters
+
+    for cls in (MPCWeights, LIPMParameters):
+        assert all(f.default is dataclasses.MISSING for f in dataclasses.fields(cls)), cls
+    problem_defaults = {f.name for f in dataclasses.fields(MPCProblem) if f.default is not dataclasses.MISSING}
+    assert problem_defaults == {"first_period_s"}  # 0 = a uniform grid, not a setting (from_settings resolves it)
+    solver_defaults = {n for n, p in inspect.signature(MPCSolver).parameters.items() if p.default is not p.empty}
+    assert solver_defaults == {"backend_options"}
+    c = MPCSettings()
+    p = MPCProblem.from_settings(LIPMParameters.from_settings(PlantSettings()), c)
     assert (p.horizon, p.period_s) == (c.horizon, c.mpc_period_s) == (40, 0.025)
     assert p.horizon * p.period_s == pytest.approx(1.0)
     # each sample is a whole number of 1 ms control periods, so the window stays on its lattice
     assert round(p.period_s / 1e-3) * 1e-3 == pytest.approx(p.period_s, abs=1e-15)
-    w = MPCWeights()
+    w = p.weights
     assert (w.fri_per_m2, w.dcm_per_m2, w.cop_rate_per_m2) == (c.fri_weight, c.dcm_weight, c.cop_rate_weight)
     assert p.cop_reserve_m == c.cop_reserve_m and p.max_polygon_edges == c.max_polygon_edges
+    assert MPCSolver.from_settings(p, c).backend_name == c.backend == "daqp"
+
+
+def test_the_problem_refuses_exactly_the_ranges_the_settings_accept():
+    """MPCProblem's range checks are the [controller] specs: the bounds pass, one step beyond is refused alike.
+
+    For each key the settings' Spec gives the range; a problem built in Python
+    accepts its end points and refuses the value just past them with the same
+    ``expected ...`` text a configuration file gets.
+    """
+    from fri_mpc.config import MPCSettings
+    from fri_mpc.config.settings import field_spec
+
+    fields = {"horizon": "horizon", "max_polygon_edges": "max_polygon_edges", "cop_reserve_m": "cop_reserve_m",
+              "mpc_period_s": "period_s"}  # [controller] key -> MPCProblem field
+    for key, name in fields.items():
+        spec = field_spec(MPCSettings, key)
+        step = 1 if spec.kind == "int" else 1e-9
+        # a grid whose N T stays within the 3 s limit at either end of the range tested
+        base = {"horizon": dataclasses.replace(SMALL, period_s=0.001), "mpc_period_s": dataclasses.replace(SMALL, horizon=2)}
+        base = base.get(key, SMALL)
+        for ok in ([spec.high] if spec.low_open else [spec.low, spec.high]):
+            dataclasses.replace(base, **{name: ok})
+        bad = [spec.high + step, spec.low if spec.low_open else spec.low - step]
+        for value in bad:
+            with pytest.raises(ParameterError) as err:
+                dataclasses.replace(base, **{name: value})
+            assert str(err.value) == f"controller.{key} = {value!r}: expected {spec.expected()}"
+            with pytest.raises(ParameterError) as cfg_err:
+                MPCSettings(**{key: value})
+            assert str(cfg_err.value) == str(err.value)

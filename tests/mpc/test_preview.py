@@ -16,7 +16,7 @@ FREE = SupportPolygon.unbounded()
 
 def test_gains_satisfy_the_riccati_identity():
     """P solves P = At'P At - At'P Bt (R + Bt'P Bt)^-1 Bt'P At + Qt to 1e-9 relative."""
-    g = preview_gains(MODEL, 0.005, 200, 1.0, 1e-6)
+    g = preview_gains(MODEL, 0.005, 200, 1.0, 1e-6, 0.0)
     P, At, Bt, Qt, R = g.riccati, g.At, g.Bt[:, None], g.Qt, g.R
     rhs = At.T @ P @ At - At.T @ P @ Bt @ np.linalg.solve(R + Bt.T @ P @ Bt, Bt.T @ P @ At) + Qt
     assert np.abs(P - rhs).max() <= 1e-9 * np.abs(P).max()
@@ -26,7 +26,7 @@ def test_gains_satisfy_the_riccati_identity():
 def test_gains_match_a_batch_least_squares_solution():
     """Gi, Gx and Gp(1..NL) equal the first input of the long finite-horizon LQ problem solved by least squares."""
     T, NL, M, qe, r = 0.01, 40, 400, 1.0, 1e-6
-    g = preview_gains(MODEL, T, NL, qe, r)
+    g = preview_gains(MODEL, T, NL, qe, r, 0.0)
     A, B, C = cart_table(MODEL, T)
     At = np.zeros((4, 4))
     At[0, 0], At[0, 1:], At[1:, 1:] = 1.0, C @ A, A
@@ -80,4 +80,4 @@ def test_estimate_removes_the_offset_of_a_constant_push():
 def test_bad_weight_names_the_key():
     """A non-positive jerk weight raises ParameterError naming controller.preview_jerk_weight."""
     with pytest.raises(ParameterError, match="controller.preview_jerk_weight"):
-        preview_gains(MODEL, 0.001, 10, 1.0, 0.0)
+        preview_gains(MODEL, 0.001, 10, 1.0, 0.0, 0.0)

@@ -14,12 +14,13 @@ import math
 import pytest
 
 import fri_mpc
+from fri_mpc.config import PlantSettings
 from fri_mpc.config.settings import MujocoSettings
 from fri_mpc.errors import ConfigError
 from fri_mpc.model import LIPMParameters
 from fri_mpc.support import nao_sole
 
-NAO = LIPMParameters()
+NAO = LIPMParameters.from_settings(PlantSettings())
 TIP_RAD = math.radians(0.5)  # issue 13's rotation threshold
 EDGE_M = float(nao_sole("left").vertices_m[:, 0].max())  # the toe, 0.110 m ahead of the ankle
 #: constant push the sole can carry from rest (closed form): the bounded DCM needs the mean CoP at

@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pytest
 
+from fri_mpc.config import PlantSettings
 from fri_mpc.config.settings import MujocoSettings
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.errors import ParameterError
@@ -22,7 +23,7 @@ from fri_mpc.plants.base import Plant
 from fri_mpc.plants.mujoco import MujocoPlant, build_model_xml
 from fri_mpc.support import SupportPolygon, nao_sole
 
-PARAMS = LIPMParameters()
+PARAMS = LIPMParameters.from_settings(PlantSettings())
 SETTINGS = MujocoSettings()  # the [mujoco] defaults
 
 
@@ -213,7 +214,7 @@ def test_bad_input_is_refused_naming_the_key():
         build_model_xml(PARAMS, nao_sole(), SETTINGS, ankle_height_m=PARAMS.com_height_m)
     assert key(e) == "plant.ankle_height_m"
     with pytest.raises(ParameterError) as e:  # the CoM at or below the ankle
-        LIPMParameters(ankle_height_m=PARAMS.com_height_m)
+        dataclasses.replace(PARAMS, ankle_height_m=PARAMS.com_height_m)
     assert key(e) == "ankle_height_m"
     non_convex = [[0.0, 0.0], [0.1, 0.0], [0.02, 0.02], [0.1, 0.1], [0.0, 0.1]]
     with pytest.raises(ParameterError) as e:

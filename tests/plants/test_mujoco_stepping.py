@@ -16,13 +16,14 @@ import mujoco
 import numpy as np
 import pytest
 
+from fri_mpc.config import PlantSettings
 from fri_mpc.config.settings import MujocoSettings
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.model import LIPMParameters
 from fri_mpc.plants.mujoco import MujocoPlant
 from fri_mpc.support import nao_double_support, nao_sole
 
-PARAMS = LIPMParameters()
+PARAMS = LIPMParameters.from_settings(PlantSettings())
 SETTINGS = MujocoSettings()
 PERIOD_S = 0.001
 KP, KD = 1600.0, 80.0  # the PD of tests/plants/test_mujoco_plant.py (double pole at -40 rad/s)
