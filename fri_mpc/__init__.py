@@ -20,16 +20,22 @@ The package follows the block diagram of the controller:
   :mod:`fri_mpc.build` and :mod:`fri_mpc.cli`: from a configuration to a run,
   and the ``fri-mpc`` command; :mod:`fri_mpc.bench`: the benchmark suite.
 
-The public API is what this module exports: :func:`simulate` and its
-:class:`SimulationResult`, :func:`load_config` and the settings types, the
-controller registry and :class:`Controller` base, and the :class:`Plant`
-protocol. See the README for a worked example.
+The public API is exactly what this module exports (``__all__``, the list
+the README's "The Python API" section gives; a test keeps the two equal):
+:func:`simulate` and what it returns (:class:`SimulationResult`,
+:class:`SignalTable`); :func:`load_config`, :func:`validate`,
+:func:`explain`, :func:`config_names`, :class:`Config` and one settings type
+per section; the controller registry (:func:`controller_names`,
+:func:`make_controller`, :func:`register`) and what a controller is written
+against (:class:`Controller`, :class:`ControllerContext`,
+:class:`Measurement`, :class:`LIPMParameters`); the :class:`Plant` protocol
+and its records; the errors; ``__version__``. Everything else (the run
+builder :mod:`fri_mpc.build`, the registry's entries, the MPC's blocks) is
+reachable through its module and may change between versions. See the README
+for a worked example.
 """
 
-__version__ = "0.2.0"
-
 from .api import SignalTable, SimulationResult, simulate
-from .build import Run, build_run
 from .config import (
     Config,
     ControllerSettings,
@@ -37,6 +43,7 @@ from .config import (
     EstimatorSettings,
     ModelErrorSettings,
     MPCSettings,
+    MujocoSettings,
     PlantSettings,
     PreviewSettings,
     ReferenceSettings,
@@ -48,25 +55,21 @@ from .config import (
     load_config,
     validate,
 )
-from .controllers import (
-    Controller,
-    ControllerContext,
-    Measurement,
-    controller_names,
-    make_controller,
-    register,
-    registry_entry,
-)
+from .controllers import Controller, ControllerContext, Measurement, controller_names, make_controller, register
 from .errors import ConfigError, FriMpcError, ParameterError
 from .model import LIPMParameters
 from .plants import Plant, PlantState, PlantStep
 from .resources import config_names
+from .version import package_version
+
+#: the version in ``pyproject.toml`` (:mod:`fri_mpc.version`; ``"unknown"`` when no copy of it is found)
+__version__ = package_version()
 
 __all__ = [
     "Config", "ConfigError", "Controller", "ControllerContext", "ControllerSettings", "DisturbanceSettings",
     "EstimatorSettings", "FriMpcError", "LIPMParameters", "MPCSettings", "Measurement", "ModelErrorSettings",
-    "ParameterError", "Plant", "PlantSettings", "PlantState", "PlantStep", "PreviewSettings", "ReferenceSettings",
-    "Run", "SFCSettings", "SensorSettings", "SignalTable", "SimulationResult", "SimulationSettings", "SupportSettings",
-    "__version__", "build_run", "config_names", "controller_names", "explain", "load_config", "make_controller",
-    "register", "registry_entry", "simulate", "validate",
+    "MujocoSettings", "ParameterError", "Plant", "PlantSettings", "PlantState", "PlantStep", "PreviewSettings",
+    "ReferenceSettings", "SFCSettings", "SensorSettings", "SignalTable", "SimulationResult", "SimulationSettings",
+    "SupportSettings", "__version__", "config_names", "controller_names", "explain", "load_config", "make_controller",
+    "register", "simulate", "validate",
 ]

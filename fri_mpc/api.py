@@ -1,10 +1,22 @@
 """The Python API: one call from a configuration to a closed-loop result.
 
+The paper's scenario with the plain SFC for 2 s (the test suite runs these
+lines as a doctest):
+
 >>> import fri_mpc
 >>> result = fri_mpc.simulate("paper", {"controller.name": "sfc", "simulation.duration_s": 2.0})
->>> result.metrics["axes"]["x"]["fri_error_rms_m"]          # the same dict as metrics.json
->>> result.log["fri_eq9_m"][:, 0]                            # a signal, per axis, units in the name
->>> result.save("results/my_run")                           # what ``fri-mpc run`` writes
+>>> result.fell
+False
+>>> f"{result.metrics['axes']['x']['fri_error_rms_m']:.1e}"      # the same dict as metrics.json, in [m]
+'1.1e-03'
+>>> result.log["fri_eq9_m"].shape                                 # a signal per axis, units in the name
+(2001, 2)
+>>> result.log.columns[:3]                                        # the columns of log.csv
+['time_s', 'com_x_m', 'com_y_m']
+>>> import pathlib, tempfile
+>>> out = result.save(pathlib.Path(tempfile.mkdtemp()) / "my_run", figures=False)  # what ``fri-mpc run`` writes
+>>> sorted(path.name for path in out.iterdir())
+['config.toml', 'log.csv', 'metrics.json']
 
 Importing :mod:`fri_mpc` and simulating an SFC loads neither the MPC's solver
 stack (CasADi, OSQP, DAQP, qpsolvers) nor matplotlib; :meth:`SimulationResult.save`

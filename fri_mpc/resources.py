@@ -5,6 +5,11 @@ installed as the package data ``fri_mpc.configs`` and ``fri_mpc.scenarios``
 (see ``pyproject.toml``), so a non-editable install can run
 ``fri-mpc run paper`` and ``fri-mpc bench`` from any directory. A packaged
 configuration is found by its file stem.
+
+A source checkout that is not installed (``PYTHONPATH=.``, or a test run
+from a fresh clone) has no such packages; the same folders are then read
+where they sit in the checkout, beside ``fri_mpc/`` (the mapping
+:data:`CHECKOUT_FOLDERS` is ``pyproject.toml``'s ``package-dir``).
 """
 
 from __future__ import annotations
@@ -15,14 +20,26 @@ from pathlib import Path
 #: packages that hold packaged TOML files, searched in this order
 _CONFIG_PACKAGES = ("fri_mpc.configs", "fri_mpc.scenarios")
 
+#: package -> its folder in a source checkout, relative to the checkout's root (pyproject.toml's package-dir)
+CHECKOUT_FOLDERS = {"fri_mpc.configs": "configs", "fri_mpc.scenarios": "benchmarks/scenarios"}
+
+
+def _checkout_folder(package: str) -> Path | None:
+    """The folder of ``package`` in the source checkout this module sits in, when there is one."""
+    relative = CHECKOUT_FOLDERS.get(package)
+    if relative is None:
+        return None
+    path = Path(__file__).resolve().parents[1] / relative
+    return path if path.is_dir() else None
+
 
 def _folder(package: str) -> Path | None:
     try:
         root = resources.files(package)
-    except ModuleNotFoundError:
-        return None
+    except ModuleNotFoundError:  # not installed: a source checkout keeps the files beside the package
+        return _checkout_folder(package)
     path = Path(str(root))
-    return path if path.is_dir() else None
+    return path if path.is_dir() else _checkout_folder(package)
 
 
 def _tomls(package: str) -> dict[str, Path]:
@@ -53,7 +70,8 @@ def scenario_dir() -> Path:
     """The folder of the benchmark scenarios (one TOML file per scenario)."""
     folder = _folder("fri_mpc.scenarios")
     if folder is None:  # a broken install: say what is missing rather than run an empty benchmark
-        raise FileNotFoundError("the packaged benchmark scenarios (fri_mpc.scenarios) are not installed")
+        raise FileNotFoundError("the packaged benchmark scenarios (fri_mpc.scenarios) are not installed, and no "
+                                "benchmarks/scenarios/ folder sits beside the package")
     return folder
 
 

@@ -179,3 +179,98 @@ def test_a_user_controller_registers_and_runs():
     np.testing.assert_array_equal(res.log["torque_demanded_Nm"], 0.0)
     # the base class wired the estimator: an estimate is logged
     assert np.all(np.isfinite(res.log["disturbance_estimate_mps2"]))
+
+
+def _readme_python_api() -> str:
+    """The README's "The Python API" section (up to the next heading)."""
+    text = (ROOT / "README.md").read_text()
+    start = text.index("## The Python API")
+    return text[start : text.index("\n## ", start + 1)]
+
+
+def test_the_exported_names_are_exactly_the_readmes_list():
+    """fri_mpc.__all__ is the list the README gives, every name in it resolves, and every fri_mpc.X it cites is public.
+
+    The list is read from the README's bullet "fri_mpc.__all__ is exactly: ..."
+    (backticked names up to the parenthesis); a name added to one side only
+    fails here.
+    """
+    import re
+
+    section = _readme_python_api()
+    bullet = section[section.index("`fri_mpc.__all__` is exactly:") :]
+    bullet = bullet[: bullet.index("(a test keeps")]
+    listed = re.findall(r"`(\w+)`", bullet.split(":", 1)[1])
+    assert len(listed) == len(set(listed)) >= 30
+    assert sorted(listed) == sorted(fri_mpc.__all__)
+    for name in fri_mpc.__all__:
+        assert hasattr(fri_mpc, name), name
+    for internal in ("Run", "build_run", "registry_entry"):  # the run builder and the registry's entries are not API
+        assert internal not in fri_mpc.__all__
+    import importlib
+
+    for name in set(re.findall(r"fri_mpc\.(\w+)", section)) - {"__all__"}:
+        if name in fri_mpc.__all__:
+            continue
+        importlib.import_module(f"fri_mpc.{name}")  # otherwise a module path the README names (fri_mpc.plants ...)
+
+
+def test_the_docstring_examples_of_the_public_modules_run_as_doctests():
+    """The >>> lines of fri_mpc, fri_mpc.api, fri_mpc.version and ude run and print what they show.
+
+    api.py's example simulates 2 s of the paper's scenario; a doctest that was
+    never run could show anything (the first release's would have failed).
+    """
+    import doctest
+
+    import ude
+    from fri_mpc import api, version
+
+    attempted = 0
+    for module in (fri_mpc, api, version, ude):
+        result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+        assert result.failed == 0, module.__name__
+        attempted += result.attempted
+    assert attempted >= 15  # api.py's nine lines and ude's six are there and were run
+
+
+def test_the_version_is_pyprojects_and_has_a_fallback_outside_a_checkout(tmp_path, monkeypatch):
+    """__version__ is pyproject.toml's; without one beside the package, the metadata's; without either, "unknown"."""
+    import tomllib
+    from importlib import metadata
+
+    from fri_mpc import version
+
+    pyproject = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert fri_mpc.__version__ == pyproject["version"] == version.package_version(ROOT)
+    # a pyproject.toml of another project beside the package is not ours: ignored
+    (tmp_path / "pyproject.toml").write_text('[project]\nname = "other"\nversion = "9.9"\n')
+    assert version.checkout_version(tmp_path) is None
+    monkeypatch.setattr(version.metadata, "version", {"fri-mpc": "1.2.3"}.__getitem__)
+    assert version.package_version(tmp_path) == "1.2.3"  # an installed wheel: its metadata
+
+    def missing(name):
+        raise metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(version.metadata, "version", missing)
+    assert version.package_version(tmp_path) == version.UNKNOWN == "unknown"
+
+
+def test_an_uninstalled_checkout_finds_its_packaged_configs(monkeypatch):
+    """With no package data installed (fri_mpc.configs missing), the checkout's configs/ and scenarios are used.
+
+    A fresh clone run with PYTHONPATH=. has no ``fri_mpc.configs`` package;
+    ``load_config("paper")`` used to be refused with an empty list of names.
+    """
+    from fri_mpc import resources
+
+    def not_installed(package):
+        raise ModuleNotFoundError(package)
+
+    monkeypatch.setattr(resources.resources, "files", not_installed)
+    names = resources.config_names()
+    assert {p.stem for p in CONFIGS} <= set(names)
+    assert {p.stem for p in (ROOT / "benchmarks" / "scenarios").glob("*.toml")} <= set(names)
+    assert resources.find_config("paper") == ROOT / "configs" / "paper.toml"
+    assert resources.scenario_dir() == ROOT / "benchmarks" / "scenarios"
+    assert fri_mpc.load_config("paper").as_dict() == fri_mpc.load_config(ROOT / "configs" / "paper.toml").as_dict()
