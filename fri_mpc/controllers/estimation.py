@@ -16,38 +16,57 @@ measured or differentiated (paper eq. (21)).
 
 from __future__ import annotations
 
+from dataclasses import fields
 from typing import Any
 
 import numpy as np
 
 import ude
 
-from ..errors import ParameterError
+from ..config.settings import EstimatorSettings
+from ..errors import ConfigError, UnknownNameError
 from ..model import LIPMParameters, discretise
 
-#: estimator settings keys that are filter parameters, per filter name
-FILTER_PARAMETERS = {
-    "first_order": ("time_constant_s",),
-    "second_order": ("natural_frequency_radps", "damping_ratio"),
-    "double_zero_error": ("time_constant_s",),
-}
+def filter_keys(name: str) -> tuple[str, ...]:
+    """The ``[estimator]`` keys that parameterise ude's filter ``name``: the filter class's fields.
+
+    ``ude`` builds a filter from exactly its dataclass fields
+    (:func:`ude.make_filter`), and each is named as an ``[estimator]`` key
+    (``time_constant_s``, ``natural_frequency_radps``, ``damping_ratio``), so the
+    keys are read off the class rather than listed a second time here. A filter
+    ``ude`` does not have, or one with a parameter that is no ``[estimator]``
+    key, is refused (:class:`~fri_mpc.errors.ConfigError` naming
+    ``estimator.filter``): it would otherwise be built from settings that do
+    not describe it.
+    """
+    cls = ude.FILTERS.get(name) if isinstance(name, str) else None
+    if cls is None:
+        raise UnknownNameError("estimator.filter", name, sorted(ude.FILTERS))
+    keys = tuple(f.name for f in fields(cls))
+    unknown = [k for k in keys if k not in EstimatorSettings.model_fields or k == "filter"]
+    if unknown:
+        raise ConfigError("estimator.filter", name, f"a filter whose parameters are [estimator] keys ({', '.join(unknown)} "
+                          "is not one)")
+    return keys
 
 
 def make_filters(settings: Any) -> list["ude.Filter"]:
-    """One filter per axis from the ``[estimator]`` settings (per-axis pairs, read by attribute)."""
+    """One filter per axis from the ``[estimator]`` settings (per-axis pairs, read by attribute).
+
+    A parameter ude refuses raises :class:`~fri_mpc.errors.ConfigError`
+    naming its key (``estimator.time_constant_s``) and the pair given.
+    """
     name = settings.filter
-    keys = FILTER_PARAMETERS.get(name)
-    if keys is None:
-        # filters registered in ude but without a known parameter list take
-        # the time constant (every ude filter is parameterised by bandwidth)
-        keys = ("time_constant_s",)
+    keys = filter_keys(name)
     filters = []
     for axis in range(2):
         params = {k: float(getattr(settings, k)[axis]) for k in keys}
         try:
             filters.append(ude.make_filter(name, **params))
         except ude.InvalidParameterError as exc:
-            raise ParameterError(f"estimator.{name}", params, str(exc)) from None
+            key = exc.name if exc.name in keys else "filter"
+            value = getattr(settings, key) if key in keys else name
+            raise ConfigError(f"estimator.{key}", value, f"{exc.expected} (filter {name!r}, axis {'xy'[axis]})") from None
     return filters
 
 

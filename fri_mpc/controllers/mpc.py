@@ -12,10 +12,13 @@ harmonic model (``controller.disturbance_model``, :mod:`fri_mpc.mpc.predictor`),
 support polygon of that sample (hard), with a soft terminal capturability
 constraint whose slack is the shortfall.
 
-What is applied: the first planned CoP, as the ankle torque
-``u = -m g p_0`` held over the control period. Because the decision variable
-is the CoP itself, the polygon constraint holds for the applied command by
-construction; ``dhat`` serves the prediction (without it the planned CoM
+What is applied: the first planned CoP ``p_0``, as the ankle torque that puts
+the ground CoP there at the measured CoM ``x``,
+``u = -m g p_0 - m w2 h_a (x - p_0)`` (:func:`fri_mpc.model.torque_from_ground_cop`
+with the model's ankle height ``h_a``; ``-m g p_0`` when the ankle is on the
+sole, the paper's LIPM), held over the control period. Because the decision
+variable is the ground CoP itself, the polygon constraint holds for the
+applied command by construction; ``dhat`` serves the prediction (without it the planned CoM
 motion ignores the push).
 
 Failures never raise in the loop. A solver error, a non-optimal status or a

@@ -28,8 +28,11 @@ gives the jerk, the cart-table predicts ``X+`` and with it the planned ZMP at
 the next sample ``z+ = C X+``. The LIPM cannot take a jerk: its input is the
 CoP. The controller commands the CoP that realises the planned ZMP,
 ``p = z+ + dhat / w2`` (for ``preview`` ``dhat = 0``, so the demanded CoP equals
-the planned ZMP), held over the period, as the ankle torque ``-m g p``. Under
-the plant ``xddot = w2 (x - p) + d``, so the realised FRI is
+the planned ZMP), held over the period, as the ankle torque that puts the
+ground CoP there at the measured CoM, ``u = -m g p - m w2 h_a (x - p)``
+(:func:`fri_mpc.model.torque_from_ground_cop` with the model's ankle height
+``h_a``; ``-m g p`` with the ankle on the sole). Under the plant
+``xddot = w2 (x - p) + d``, so the realised FRI is
 ``p - d / w2 = z+ + (dhat - d) / w2``: the planned ZMP exactly when the
 estimate is right.
 
