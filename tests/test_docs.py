@@ -44,9 +44,23 @@ def test_every_cited_section_exists_with_its_heading():
     assert cited >= 10  # the code and configs do cite it
 
 
-def test_no_file_cites_the_old_formulation_note():
-    """The design note that is not in the repository is never cited."""
+#: a path inside the repository as the docs and docstrings cite it: a top-level folder, then a name
+CITED_PATH = re.compile(r"(?<![\w./\\-])((?:fri_mpc|ude|docs|benchmarks|configs|examples|tests)/[\w./-]*\w)(?![\w\\])")  # not a regex's "docs/formulation\.md"
+
+
+def test_every_repository_path_the_files_cite_exists():
+    """Each ``fri_mpc/...``, ``docs/...``, ``configs/...`` (etc.) path named in a tracked file is a file or folder.
+
+    A renamed or split module leaves its old path in docstrings and the README;
+    this names the file that still cites it. (The first release's version of
+    this test guarded a phrase nobody writes.)
+    """
+    cited, missing = 0, []
     for path in _tracked_text_files():
-        if path.name == "test_docs.py":
-            continue
-        assert "formulation note" not in path.read_text(errors="replace"), path
+        for m in CITED_PATH.finditer(path.read_text(errors="replace")):
+            ref = m.group(1).rstrip(".")
+            cited += 1
+            if not (ROOT / ref).exists():
+                missing.append(f"{path.relative_to(ROOT)} cites {ref}")
+    assert cited >= 100  # the README, docs and docstrings do cite paths
+    assert not missing, "; ".join(missing)
