@@ -103,8 +103,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from fri_mpc.disturbance import Disturbance  # noqa: E402
 from fri_mpc.config import MPCSettings, PlantSettings  # noqa: E402
+from fri_mpc.disturbance import Disturbance  # noqa: E402
 from fri_mpc.model import LIPMParameters, discretise  # noqa: E402
 from fri_mpc.mpc.problem import MPCProblem  # noqa: E402
 from fri_mpc.mpc.solver import MPCSolver  # noqa: E402

@@ -14,9 +14,9 @@ passes TOML -> :mod:`fri_mpc.config.settings` (validated) -> this module
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
-from typing import Callable
 
 from .config import SCHEMA, Config
 from .controllers import ControllerContext, make_controller

@@ -126,10 +126,10 @@ def cmd_config(args) -> int:
 
 
 def cmd_ude_response(args) -> int:
+    import ude
+
     from .io import write_json
     from .ude_response import DEFAULT_FILTERS, plot_sweep, sweep, sweep_table
-
-    import ude
 
     filters = [f.strip() for f in args.filters.split(",")] if args.filters else list(DEFAULT_FILTERS)
     for f in filters:

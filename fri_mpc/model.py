@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.linalg import expm
 
 from .errors import check_positive
@@ -124,7 +125,7 @@ class LIPMParameters:
 # --------------------------------------------------------------------------
 
 
-def cop_from_torque(params: LIPMParameters, torque_Nm):
+def cop_from_torque(params: LIPMParameters, torque_Nm: ArrayLike) -> np.ndarray:
     """CoP ``p = -u / (m g)`` of an ankle on the sole plane, in [m].
 
     The ground CoP when ``ankle_height_m = 0``; with the ankle above the sole
@@ -133,7 +134,7 @@ def cop_from_torque(params: LIPMParameters, torque_Nm):
     return -np.asarray(torque_Nm, dtype=float) / params.weight_N
 
 
-def torque_from_cop(params: LIPMParameters, cop_m):
+def torque_from_cop(params: LIPMParameters, cop_m: ArrayLike) -> np.ndarray:
     """Ankle torque ``u = -m g p`` that places the CoP at ``p`` with the ankle on the sole plane, in [N m].
 
     With the ankle above the sole use :func:`torque_from_ground_cop`.
@@ -141,7 +142,8 @@ def torque_from_cop(params: LIPMParameters, cop_m):
     return -params.weight_N * np.asarray(cop_m, dtype=float)
 
 
-def acceleration(params: LIPMParameters, position_m, torque_Nm, disturbance_mps2=0.0):
+def acceleration(params: LIPMParameters, position_m: ArrayLike, torque_Nm: ArrayLike,
+                 disturbance_mps2: ArrayLike = 0.0) -> np.ndarray:
     """CoM acceleration of the torque form ``w2_u x + b u + d`` (paper eq. (14) at h_a = 0), in [m/s^2]."""
     return (
         params.torque_form_omega2 * np.asarray(position_m, dtype=float)
@@ -150,12 +152,13 @@ def acceleration(params: LIPMParameters, position_m, torque_Nm, disturbance_mps2
     )
 
 
-def fri_eq9(params: LIPMParameters, position_m, acceleration_mps2):
+def fri_eq9(params: LIPMParameters, position_m: ArrayLike, acceleration_mps2: ArrayLike) -> np.ndarray:
     """FRI of paper eq. (9), ``x - xdd / w2``, in [m]: the tracking output."""
     return np.asarray(position_m, dtype=float) - np.asarray(acceleration_mps2, dtype=float) / params.omega2
 
 
-def fri_eq7(params: LIPMParameters, position_m, acceleration_mps2, torque_Nm):
+def fri_eq7(params: LIPMParameters, position_m: ArrayLike, acceleration_mps2: ArrayLike,
+            torque_Nm: ArrayLike) -> np.ndarray:
     """FRI of paper eq. (7), ``x - xdd / w2 - p``, in [m], ``p`` the ground CoP of the torque.
 
     ``p = -u / (m g)`` with the ankle on the sole (the paper's
@@ -166,7 +169,7 @@ def fri_eq7(params: LIPMParameters, position_m, acceleration_mps2, torque_Nm):
     return fri_eq9(params, position_m, acceleration_mps2) - ground_cop_from_torque(params, torque_Nm, position_m)
 
 
-def dcm(params: LIPMParameters, position_m, velocity_mps):
+def dcm(params: LIPMParameters, position_m: ArrayLike, velocity_mps: ArrayLike) -> np.ndarray:
     """Divergent component of motion ``xi = x + xdot / w``, in [m].
 
     It obeys ``xi' = w (xi - p) + d / w``: the only unstable mode of the LIPM.
@@ -183,7 +186,7 @@ def dcm(params: LIPMParameters, position_m, velocity_mps):
 FORMS = ("torque", "cop")
 
 
-def continuous_matrices(params: LIPMParameters, form: str = "torque"):
+def continuous_matrices(params: LIPMParameters, form: str = "torque") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Continuous-time matrices of one axis, ``s' = A s + B u + E d``.
 
     ``form = "torque"``: the input is the ankle torque in [N m]
@@ -278,7 +281,8 @@ def discretise(params: LIPMParameters, period_s: float, form: str = "torque") ->
     return DiscreteLIPM(params, float(period_s), Ad, Bd, Ed, form)
 
 
-def free_response(params: LIPMParameters, position0_m, velocity0_mps, time_s):
+def free_response(params: LIPMParameters, position0_m: float | np.ndarray, velocity0_mps: float | np.ndarray,
+                  time_s: ArrayLike) -> np.ndarray:
     """Closed-form motion ``x0 cosh(w t) + (v0 / w) sinh(w t)`` with the ground CoP at 0, in [m]."""
     w = params.omega
     t = np.asarray(time_s, dtype=float)
@@ -316,7 +320,7 @@ def free_response(params: LIPMParameters, position0_m, velocity0_mps, time_s):
 # ``xdd = g x / (Zc - h_a) + u / (m (Zc - h_a)) + d``.
 
 
-def check_ankle_height(params: LIPMParameters, ankle_height_m, name: str = "plant.ankle_height_m") -> float:
+def check_ankle_height(params: LIPMParameters, ankle_height_m: float, name: str = "plant.ankle_height_m") -> float:
     """``ankle_height_m`` as a float if ``0 <= h_a < Zc`` (the CoM above the ankle), else ParameterError."""
     from .errors import ParameterError
 
@@ -326,7 +330,8 @@ def check_ankle_height(params: LIPMParameters, ankle_height_m, name: str = "plan
     return h
 
 
-def ground_cop_from_acceleration(params: LIPMParameters, torque_Nm, com_acceleration_mps2, disturbance_mps2=0.0):
+def ground_cop_from_acceleration(params: LIPMParameters, torque_Nm: ArrayLike, com_acceleration_mps2: ArrayLike,
+                                 disturbance_mps2: ArrayLike = 0.0) -> np.ndarray:
     """Ground CoP of a massless foot, ``p = -u / (m g) - h_a (xdd - d) / g``, in [m].
 
     The measured form: the torque, the CoM acceleration and the disturbance
@@ -338,7 +343,7 @@ def ground_cop_from_acceleration(params: LIPMParameters, torque_Nm, com_accelera
     return cop_from_torque(params, torque_Nm) - h * (xdd - np.asarray(disturbance_mps2, dtype=float)) / g
 
 
-def ground_cop_from_torque(params: LIPMParameters, torque_Nm, position_m):
+def ground_cop_from_torque(params: LIPMParameters, torque_Nm: ArrayLike, position_m: ArrayLike) -> np.ndarray:
     """Ground CoP the ankle torque produces at CoM position ``x``: ``-(Zc u / (m g) + h_a x) / (Zc - h_a)``, in [m].
 
     The model form of :func:`ground_cop_from_acceleration` (``xdd - d``
@@ -354,7 +359,7 @@ def ground_cop_from_torque(params: LIPMParameters, torque_Nm, position_m):
     return -(zc * u / params.weight_N + h * x) / (zc - h)
 
 
-def torque_from_ground_cop(params: LIPMParameters, cop_m, position_m):
+def torque_from_ground_cop(params: LIPMParameters, cop_m: ArrayLike, position_m: ArrayLike) -> np.ndarray:
     """Ankle torque that puts the ground CoP at ``p`` at CoM position ``x``: ``-m g p - m w2 h_a (x - p)``, in [N m].
 
     Inverse of :func:`ground_cop_from_torque`. No disturbance estimate is

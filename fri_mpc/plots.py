@@ -62,7 +62,7 @@ def plot_fri(log: SimulationLog, path: str | Path, title: str = "") -> None:
     fig, axs = pyplot().subplots(2, 2, figsize=(11, 6.2), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
     for i, axis in enumerate(AXES):
         top, bot = axs[0, i], axs[1, i]
-        top.plot(t, 100 * log["reference_fri_m"][:, i], "k--", lw=1.6, label=f"desired $x_{{FRI,des}}$" if i == 0 else "desired $y_{FRI,des}$")
+        top.plot(t, 100 * log["reference_fri_m"][:, i], "k--", lw=1.6, label="desired $x_{FRI,des}$" if i == 0 else "desired $y_{FRI,des}$")
         top.plot(t, 100 * log["fri_eq9_m"][:, i], color="C0", lw=1.0, label="actual, eq. (9)")
         top.set_ylabel(f"{axis}-FRI [cm]")
         top.set_title(f"({'ab'[i]}) {axis}-axis")

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from fri_mpc.config import SensorSettings, SimulationSettings
+from fri_mpc.config import PlantSettings, SensorSettings, SimulationSettings
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.model import LIPMParameters
-from fri_mpc.config import PlantSettings
 from fri_mpc.plants.contact import make_contact
 from fri_mpc.plants.lipm import LIPMPlant
 from fri_mpc.reference import PaperReference

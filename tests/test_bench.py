@@ -140,8 +140,7 @@ def test_ctrl_c_keeps_the_complete_records(tmp_path, jobs):
 # results.md formatting rules and figure scaling (synthetic records: no runs)
 # ---------------------------------------------------------------------------
 
-from fri_mpc.bench import _speed_applies  # noqa: E402
-from fri_mpc.bench import report  # noqa: E402
+from fri_mpc.bench import _speed_applies, report  # noqa: E402
 
 
 def _metrics(fri_m=0.001, fell=False, step_us=40.0, cop_out_m=0.0, rtf=1.0):
@@ -248,8 +247,8 @@ def test_reference_is_drawn_over_the_whole_scenario(monkeypatch):
     recs = [_plot_record("a", 4.4, lambda t, d: d, fell=True), _plot_record("b", 4.5, lambda t, d: d, fell=True)]
     report.plot_fri_overlay(recs, "s", Path("unused.png"))
     report.plot_ude_overlay(recs, "s", Path("unused.png"))
-    fri_ref = next(l for l in figs[0].axes[0].get_lines() if l.get_label() == "desired")
-    true_d = next(l for l in figs[1].axes[0].get_lines() if l.get_label() == "true d")
+    fri_ref = next(ln for ln in figs[0].axes[0].get_lines() if ln.get_label() == "desired")
+    true_d = next(ln for ln in figs[1].axes[0].get_lines() if ln.get_label() == "true d")
     assert fri_ref.get_xdata()[-1] == pytest.approx(10.0) and true_d.get_xdata()[-1] == pytest.approx(10.0)
 
 

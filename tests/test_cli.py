@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import csv
 import json
+from pathlib import Path
 
 from fri_mpc.cli import main
-
-from pathlib import Path
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -142,9 +141,9 @@ def test_ude_response_table_columns_align():
                       {"first_order": np.array([0.005, 0.0499, 0.929]), "double_zero_error": np.array([3.01e-5, 0.0025, 0.862])}, 20.0)
     table = sweep_table(res).splitlines()
     assert len(table) == 2 + len(om)
-    assert len({len(l) for l in table}) == 1   # right-justified columns: equal widths
-    ends = lambda l: [i for i in range(1, len(l) + 1) if l[i - 1] != " " and (i == len(l) or l[i] == " ")]  # noqa: E731
-    assert len({tuple(ends(l)) for l in table[2:]}) == 1  # column ends coincide on every data row
+    assert len({len(row) for row in table}) == 1   # right-justified columns: equal widths
+    ends = lambda row: [i for i in range(1, len(row) + 1) if row[i - 1] != " " and (i == len(row) or row[i] == " ")]  # noqa: E731
+    assert len({tuple(ends(row)) for row in table[2:]}) == 1  # column ends coincide on every data row
     assert len(ends(table[2])) == 5  # om + 2 filters x (closed form, simulated)
 
 

@@ -5,14 +5,13 @@ from __future__ import annotations
 import subprocess
 import sys
 import tomllib
+from pathlib import Path
 
 import pytest
 
 from fri_mpc.build import build_run
 from fri_mpc.config import SCHEMA, explain, load_config, parse_override, to_toml, validate
 from fri_mpc.errors import ConfigError
-
-from pathlib import Path
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -141,5 +140,5 @@ def test_origin_is_refused_where_it_would_be_ignored():
 
 def test_explain_labels_a_min_max_pair_as_such():
     """random_push_force_N is [min, max], not [x, y]."""
-    line = next(l for l in explain().splitlines() if l.strip().startswith("random_push_force_N"))
+    line = next(text for text in explain().splitlines() if text.strip().startswith("random_push_force_N"))
     assert "[min, max], each in" in line and "[x, y]" not in line

@@ -14,7 +14,7 @@ import pytest
 
 from fri_mpc.build import build_run
 from fri_mpc.cli import main
-from fri_mpc.config import SCHEMA, to_toml, validate, load_config
+from fri_mpc.config import SCHEMA, load_config, to_toml, validate
 from fri_mpc.errors import ConfigError
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"

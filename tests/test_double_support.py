@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from fri_mpc.config import PlantSettings
 from fri_mpc.bench.capability import push_bound_N
+from fri_mpc.config import PlantSettings
 from fri_mpc.model import LIPMParameters
 
 

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 
-
 def _peers():
     spec = importlib.util.spec_from_file_location("peers_bench", Path(__file__).resolve().parents[1] / "benchmarks" / "peers.py")
     mod = importlib.util.module_from_spec(spec)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from sim_helpers import simulate
 
 from fri_mpc.config import PlantSettings
 from fri_mpc.controllers import Controller, ControllerContext
@@ -11,7 +12,6 @@ from fri_mpc.disturbance import Disturbance, Push, random_pushes
 from fri_mpc.model import LIPMParameters
 from fri_mpc.reference import PaperReference
 from fri_mpc.support import SupportSchedule, nao_sole
-from sim_helpers import simulate
 
 NAO = LIPMParameters.from_settings(PlantSettings())
 

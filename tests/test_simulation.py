@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from sim_helpers import simulate
 
 from fri_mpc.config import PlantSettings, SimulationSettings
 from fri_mpc.controllers import Controller, ControllerContext, Measurement
@@ -14,7 +15,6 @@ from fri_mpc.model import LIPMParameters, continuous_matrices
 from fri_mpc.plants.lipm import period_map
 from fri_mpc.reference import PaperReference
 from fri_mpc.support import SupportSchedule, nao_sole
-from sim_helpers import simulate
 
 NAO = LIPMParameters.from_settings(PlantSettings())
 

@@ -39,6 +39,7 @@ from typing import Any, Mapping
 
 from .spec import CampaignSpec, _thaw
 
+
 def task_engine(task: Mapping[str, Any]) -> str:
     """The plant engine a task runs on: a sampled or fixed ``plant.engine``, else the base's, else the default."""
     over = task_overrides(task)

@@ -24,9 +24,7 @@ from __future__ import annotations
 import math
 import sys
 from dataclasses import dataclass
-from typing import Annotated, Any, Callable, Sequence
-
-from typing import ClassVar
+from typing import Annotated, Any, Callable, ClassVar, Sequence
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
 

@@ -21,9 +21,9 @@ disturbance through a separate keyword, and reports mark it as privileged.
 from __future__ import annotations
 
 import math
-from math import isfinite
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from math import isfinite
 from typing import Any, NamedTuple
 
 import numpy as np

@@ -27,6 +27,7 @@ from ..config.settings import EstimatorSettings
 from ..errors import ConfigError, UnknownNameError
 from ..model import LIPMParameters, discretise
 
+
 def filter_keys(name: str) -> tuple[str, ...]:
     """The ``[estimator]`` keys that parameterise ude's filter ``name``: the filter class's fields.
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, TypeVar
 
 from ..errors import ParameterError, UnknownNameError
 
@@ -47,8 +47,11 @@ class RegistryEntry:
 
 CONTROLLERS: dict[str, RegistryEntry] = {}
 
+T = TypeVar("T")
 
-def register(name: str, *, uses_estimator: bool, summary: str, in_benchmark: bool = True, privileged: bool = False):
+
+def register(name: str, *, uses_estimator: bool, summary: str, in_benchmark: bool = True,
+             privileged: bool = False) -> Callable[[type[T]], type[T]]:
     """Class decorator: make a controller constructible by ``name``.
 
     ``uses_estimator``: the base class feeds it the UDE estimate.
@@ -57,7 +60,7 @@ def register(name: str, *, uses_estimator: bool, summary: str, in_benchmark: boo
     benchmark's default matrix.
     """
 
-    def deco(cls):
+    def deco(cls: type[T]) -> type[T]:
         cls.name = name
         cls.uses_estimator = uses_estimator
         cls.privileged = privileged
@@ -87,8 +90,12 @@ def benchmark_controller_names() -> list[str]:
     return [n for n in controller_names() if registry_entry(n).in_benchmark]
 
 
-def make_controller(name: str, context: Any, *, disturbance: Any = None):
-    """Build the controller registered as ``name``.
+def make_controller(name: str, context: Any, *, disturbance: Any = None) -> Any:
+    """Build the controller registered as ``name`` (a :class:`~fri_mpc.controllers.base.Controller`).
+
+    ``context`` is a :class:`~fri_mpc.controllers.base.ControllerContext`; both are
+    typed ``Any`` here because the registry must not import the controllers' base
+    (the settings' validator imports the registry).
 
     ``disturbance`` (the true one) reaches only a controller registered as
     ``privileged``; it is required for those and never passed to the others.

@@ -96,7 +96,6 @@ from ..config.settings import MPCSettings, field_spec
 from ..errors import ParameterError
 from ..model import LIPMParameters
 
-
 #: longest prediction the condensed QP stays well-conditioned for, in [s]: its
 #: Hessian's condition number grows like e^(2 w N T) (1.6e4 at 1 s, 1e9 at 2 s on
 #: the NAO; its Cholesky factorisation fails between 3 and 4 s)

@@ -96,6 +96,7 @@ figures by less than the tolerances of the convergence check
 from __future__ import annotations
 
 import math
+
 import mujoco
 import numpy as np
 

@@ -9,7 +9,6 @@ import time
 
 import psutil
 import pytest
-
 from conftest import records_without_timing
 
 from fri_mpc.campaign import DaskEngine, LocalEngine, load_spec, plan_tasks, run_campaign

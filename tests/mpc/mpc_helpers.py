@@ -4,17 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from fri_mpc.config import validate
+from fri_mpc.config import MPCSettings, PlantSettings, SimulationSettings, validate
 from fri_mpc.controllers import ControllerContext, make_controller
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.model import LIPMParameters
-from fri_mpc.config import PlantSettings
-from fri_mpc.mpc.problem import MPCProblem
 from fri_mpc.mpc.polygons import PAD_OFFSET_M, padded_halfplanes, polygon_table
+from fri_mpc.mpc.problem import MPCProblem
 from fri_mpc.mpc.window import Window
-from fri_mpc.reference import PaperReference, Reference, ReferenceSample
-from fri_mpc.config import MPCSettings, SimulationSettings
 from fri_mpc.plants.lipm import LIPMPlant
+from fri_mpc.reference import PaperReference, Reference, ReferenceSample
 from fri_mpc.simulation import Simulator
 from fri_mpc.support import SupportPolygon, SupportSchedule
 

@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 from mpc_helpers import SMALL, constant_window
 from scipy.spatial import ConvexHull, QhullError
 
-from fri_mpc.mpc.solver import MPCSolver
 from fri_mpc.mpc.polygons import inradius
+from fri_mpc.mpc.solver import MPCSolver
 from fri_mpc.support import SupportPolygon
 
 #: how far outside a returned CoP may be: exact for the active-set solver; ADMM (OSQP,

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from ude_sim import RAMP_FILTERS, Ramp, Sinusoid, simulate_continuous, sinusoid_amplitude
 
 from ude import (
     ContinuousUDE,
@@ -15,7 +16,6 @@ from ude import (
     NonFiniteInputError,
     SecondOrderFilter,
 )
-from ude_sim import RAMP_FILTERS, Ramp, Sinusoid, simulate_continuous, sinusoid_amplitude
 
 TAU_S = 0.05
 FILTERS_UNDER_TEST = [

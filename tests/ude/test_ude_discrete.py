@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from ude_sim import RAMP_FILTERS, Ramp, Sinusoid, simulate_discrete, sinusoid_amplitude
 
 from ude import (
     DiscreteUDE,
@@ -18,7 +19,6 @@ from ude import (
     NonFiniteInputError,
     SecondOrderFilter,
 )
-from ude_sim import RAMP_FILTERS, Ramp, Sinusoid, simulate_discrete, sinusoid_amplitude
 
 T_S = 1e-3
 TAU_S = 0.05
