@@ -177,7 +177,8 @@ class _Preview(Controller):
         )
         # the reference at t, t + dt, ..., t + NL dt (the support is not used)
         self.window = HorizonWindow(
-            context.reference, context.support, context.model.omega, n_preview + 1, dt, dt, rows=0, polygons=False
+            context.reference, context.support, context.model.omega, n_preview + 1, dt, dt, rows=0, reserve_m=0.0,
+            polygons=False
         )
         self._gp = self.gains.preview
 

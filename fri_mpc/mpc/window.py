@@ -102,7 +102,7 @@ class HorizonWindow:
     rows:
         ``R``, padded rows per polygon.
     reserve_m:
-        The problem's CoP reserve, in [m] (capped per polygon).
+        The problem's CoP reserve, in [m] (capped per polygon; 0 for none).
     block_s:
         How far the cached reference reaches beyond the horizon, in [s]: the
         cache is refilled every ``block_s``, keeping what it already holds
@@ -123,7 +123,7 @@ class HorizonWindow:
         period_s: float,
         control_period_s: float,
         rows: int,
-        reserve_m: float = 0.0,
+        reserve_m: float,
         block_s: float = 0.05,
         polygons: bool = True,
         first_period_s: float | None = None,

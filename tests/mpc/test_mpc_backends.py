@@ -70,7 +70,7 @@ def test_backends_agree(backend, solver, case, reference_plans):
 def test_unknown_backend_lists_the_installed_ones():
     """An unknown backend raises UnknownNameError on controller.backend listing the installed backends."""
     with pytest.raises(UnknownNameError) as err:
-        check_backend("gurobi_magic")
+        check_backend("gurobi_magic", "auto")
     assert err.value.name == "controller.backend"
     assert err.value.known == backend_names()
     assert INSTALL_HINT in str(err.value)
@@ -88,10 +88,10 @@ def test_unknown_solver_lists_the_installed_ones():
 
 def test_auto_resolves_to_each_backends_default():
     """solver = "auto" gives the backend's default: qpoases (casadi), osqp, daqp, daqp (qpsolvers)."""
-    assert check_backend("casadi") == ("casadi", "qpoases")
-    assert check_backend("osqp") == ("osqp", "osqp")
+    assert check_backend("casadi", "auto") == ("casadi", "qpoases")
+    assert check_backend("osqp", "auto") == ("osqp", "osqp")
     assert check_backend("daqp", "auto") == ("daqp", "daqp")
-    assert check_backend("qpsolvers") == ("qpsolvers", "daqp")
+    assert check_backend("qpsolvers", "auto") == ("qpsolvers", "daqp")
 
 
 @pytest.mark.parametrize("solver", ["proxqp", "clarabel", "piqp"])

@@ -233,8 +233,15 @@ def test_the_blocks_below_the_config_hold_no_defaults_of_their_own():
         assert all(f.default is dataclasses.MISSING for f in dataclasses.fields(cls)), cls
     problem_defaults = {f.name for f in dataclasses.fields(MPCProblem) if f.default is not dataclasses.MISSING}
     assert problem_defaults == {"first_period_s"}  # 0 = a uniform grid, not a setting (from_settings resolves it)
-    solver_defaults = {n for n, p in inspect.signature(MPCSolver).parameters.items() if p.default is not p.empty}
-    assert solver_defaults == {"backend_options"}
+    def defaults(fn) -> set[str]:
+        return {n for n, p in inspect.signature(fn).parameters.items() if p.default is not p.empty}
+
+    from fri_mpc.mpc.backends import check_backend, make_backend
+    from fri_mpc.mpc.window import HorizonWindow
+
+    assert defaults(MPCSolver) == {"backend_options"}
+    assert defaults(check_backend) == set() and defaults(make_backend) == {"options"}
+    assert "reserve_m" not in defaults(HorizonWindow)  # 0 would silently drop the settings' 15 mm reserve
     c = MPCSettings()
     p = MPCProblem.from_settings(LIPMParameters.from_settings(PlantSettings()), c)
     assert (p.horizon, p.period_s) == (c.horizon, c.mpc_period_s) == (40, 0.025)

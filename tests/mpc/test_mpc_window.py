@@ -37,7 +37,7 @@ def test_lattice_cache_equals_direct_sampling(t):
 def test_window_samples_the_reference_at_the_mpc_grid():
     """fri_ref[k] is the reference FRI at t + k T and dcm_ref[k] the reference DCM at t + (k + 1) T."""
     ref = PaperReference(MODEL)
-    w = HorizonWindow(ref, SupportSchedule(nao_sole("left")), MODEL.omega, 20, 0.01, 0.001, 8).at(0.25)
+    w = HorizonWindow(ref, SupportSchedule(nao_sole("left")), MODEL.omega, 20, 0.01, 0.001, 8, 0.0).at(0.25)
     s = ref.sample(0.25 + 0.01 * np.arange(21))
     np.testing.assert_allclose(w.fri_ref_m, s.fri_m[:-1], atol=1e-15)
     np.testing.assert_allclose(w.dcm_ref_m, (s.com_m + s.com_velocity_mps / MODEL.omega)[1:], atol=1e-15)
@@ -46,7 +46,7 @@ def test_window_samples_the_reference_at_the_mpc_grid():
 def test_polygon_window_changes_at_phase_boundaries_only():
     """The token changes when a phase boundary enters the horizon and stays equal otherwise."""
     plan = FootstepPlan.straight(6)
-    win = HorizonWindow(WalkingReference(MODEL, plan), WalkingSchedule(plan), MODEL.omega, 50, 0.01, 0.001, 8)
+    win = HorizonWindow(WalkingReference(MODEL, plan), WalkingSchedule(plan), MODEL.omega, 50, 0.01, 0.001, 8, 0.0)
     tokens = [win.at(k * 0.001).poly_token for k in range(2000)]
     changes = sum(a != b for a, b in zip(tokens, tokens[1:]))
     starts = [ph.start_s for ph in plan.phases if ph.start_s < 2.5]

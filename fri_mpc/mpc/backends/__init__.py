@@ -44,8 +44,8 @@ def backend_names() -> list[str]:
     return sorted(n for n, cls in BACKENDS.items() if cls.installed_solvers())
 
 
-def check_backend(backend: str, solver: str = "auto") -> tuple[str, str]:
-    """Validate ``(backend, solver)``; return it with ``"auto"`` resolved.
+def check_backend(backend: str, solver: str) -> tuple[str, str]:
+    """Validate ``(backend, solver)``; return it with ``"auto"`` (the backend's default solver) resolved.
 
     Raises :class:`UnknownNameError` (``controller.backend`` or
     ``controller.solver``) listing what is installed.
@@ -64,8 +64,8 @@ def check_backend(backend: str, solver: str = "auto") -> tuple[str, str]:
 def make_backend(
     structure: QPStructure,
     backend: str,
-    solver: str = "auto",
-    time_limit_s: float = 0.0,
+    solver: str,
+    time_limit_s: float,
     options: Mapping[str, Any] | None = None,
 ) -> Backend:
     """Build the named backend on the constant part of a QP (validated with :func:`check_backend`)."""
