@@ -17,6 +17,7 @@ False
 >>> out = result.save(pathlib.Path(tempfile.mkdtemp()) / "my_run", figures=False)  # what ``fri-mpc run`` writes
 >>> sorted(path.name for path in out.iterdir())
 ['config.toml', 'log.csv', 'metrics.json']
+>>> import shutil; shutil.rmtree(out.parent)                      # (the example cleans up after itself)
 
 Importing :mod:`fri_mpc` and simulating an SFC loads neither the MPC's solver
 stack (CasADi, OSQP, DAQP, qpsolvers) nor matplotlib; :meth:`SimulationResult.save`
