@@ -17,7 +17,9 @@ def test_speed_tables_records_and_markdown():
     ratio is its median over the fastest one's (1.00 for that one).
     """
     seen = []
-    res = speed_tables(backends=["daqp", "osqp"], steps=200, case_steps=40, slow_case_steps=20, case_budget_s=30.0,
+    # slow_case_steps = case_steps: a backend the probe finds slow (> 1 ms a step, the machine's load decides)
+    # gets as many steps as a fast one, so the step count asserted below does not depend on the machine
+    res = speed_tables(backends=["daqp", "osqp"], steps=200, case_steps=40, slow_case_steps=40, case_budget_s=30.0,
                        progress=lambda f, label: seen.append(f))
     rec = res.records
     backends = rec["backends"]
