@@ -8,7 +8,7 @@ extra not installed").
 
 The problem. One closed loop of ``mpc`` (our :class:`MPCSolver`, backend
 ``daqp``, fast path OFF so that every step is a constrained solve) on the
-exact ZOH LIPM at a 1 ms control period: ``MPCProblem()`` defaults (NAO
+exact ZOH LIPM at a 1 ms control period: ``default_problem()``, the settings' defaults (NAO
 model, N = 40, T = 0.025 s, default weights and CoP reserve; ``--horizon`` and
 ``--mpc-period-s`` choose another grid), the paper's
 reference (:class:`PaperReference`), the push ``d = A (sin t, cos t)`` with
@@ -108,6 +108,7 @@ from peer_adapters.sequence import (  # noqa: E402
     SLACK_ZERO_M,
     Solution,
     Step,
+    default_problem,
     make_sequence,
 )
 from peer_adapters.sequence import ours as our_solver  # noqa: E402
@@ -158,7 +159,7 @@ def _table(rows: list[list[str]], header: list[str]) -> str:
 
 
 def run(steps: int, scenarios: list[str], budget_s: float, log=sys.stderr, problem: MPCProblem | None = None):
-    problem = problem if problem is not None else MPCProblem()
+    problem = problem if problem is not None else default_problem()
     installed = {m: have(m) for m in ("qpmpc", "do_mpc")}
     rows, notes = [], []
     for m, ok in installed.items():
@@ -232,7 +233,7 @@ def markdown(rows, notes, problem: MPCProblem | None = None) -> str:
                       f"{r['objective_rel_diff']:.1e}", agree])
     text = _table(table, ["case", "peer", "usage", "step median / p95 us", "x ours", "steps",
                           "max abs first-CoP diff m", "objective rel. diff", "agree"])
-    p = problem if problem is not None else MPCProblem()
+    p = problem if problem is not None else default_problem()
     text += (f"\n\nSame problem per step (N = {p.horizon}, T = {p.period_s:g} s, NAO, default weights, CoP reserve 1.5 cm, "
              f"`dhat = d`), same recorded closed-loop sequence for every solver, timed in one run. Ours: "
              f"`MPCSolver` backend daqp, fast path off. Agreement: first CoP within {COP_TOL_M:g} m and objective "
@@ -255,9 +256,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cases", nargs="*", default=list(SCENARIOS), choices=list(SCENARIOS))
     ap.add_argument("--quick", action="store_true", help="short pass: 30 steps per case, 20 s cap per peer")
     ap.add_argument("--json", metavar="PATH", help="write {markdown, rows} to PATH")
-    ap.add_argument("--horizon", type=int, default=MPCProblem().horizon,
+    ap.add_argument("--horizon", type=int, default=default_problem().horizon,
                     help="predicted samples N (default: the controller's, %(default)s)")
-    ap.add_argument("--mpc-period-s", type=float, default=MPCProblem().period_s,
+    ap.add_argument("--mpc-period-s", type=float, default=default_problem().period_s,
                     help="sample period T of the prediction grid in s (default: the controller's, %(default)s)")
     args = ap.parse_args(argv)
     if args.quick:
@@ -267,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"peers: {key} = {value!r}: expected a positive number", file=sys.stderr)
             return 2
     try:  # the grid is checked as the controller checks it (controller.horizon, controller.mpc_period_s)
-        problem = MPCProblem(horizon=args.horizon, period_s=args.mpc_period_s)
+        problem = default_problem(horizon=args.horizon, mpc_period_s=args.mpc_period_s)
     except ValueError as exc:
         print(f"peers: {exc}", file=sys.stderr)
         return 2

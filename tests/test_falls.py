@@ -7,12 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from fri_mpc.config import PlantSettings
 from fri_mpc.falls import DCMFallTest
 from fri_mpc.model import LIPMParameters
 from fri_mpc.support import SupportPolygon, SupportSchedule, nao_sole
 from fri_mpc.walking import FootstepPlan, WalkingSchedule
 
-NAO = LIPMParameters()
+NAO = LIPMParameters.from_settings(PlantSettings())
 W = NAO.omega
 SOLE = nao_sole()  # x in [-0.047, 0.110], y in [-0.038, 0.050] m
 D = 0.10  # the default fall_dcm_distance_m

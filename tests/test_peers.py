@@ -13,7 +13,6 @@ import pytest
 
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 
-
 def _peers():
     spec = importlib.util.spec_from_file_location("peers_bench", BENCHMARKS / "peers.py")
     mod = importlib.util.module_from_spec(spec)
@@ -25,7 +24,7 @@ def _peers():
 @pytest.fixture(scope="module")
 def case():
     mod = _peers()
-    problem = mod.MPCProblem()
+    problem = mod.default_problem()
     seq = mod.make_sequence("sole", 1, problem)
     step, qp = mod.our_solver(problem)
     return mod, problem, seq[0], step(seq[0]), qp

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from sim_helpers import simulate
 
 from fri_mpc.config import PlantSettings, SimulationSettings
 from fri_mpc.controllers import Controller, ControllerContext
@@ -14,9 +15,8 @@ from fri_mpc.model import LIPMParameters, continuous_matrices
 from fri_mpc.plants.lipm import period_map
 from fri_mpc.reference import PaperReference
 from fri_mpc.support import SupportSchedule, nao_sole
-from sim_helpers import simulate
 
-NAO = LIPMParameters()
+NAO = LIPMParameters.from_settings(PlantSettings())
 
 
 class ConstantTorque(Controller):

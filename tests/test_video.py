@@ -21,7 +21,7 @@ import pytest
 import fri_mpc
 from fri_mpc.build import build_run
 from fri_mpc.cli import main
-from fri_mpc.config import load_config
+from fri_mpc.config import PlantSettings, load_config
 from fri_mpc.config.settings import VideoSettings
 from fri_mpc.errors import ConfigError
 from fri_mpc.model import LIPMParameters
@@ -42,7 +42,7 @@ SETS = [arg for key, value in OVERRIDES.items() for arg in ("--set", f"{key}={va
 VIDEO = VideoSettings()
 #: frames at k / fps for every k with k / fps within the run: periods start at 0, T, ..., duration_s
 N_FRAMES = math.floor(DURATION_S * VIDEO.fps + 1e-9) + 1
-NAO_ZC_M = LIPMParameters().com_height_m
+NAO_ZC_M = LIPMParameters.from_settings(PlantSettings()).com_height_m
 FOVY_DEG = 45.0  # MuJoCo's default <visual><global fovy/>, which the generated model keeps
 CAPTION_ROWS = 22  # the legend band at the top of each frame (fri_mpc.render.caption)
 

@@ -6,8 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fri_mpc.config import MPCSettings, PlantSettings
 from fri_mpc.disturbance import Disturbance
-from fri_mpc.model import discretise
+from fri_mpc.model import LIPMParameters, discretise
 from fri_mpc.mpc.problem import MPCProblem
 from fri_mpc.mpc.solver import MPCSolver
 from fri_mpc.mpc.window import HorizonWindow, Window
@@ -36,13 +37,18 @@ def _frozen(win: Window) -> Window:
                   win.poly_token, win.uniform, win.current_polygon, np.array(win.reserve_m))
 
 
+def default_problem(**controller_keys) -> MPCProblem:
+    """The controller's problem on the NAO: the [plant] and [controller] defaults, ``controller_keys`` on top."""
+    return MPCProblem.from_settings(LIPMParameters.from_settings(PlantSettings()), MPCSettings(**controller_keys))
+
+
 def make_sequence(scenario: str, steps: int, problem: MPCProblem, start_s: float = 0.5) -> list[Step]:
     """Closed loop of our solver (daqp, no fast path); record each step's data after ``start_s``."""
     model = problem.model
     make_polygon, amplitude = SCENARIOS[scenario]
     window = HorizonWindow(PaperReference(model), SupportSchedule(make_polygon()), model.omega, problem.horizon,
                            problem.period_s, CONTROL_PERIOD_S, problem.max_polygon_edges, problem.cop_reserve_m)
-    solver = MPCSolver(problem, backend="daqp", fast_path=False)
+    solver = MPCSolver(problem, "daqp", solver="auto", time_limit_s=0.0, fast_path=False)
     dist = Disturbance.paper(amplitude)
     disc = discretise(model, CONTROL_PERIOD_S, form="cop")
     state = np.zeros((2, 2))
@@ -72,7 +78,7 @@ class Solution:
 
 def ours(problem: MPCProblem):
     """Our solver on the recorded steps: ``(step(Step) -> Solution, its condensed QP)``."""
-    solver = MPCSolver(problem, backend="daqp", fast_path=False)
+    solver = MPCSolver(problem, "daqp", solver="auto", time_limit_s=0.0, fast_path=False)
 
     def step(s: Step) -> Solution:
         plan = solver.solve(s.time_s, s.x0, s.dhat, s.cop_prev, s.window)

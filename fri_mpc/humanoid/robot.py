@@ -104,14 +104,14 @@ def _urdf_facts(path: Path, key: str):
         raise ConfigError(key, str(path), f"a readable URDF file ({type(exc).__name__}: {exc})") from None
     if root.tag != "robot":
         raise ConfigError(key, str(path), "a URDF file (root element <robot>)")
-    links = [l.get("name") for l in root.findall("link")]
+    links = [link.get("name") for link in root.findall("link")]
     efforts, children = {}, set()
     for j in root.findall("joint"):
         children.add(j.find("child").get("link") if j.find("child") is not None else None)
         if j.get("type") in ("revolute", "continuous"):
             lim = j.find("limit")
             efforts[j.get("name")] = float(lim.get("effort")) if lim is not None and lim.get("effort") else float("inf")
-    roots = [l for l in links if l not in children and l != "world"]
+    roots = [name for name in links if name not in children and name != "world"]
     if len(roots) != 1:
         raise ConfigError(key, str(path), f"a URDF with one root link (found {roots})")
     return efforts, links, roots[0]

@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from sim_helpers import simulate
 
-from fri_mpc.config import EstimatorSettings
+from fri_mpc.config import EstimatorSettings, PlantSettings
 from fri_mpc.controllers import Controller, ControllerContext, Measurement
 from fri_mpc.errors import ParameterError
 from fri_mpc.model import LIPMParameters, discretise
 from fri_mpc.reference import PaperReference
 from fri_mpc.support import SupportSchedule, nao_sole
-from sim_helpers import simulate
 
-NAO = LIPMParameters()
+NAO = LIPMParameters.from_settings(PlantSettings())
 PERIOD_S = 1e-3
 
 

@@ -17,7 +17,8 @@ from fri_mpc.plants.humanoid import robot_from_settings
 
 def _urdf_masses_and_efforts():
     root = ET.parse(locate_packaged_urdf("g1")).getroot()
-    mass = sum(float(l.find("inertial/mass").get("value")) for l in root.findall("link") if l.find("inertial") is not None)
+    mass = sum(float(link.find("inertial/mass").get("value")) for link in root.findall("link")
+               if link.find("inertial") is not None)
     efforts = {j.get("name"): float(j.find("limit").get("effort")) for j in root.findall("joint")
                if j.get("type") == "revolute"}
     return mass, efforts

@@ -33,7 +33,7 @@ CASES = {
 def _solve(backend, solver, case):
     poly, x0, dhat = CASES[case]
     win = constant_window(SMALL, poly, fri_ref=(0.01, 0.02), dcm_ref=(0.01, 0.02))
-    s = MPCSolver(SMALL, backend, solver, fast_path=False, backend_options=TIGHT.get((backend, solver)))
+    s = MPCSolver(SMALL, backend, solver, time_limit_s=0.0, fast_path=False, backend_options=TIGHT.get((backend, solver)))
     return s.solve(0.0, x0, dhat, [0.03, 0.04], win)
 
 
@@ -70,7 +70,7 @@ def test_backends_agree(backend, solver, case, reference_plans):
 def test_unknown_backend_lists_the_installed_ones():
     """An unknown backend raises UnknownNameError on controller.backend listing the installed backends."""
     with pytest.raises(UnknownNameError) as err:
-        check_backend("gurobi_magic")
+        check_backend("gurobi_magic", "auto")
     assert err.value.name == "controller.backend"
     assert err.value.known == backend_names()
     assert INSTALL_HINT in str(err.value)
@@ -88,10 +88,10 @@ def test_unknown_solver_lists_the_installed_ones():
 
 def test_auto_resolves_to_each_backends_default():
     """solver = "auto" gives the backend's default: qpoases (casadi), osqp, daqp, daqp (qpsolvers)."""
-    assert check_backend("casadi") == ("casadi", "qpoases")
-    assert check_backend("osqp") == ("osqp", "osqp")
+    assert check_backend("casadi", "auto") == ("casadi", "qpoases")
+    assert check_backend("osqp", "auto") == ("osqp", "osqp")
     assert check_backend("daqp", "auto") == ("daqp", "daqp")
-    assert check_backend("qpsolvers") == ("qpsolvers", "daqp")
+    assert check_backend("qpsolvers", "auto") == ("qpsolvers", "daqp")
 
 
 @pytest.mark.parametrize("solver", ["proxqp", "clarabel", "piqp"])
@@ -116,7 +116,7 @@ def test_daqp_split_of_a_polygon_into_bounds_and_general_rows():
     import math
 
     from fri_mpc.mpc.backends.daqp_ import DAQP_INF, split_polygon
-    from fri_mpc.mpc.window import padded_halfplanes
+    from fri_mpc.mpc.polygons import padded_halfplanes
     from fri_mpc.support import SupportPolygon, nao_sole
 
     sole = nao_sole("left")

@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 from mpc_helpers import SMALL, constant_window
 from scipy.spatial import ConvexHull, QhullError
 
+from fri_mpc.mpc.polygons import inradius
 from fri_mpc.mpc.solver import MPCSolver
-from fri_mpc.mpc.window import inradius
 from fri_mpc.support import SupportPolygon
 
 #: how far outside a returned CoP may be: exact for the active-set solver; ADMM (OSQP,
@@ -46,7 +46,7 @@ def polygons(draw):
 def test_cop_inside_any_convex_polygon(poly, x0, v0, dhat, fri, cop, backend):
     """The first CoP (and every planned CoP) lies inside the polygon: within 1e-6 m (DAQP), 1e-5 m (OSQP)."""
     win = constant_window(SMALL, poly, fri_ref=fri, dcm_ref=fri)
-    plan = MPCSolver(SMALL, backend, fast_path=True).solve(0.0, [*x0, *v0], dhat, cop, win)
+    plan = MPCSolver(SMALL, backend, solver="auto", time_limit_s=0.0, fast_path=True).solve(0.0, [*x0, *v0], dhat, cop, win)
     if backend == "osqp" and not plan.ok:  # ADMM may stop at max_iter: the controller falls back
         assert plan.status in ("max_iter", "inaccurate")
         return
