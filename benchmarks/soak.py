@@ -149,6 +149,7 @@ def main(argv=None) -> int:
         "disturbance.random_push_force_N=[2.0, 6.0]",
         "disturbance.random_push_duration_s=0.1",
         "disturbance.random_push_seed=2026",
+        "controller.enforce_deadline=true",  # the robot's timing: a late solve is abandoned and counted as a miss
     ]
     run = build_run(load_config(ROOT / "configs" / "walk.toml", overrides))
     diag = StepDiagnostics(run.controller, int(round(duration / 1e-3)) + 2)

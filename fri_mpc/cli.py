@@ -69,10 +69,28 @@ def metrics_table(m: dict) -> str:
     if "mpc" in m:
         mp = m["mpc"]
         rows.append(("mpc fallback/slack steps", f"{mp.get('fallback_steps')} / {mp.get('slack_steps')}", ""))
+        if mp.get("deadline_enforced"):
+            # the robot's timing: a late solve was abandoned and the previous plan applied (a fallback step)
+            rows.append(("mpc deadline misses", f"{mp.get('deadline_misses')}", ""))
     w = [max(len(r[i]) for r in rows) for i in range(3)]
     lines = [f"{r[0]:<{w[0]}}  {r[1]:>{w[1]}}  {r[2]:>{w[2]}}" for r in rows]
     lines.insert(1, "-" * len(lines[0]))
     return "\n".join(lines)
+
+
+def deadline_note(m: dict) -> str | None:
+    """One warning line when solves finished after the deadline that a robot would have enforced (none: ``None``).
+
+    Only without the deadline enforced (the default): the run is then the
+    configuration's own result, and the line says how many of its solves a
+    robot would have abandoned and which option makes the run do so.
+    """
+    mp = m.get("mpc")
+    if not mp or mp.get("deadline_enforced") or not mp.get("deadline_overruns"):
+        return None
+    return (f"warning: {mp['deadline_overruns']} MPC solves finished after the {1e3 * mp['deadline_s']:g} ms deadline "
+            f"(mpc.deadline_overruns); a robot would have abandoned them: controller.enforce_deadline = true "
+            f"(fri-mpc run --realtime) runs with the deadline enforced")
 
 
 def fall_note(m: dict) -> str | None:
@@ -89,7 +107,8 @@ def cmd_run(args) -> int:
     from .config import load_config
     from .results import RUN_FILES, write_run
 
-    cfg = load_config(args.config, args.set or [])
+    # --realtime comes after every --set, so it wins over a --set controller.enforce_deadline=false
+    cfg = load_config(args.config, (args.set or []) + (["controller.enforce_deadline=true"] if args.realtime else []))
     run = build_run(cfg)
     out = prepare_output_dir(Path(args.out) if args.out else Path("results") / cfg.name, "--out")
     label = f"{cfg.name} [{run.controller_name}]"
@@ -97,9 +116,9 @@ def cmd_run(args) -> int:
     write_run(out, cfg, run, log, metrics)
     print(f"{label}: {metrics['simulated_time_s']:.2f} s simulated")
     print(metrics_table(metrics))
-    note = fall_note(metrics)
-    if note:
-        print(note)
+    for note in (deadline_note(metrics), fall_note(metrics)):
+        if note:
+            print(note)
     print(f"results in {out}/ ({', '.join(RUN_FILES)})")
     return 0
 
@@ -167,6 +186,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", help="override a key (repeatable)")
     r.add_argument("--out", metavar="DIR", help="output folder (default results/<config name>/)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--realtime", action="store_true",
+                   help="enforce the MPC's deadline as a robot must (controller.enforce_deadline = true): a late "
+                        "solve is abandoned, so the result depends on the machine's load")
     r.set_defaults(func=cmd_run)
 
     c = sub.add_parser("config", help="validate a configuration and print it in full, or list every key with --explain",

@@ -156,3 +156,39 @@ def test_a_fall_before_the_error_window_is_explained():
     assert "0.414 s" in note and "transient_s = 0.5 s" in note
     assert fall_note({"fell": True, "fall_time_s": 4.4, "window_s": [0.5, 4.4]}) is None
     assert fall_note({"fell": False, "fall_time_s": None, "window_s": [0.5, 10.0]}) is None
+
+
+def _mpc_metrics(**mpc):
+    """The smallest metrics record the summary table reads, with an ``mpc`` section of ``mpc``."""
+    axis = dict.fromkeys(("fri_error_rms_m", "fri_error_max_m", "com_error_rms_m", "ude_error_rms_mps2",
+                          "ude_error_max_mps2"), 0.0)
+    base = {"fallback_steps": 0, "slack_steps": 0, "deadline_misses": 0, "deadline_overruns": 0,
+            "deadline_enforced": False, "deadline_s": 1e-3}
+    return {"axes": {"x": axis, "y": axis}, "support": {"cop_outside_fraction": 0.0, "cop_outside_max_m": 0.0},
+            "fell": False, "fall_time_s": None, "window_s": [0.5, 1.0],
+            "controller_step_us": {"median": 1.0, "p95": 2.0}, "mpc": {**base, **mpc}}
+
+
+def test_late_solves_give_one_warning_line_only_when_the_deadline_is_not_enforced():
+    """Overruns without the deadline: one line naming the count and the option; none without overruns or when enforced."""
+    from fri_mpc.cli import deadline_note, metrics_table
+
+    note = deadline_note(_mpc_metrics(deadline_overruns=512))
+    assert "\n" not in note and "512" in note and "controller.enforce_deadline = true" in note and "--realtime" in note
+    assert deadline_note(_mpc_metrics(deadline_overruns=0)) is None
+    assert deadline_note(_mpc_metrics(deadline_enforced=True, deadline_overruns=0, deadline_misses=7)) is None
+    assert deadline_note({"fell": False}) is None  # no MPC: nothing to say
+    # enforced, the misses are a row of the table (their effect, a fall, is the row "fell"); not enforced, no row
+    assert "mpc deadline misses" in metrics_table(_mpc_metrics(deadline_enforced=True, deadline_misses=7))
+    assert "deadline" not in metrics_table(_mpc_metrics(deadline_overruns=512))
+
+
+def test_realtime_enforces_the_deadline_and_the_default_does_not(tmp_path):
+    """``--realtime`` sets controller.enforce_deadline (even over a --set false); without it every solve finishes."""
+    args = ["run", str(CONFIGS / "paper_mpc.toml"), "--set", "simulation.duration_s=0.6", "--quiet"]
+    assert main(args + ["--out", str(tmp_path / "a")]) == 0
+    assert main(args + ["--set", "controller.enforce_deadline=false", "--realtime", "--out", str(tmp_path / "b")]) == 0
+    plain = json.loads((tmp_path / "a" / "metrics.json").read_text())["mpc"]
+    realtime = json.loads((tmp_path / "b" / "metrics.json").read_text())["mpc"]
+    assert plain["deadline_enforced"] is False and plain["deadline_misses"] == 0
+    assert realtime["deadline_enforced"] is True and realtime["deadline_overruns"] == 0  # misses are counted instead

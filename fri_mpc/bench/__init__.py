@@ -53,9 +53,6 @@ StageProgress = Callable[[int, "int | None", str], None]
 #: the speed stage: ``stage(out_dir, quick, progress) -> (speed_markdown, peers_markdown)``
 SpeedStage = Callable[[Path, bool, StageProgress], "tuple[str | None, str | None]"]
 
-#: the override that makes MPC runs independent of the machine's load (no solve abandoned at its deadline)
-REPRODUCIBLE = "controller.enforce_deadline=false"
-
 #: the backends the benchmark's speed section times (benchmarks/mpc_step.py times every installed one)
 BENCH_SPEED_BACKENDS = ("daqp", "osqp", "qpsolvers", "casadi/qpoases", "casadi/daqp")
 
@@ -175,9 +172,9 @@ def run_bench(opts: BenchOptions) -> int:
         if c not in controller_names():
             raise UnknownNameError("--controllers", c, controller_names())
     scenarios = discover_scenarios(opts.scenario_dir, opts.scenarios)
-    # every solve finishes, so the tables are reproducible on a loaded machine; the deadline itself is measured
-    # by the speed tables and benchmarks/soak.py (late solves are still counted: mpc.deadline_overruns)
-    overrides: tuple[str, ...] = (REPRODUCIBLE,)
+    # every solve finishes (controller.enforce_deadline defaults to false), so the tables are the same on a loaded
+    # machine; the deadline itself is measured by benchmarks/soak.py (late solves are counted: mpc.deadline_overruns)
+    overrides: tuple[str, ...] = ()
     if opts.quick:
         overrides += (f"simulation.duration_s={QUICK_DURATION_S}",)
     cells = [Cell(s, c, overrides) for s in scenarios for c in ctrls]
@@ -306,7 +303,7 @@ def _capability(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict:
     # quick: 3 s runs (every sweep binds within its first second) and coarser bisections. The tolerance is absolute
     # and the same on every robot: the smallest bound (HRP-4's constant push along y, 0.82 m/s^2) still reads to 1.2 %
     tol = 0.1 if opts.quick else 0.01
-    extra = [REPRODUCIBLE] + ([f"simulation.duration_s={QUICK_DURATION_S}"] if opts.quick else [])
+    extra = [f"simulation.duration_s={QUICK_DURATION_S}"] if opts.quick else []
     names = list(ctrls) + (["oracle_dcm"] if "oracle_dcm" not in ctrls else [])
     progress = fraction_callback("capability sweeps", enabled=opts.progress)
     records = sweep_robots([(r.name, paths[r.name], ()) for r in ROBOTS], names, tuple(SWEEPS), tol=tol,

@@ -85,6 +85,13 @@ def _ci(r: dict[str, Any]) -> str:
     return f"{100 * r['rate']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]"
 
 
+def _j50(fit: dict[str, Any]) -> str:
+    if fit["x50"] is None:
+        return fit["note"] or "-"
+    ci = fit["x50_ci95"]
+    return f"{fit['x50']:.2f}" + (f" [{ci[0]:.2f}, {ci[1]:.2f}]" if ci else " [unbounded]")
+
+
 def summary_markdown(summary: dict[str, Any]) -> str:
     """summary.md: the ranking table, the impulse bins and the smallest-impulse falls."""
     lines = [
@@ -95,34 +102,36 @@ def summary_markdown(summary: dict[str, Any]) -> str:
         f"recorded{'' if summary['complete'] else ' (incomplete: run again with --resume)'}, {summary['errors']} errors; "
         f"engine {summary['engine']}.",
         "",
-        "Survival: no fall in the run (Wilson 95 % interval). J50: push impulse survived with 50 % probability, "
-        "from a logistic fit of survival against impulse (Fieller 95 % interval).",
+        "Survival: no fall in the run. Flat-footed: no fall and no foot rotation (on the LIPM engine the demanded "
+        "CoP never left the sole, whose edge would otherwise clip it; on MuJoCo the foot never tilted past 0.5 deg); "
+        "on the LIPM engine it is the one that says whether a robot would have stayed up. Rates with their Wilson "
+        "95 % interval. J50: push impulse survived with 50 % probability, from a logistic fit of survival against "
+        "impulse (Fieller 95 % interval).",
         "",
-        "| rank | controller | tasks | errors | survival [95 % CI] | J50 [N s] [95 % CI] | smallest impulse that felled it [N s] |",
-        "|---:|---|---:|---:|---|---|---:|",
+        "| rank | controller | tasks | errors | survival [95 % CI] | J50 [N s] [95 % CI] | flat-footed survival "
+        "[95 % CI] | flat-footed J50 [N s] [95 % CI] | survivors whose foot rotated | smallest impulse that felled "
+        "it [N s] |",
+        "|---:|---|---:|---:|---|---|---|---|---:|---:|",
     ]
     for i, c in enumerate(summary["ranking"], 1):
         s = summary["per_controller"][c]
-        fit = s["logistic_impulse"]
-        if fit["x50"] is not None:
-            ci = fit["x50_ci95"]
-            j50 = f"{fit['x50']:.2f}" + (f" [{ci[0]:.2f}, {ci[1]:.2f}]" if ci else " [unbounded]")
-        else:
-            j50 = fit["note"] or "-"
         fall = s["smallest_impulse_fall"]
-        lines.append(f"| {i} | {c} | {s['tasks']} | {s['errors']} | {_ci(s['survival'])} | {j50} | "
-                     f"{fall['push_impulse_Ns']:.3g} |" if fall else
-                     f"| {i} | {c} | {s['tasks']} | {s['errors']} | {_ci(s['survival'])} | {j50} | none fell |")
-    lines += ["", "## Survival against push impulse", ""]
+        lines.append(f"| {i} | {c} | {s['tasks']} | {s['errors']} | {_ci(s['survival'])} | "
+                     f"{_j50(s['logistic_impulse'])} | {_ci(s['flat_foot']['survival'])} | "
+                     f"{_j50(s['flat_foot']['logistic_impulse'])} | {s['survived_foot_rotated']} | "
+                     + (f"{fall['push_impulse_Ns']:.3g} |" if fall else "none fell |"))
     edges = summary["impulse_edges_Ns"]
-    lines.append("| impulse [N s] | " + " | ".join(summary["ranking"]) + " |")
-    lines.append("|---|" + "---|" * len(summary["ranking"]))
-    for j in range(len(edges) - 1):
-        cells = []
-        for c in summary["ranking"]:
-            b = summary["per_controller"][c]["vs_impulse"]
-            cells.append(f"{_ci(b[j])} (n={b[j]['n']})" if b else "-")
-        lines.append(f"| {edges[j]:.2f}-{edges[j + 1]:.2f} | " + " | ".join(cells) + " |")
+    for title, part in (("Survival against push impulse", None), ("Flat-footed survival against push impulse", "flat_foot")):
+        lines += ["", f"## {title}", ""]
+        lines.append("| impulse [N s] | " + " | ".join(summary["ranking"]) + " |")
+        lines.append("|---|" + "---|" * len(summary["ranking"]))
+        for j in range(len(edges) - 1):
+            cells = []
+            for c in summary["ranking"]:
+                pc = summary["per_controller"][c]
+                b = (pc[part] if part else pc)["vs_impulse"]
+                cells.append(f"{_ci(b[j])} (n={b[j]['n']})" if b else "-")
+            lines.append(f"| {edges[j]:.2f}-{edges[j + 1]:.2f} | " + " | ".join(cells) + " |")
     lines += ["", "## Smallest-impulse fall, and the command that reproduces it", ""]
     for c in summary["ranking"]:
         fall = summary["per_controller"][c]["smallest_impulse_fall"]
@@ -149,17 +158,27 @@ def summary_markdown(summary: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: marker and line style per controller in the figures (colour C0, C1, ... as well), so that overlapping
+#: curves stay told apart
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+LINESTYLES = ("-", "--", "-.", ":")
+
+
 def plot_survival_vs_impulse(summary: dict[str, Any], path: Path) -> None:
-    """Binned survival with Wilson bars and the logistic fit with its band, per controller."""
+    """Binned survival with Wilson bars and the logistic fit with its band, per controller.
+
+    The flat-footed fit is the dotted curve of the same colour (no band). The
+    legend sits below the axes, where it cannot cover a band.
+    """
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(8, 5), layout="constrained")
+    fig = Figure(figsize=(8, 5.6), layout="constrained")
     ax = fig.add_subplot()
     edges = np.asarray(summary["impulse_edges_Ns"])
     xs = np.linspace(edges[0], edges[-1], 200)
     for k, c in enumerate(summary["ranking"]):
         s = summary["per_controller"][c]
-        color = f"C{k}"
+        color, marker = f"C{k}", MARKERS[k % len(MARKERS)]
         bins = [b for b in s["vs_impulse"] if b["n"]]
         if bins:
             # markers of the controllers side by side within a bin, so their intervals do not hide each other
@@ -168,7 +187,7 @@ def plot_survival_vs_impulse(summary: dict[str, Any], path: Path) -> None:
             r = np.array([b["rate"] for b in bins])
             lo = np.array([b["ci95"][0] for b in bins])
             hi = np.array([b["ci95"][1] for b in bins])
-            ax.errorbar(mid, r, yerr=[r - lo, hi - r], fmt="o", color=color, capsize=3, ms=4)
+            ax.errorbar(mid, r, yerr=[r - lo, hi - r], fmt=marker, color=color, capsize=3, ms=4)
         fit = s["logistic_impulse"]
         label = c
         if fit["a"] is not None:
@@ -177,32 +196,54 @@ def plot_survival_vs_impulse(summary: dict[str, Any], path: Path) -> None:
             ax.fill_between(xs, plo, phi, color=color, alpha=0.2)
             if fit["x50"] is not None:
                 label += f" (J50 {fit['x50']:.2f} N s)"
-        ax.plot([], [], color=color, label=label)
+        flat = s.get("flat_foot", {}).get("logistic_impulse", {})
+        if flat.get("a") is not None:
+            ax.plot(xs, logistic_band(flat, xs)[0], color=color, ls=":", lw=1.5)
+            if flat["x50"] is not None:
+                label += f"; flat-footed J50 {flat['x50']:.2f} N s"
+        ax.plot([], [], color=color, marker=marker, label=label)
+    ax.plot([], [], color="0.3", ls=":", label="dotted: flat-footed survival (no fall, no foot rotation), fit")
     ax.set_xlabel("push impulse [N s]")
     ax.set_ylabel("survival probability")
     ax.set_ylim(-0.02, 1.02)
-    ax.set_title(f"{summary['campaign']}: survival vs impulse (bins: Wilson 95 %; curves: logistic fit, 95 % band)")
-    ax.legend()
+    ax.set_title(f"{summary['campaign']}: survival vs impulse\n(bins: Wilson 95 %; curves: logistic fit, 95 % band)")
+    fig.legend(loc="outside lower center", ncols=1 if len(summary["ranking"]) > 2 else 2, fontsize="small")
     ax.grid(alpha=0.3)
     fig.savefig(path, dpi=110)
 
 
 def plot_survival_vs_direction(summary: dict[str, Any], path: Path) -> None:
-    """Polar survival rate per push-direction sector."""
+    """Polar survival rate per push-direction sector, with the number of runs of each sector.
+
+    Each controller has its own marker and line style and is drawn a little
+    turned from the sector's centre (a fifth of the sector across all
+    controllers), so that equal rates do not hide one curve under another.
+    """
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(6, 6.6), layout="constrained")
+    fig = Figure(figsize=(6, 6.9), layout="constrained")
     ax = fig.add_subplot(projection="polar")
-    for k, c in enumerate(summary["ranking"]):
+    names = summary["ranking"]
+    counts = None
+    for k, c in enumerate(names):
         sec = summary["per_controller"][c]["vs_direction"]
         if not sec:
             continue
-        th = np.array([(s["lo_rad"] + s["hi_rad"]) / 2 for s in sec])
+        width = sec[0]["hi_rad"] - sec[0]["lo_rad"]
+        turn = (k - (len(names) - 1) / 2) * 0.2 * width / max(len(names) - 1, 1)
+        th = np.array([(s["lo_rad"] + s["hi_rad"]) / 2 for s in sec]) + turn
         r = np.array([s["rate"] if s["rate"] is not None else np.nan for s in sec])
-        ax.plot(np.append(th, th[0]), np.append(r, r[0]), "o-", color=f"C{k}", label=c)
+        ax.plot(np.append(th, th[0]), np.append(r, r[0]), color=f"C{k}", marker=MARKERS[k % len(MARKERS)],
+                ls=LINESTYLES[k % len(LINESTYLES)], ms=6 - min(k, 3), label=c)
+        counts = counts or [(s["lo_rad"], s["hi_rad"], s["n"]) for s in sec]
+    if counts:
+        # the runs per sector (the same samples for every controller: a paired design), outside the unit circle
+        for lo, hi, n in counts:
+            ax.text((lo + hi) / 2, 1.13, f"n={n}", ha="center", va="center", fontsize="small", color="0.3")
     ax.set_ylim(0, 1)
-    ax.set_title(f"{summary['campaign']}: survival rate by push direction (0 = +x)", pad=18)
-    fig.legend(loc="outside lower center", ncols=min(4, len(summary["ranking"])))
+    ax.set_title(f"{summary['campaign']}: survival rate by push direction (0 = +x)\n"
+                 "n: runs per sector, each controller", pad=24)
+    fig.legend(loc="outside lower center", ncols=min(4, len(names)))
     fig.savefig(path, dpi=110)
 
 

@@ -33,6 +33,17 @@ completely has no maximum-likelihood fit; that is reported, with the
 threshold bracket, instead of a fit.
 
 **Direction.** Rates in equal sectors of the push direction (mod 2 pi).
+
+**Two definitions of survival.** ``survival`` is no fall. ``flat_foot`` is
+no fall *and* no foot rotation (``foot_rotation_time_s == 0``: on the LIPM
+engine the demanded CoP never left the sole, whose edge clipped it; on
+MuJoCo the foot never tilted past 0.5 degree). On the LIPM engine with
+``rigid_foot`` a run whose CoP demand was clipped at the sole's edge does
+not fall there, although a real foot would have tipped: flat-footed survival
+is the figure that answers "would the robot stay up" on that engine. Both
+come with the same statistics (rate, impulse bins, logistic fit, direction
+sectors). A record without the rotation figure (``None``: an engine that does
+not measure it) counts as flat.
 """
 
 from __future__ import annotations
@@ -164,6 +175,25 @@ def direction_rates(direction_rad: np.ndarray, y: np.ndarray, sectors: int = 8) 
     return out
 
 
+def foot_rotated(record: dict[str, Any]) -> bool:
+    """Whether the run's foot rotated (``foot_rotation_time_s > 0``; ``None``, not measured: no)."""
+    rot = record.get("foot_rotation_time_s")
+    return rot is not None and rot > 0.0
+
+
+def survival_statistics(y: np.ndarray, impulse: np.ndarray, direction_rad: np.ndarray, impulse_edges: np.ndarray,
+                        sectors: int = 8) -> dict[str, Any]:
+    """``{"survival", "vs_impulse", "logistic_impulse", "vs_direction"}`` of the outcomes ``y`` (1: survived)."""
+    if not y.size:
+        return {"survival": rate(0, 0), "vs_impulse": [], "logistic_impulse": logistic_fit([], []), "vs_direction": []}
+    return {
+        "survival": rate(int(y.sum()), y.size),
+        "vs_impulse": binned_rates(impulse, y, impulse_edges),
+        "logistic_impulse": logistic_fit(impulse, y),
+        "vs_direction": direction_rates(direction_rad, y, sectors),
+    }
+
+
 def controller_summary(
     records: Sequence[dict[str, Any]],
     impulse_edges: np.ndarray,
@@ -174,16 +204,17 @@ def controller_summary(
     ok = [r for r in records if r["error"] is None]
     errors = [r for r in records if r["error"] is not None]
     y = np.array([0 if r["fell"] else 1 for r in ok], dtype=float)
+    flat = np.array([0 if r["fell"] or foot_rotated(r) else 1 for r in ok], dtype=float)
     imp = np.array([r["push_impulse_Ns"] for r in ok], dtype=float)
     direc = np.array([r["push_direction_rad"] for r in ok], dtype=float)
     out: dict[str, Any] = {
         "tasks": len(records),
         "errors": len(errors),
         "error_examples": sorted({r["error"] for r in errors})[:3],
-        "survival": rate(int(y.sum()), y.size),
-        "vs_impulse": binned_rates(imp, y, impulse_edges) if ok else [],
-        "logistic_impulse": logistic_fit(imp, y) if ok else logistic_fit([], []),
-        "vs_direction": direction_rates(direc, y, sectors) if ok else [],
+        **survival_statistics(y, imp, direc, impulse_edges, sectors),
+        # survivors whose foot rotated: they count in survival, not in flat_foot
+        "survived_foot_rotated": int(np.sum(y) - np.sum(flat)),
+        "flat_foot": survival_statistics(flat, imp, direc, impulse_edges, sectors),
         "smallest_impulse_fall": None,
     }
     falls = [r for r in ok if r["fell"]]

@@ -101,12 +101,11 @@ def task_input(spec: CampaignSpec, controller: str, sample: int, params: Mapping
 def task_overrides(task: Mapping[str, Any]) -> dict[str, Any]:
     """The overrides of one task, in the order they apply: fixed keys, the controller, the sample.
 
-    Every MPC solve finishes (``controller.enforce_deadline = false``, unless the
-    campaign fixes it), so a task's metrics do not depend on the load of the
-    machine that ran it; late solves are still counted.
+    Every MPC solve finishes (``controller.enforce_deadline`` defaults to false,
+    unless the campaign fixes it), so a task's metrics do not depend on the load
+    of the machine that ran it; late solves are still counted.
     """
-    return {"controller.enforce_deadline": False, **task["fixed"], "controller.name": task["controller"],
-            **task["params"]}
+    return {**task["fixed"], "controller.name": task["controller"], **task["params"]}
 
 
 def resolve(base: Mapping[str, Any], source: str, overrides: Mapping[str, Any]):

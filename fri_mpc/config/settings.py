@@ -430,8 +430,9 @@ class MPCSettings(HorizonSettings):
         0.0, description="MPC: a step whose solve is not done this long after the step began is abandoned, the "
         "previous plan applied and the step counted in mpc.deadline_misses (0: the control period)")
     enforce_deadline: Flag = Field(
-        True, description="MPC: abandon a late solve (a robot's timing; results then depend on the machine's load). "
-        "false: every solve finishes (deterministic results) and late ones are counted in mpc.deadline_overruns")
+        False, description="MPC: false (default): every solve finishes, so results depend on the configuration only, "
+        "and late solves are counted in mpc.deadline_overruns; true: abandon a late solve as a robot must (results "
+        "then depend on the machine's load; fri-mpc run --realtime)")
     mpc_first_period_s: real(0.0, 1.0, unit="s") = Field(
         0.0, description="MPC: duration of the first predicted sample, the one applied (0: the control period; "
         "= mpc_period_s for a uniform grid)")

@@ -127,7 +127,7 @@ def test_a_late_answer_is_abandoned_counted_and_replaced_by_the_previous_plan(mo
 
     register_backend(Late)
     try:
-        ctrl = controller("mpc_ude", DS, backend=Late.name, fast_path=False, deadline_s=1e-3)
+        ctrl = controller("mpc_ude", DS, backend=Late.name, fast_path=False, deadline_s=1e-3, enforce_deadline=True)
         m = Measurement(0.0, np.zeros(2), np.zeros(2))
         ctrl.reset(m)
         for k in range(12):
@@ -141,6 +141,44 @@ def test_a_late_answer_is_abandoned_counted_and_replaced_by_the_previous_plan(mo
         rep = ctrl.report()["mpc"]
         assert Late.late == 3 and rep["deadline_misses"] == 3 and rep["fallback_steps"] == 0  # failures only
         assert rep["statuses"]["deadline"] == 3 and rep["deadline_s"] == 1e-3
+    finally:
+        BACKENDS.pop(Late.name, None)
+
+
+def test_a_late_solve_is_kept_and_counted_when_the_deadline_is_not_enforced(monkeypatch):
+    """The default (``enforce_deadline = false``): the same late solves are applied and counted as overruns.
+
+    Same fake clock as above (every fourth solve takes 2 ms against a 1 ms
+    deadline): the plan of each late solve is the one applied (``ctrl.plan``
+    is the new plan), nothing counts as a miss, three solves as overruns.
+    """
+    import time
+
+    clock = [0]
+    monkeypatch.setattr(time, "perf_counter_ns", lambda: clock[0])
+
+    class Late(DAQPBackend):
+        name = "late_every_4_kept"
+        calls = 0
+
+        def solve(self, update, warm_start=None):
+            res = super().solve(update, warm_start)
+            type(self).calls += 1
+            if type(self).calls % 4 == 0:
+                clock[0] += 2_000_000
+            return res
+
+    register_backend(Late)
+    try:
+        ctrl = controller("mpc_ude", DS, backend=Late.name, fast_path=False, deadline_s=1e-3)
+        ctrl.reset(Measurement(0.0, np.zeros(2), np.zeros(2)))
+        for k in range(12):
+            before = ctrl.plan
+            ctrl.step(Measurement(k * 1e-3, np.array([0.002, 0.001]), np.array([0.01, -0.02])))
+            assert ctrl.plan is not before  # every step applies its own plan, late or not
+        rep = ctrl.report()["mpc"]
+        assert rep["deadline_enforced"] is False and rep["deadline_misses"] == 0 and rep["deadline_overruns"] == 3
+        assert "deadline" not in rep["statuses"]
     finally:
         BACKENDS.pop(Late.name, None)
 
