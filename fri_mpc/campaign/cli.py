@@ -71,7 +71,12 @@ def cmd_campaign(args) -> int:
         sv, fit = pc["survival"], pc["logistic_impulse"]
         surv = f"{100 * sv['rate']:.1f} % [{100 * sv['ci95'][0]:.1f}, {100 * sv['ci95'][1]:.1f}]" if sv["rate"] is not None else "-"
         j50 = f"{fit['x50']:.2f} N s" if fit["x50"] is not None else (fit["note"] or "-")
-        print(f"  {c:<12} survival {surv}  J50 {j50}")
+        ff = pc["flat_foot"]
+        ffs = ff["survival"]
+        ffr = f"{100 * ffs['rate']:.1f} % [{100 * ffs['ci95'][0]:.1f}, {100 * ffs['ci95'][1]:.1f}]" if ffs["rate"] is not None else "-"
+        x50 = ff["logistic_impulse"]["x50"]
+        ffj = f"{x50:.2f} N s" if x50 is not None and x50 > 0 else "-"
+        print(f"  {c:<12} survival {surv}  J50 {j50}  |  flat-footed {ffr}  J50 {ffj}")
     print(f"results in {res.out}/ (tasks.jsonl, summary.json, summary.md{'' if args.no_figures else ', figures'})")
     if res.interrupted:
         print(f"fri-mpc: interrupted; {s['tasks_recorded']} tasks kept, run again with --resume to complete the rest",

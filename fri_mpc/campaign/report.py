@@ -88,6 +88,8 @@ def _ci(r: dict[str, Any]) -> str:
 def _j50(fit: dict[str, Any]) -> str:
     if fit["x50"] is None:
         return fit["note"] or "-"
+    if fit["x50"] <= 0:  # the fit's 50 % point lies below every push: an extrapolation, not an impulse
+        return f"none: under 50 % even at 0 N s (fit {fit['x50']:.2f})"
     ci = fit["x50_ci95"]
     return f"{fit['x50']:.2f}" + (f" [{ci[0]:.2f}, {ci[1]:.2f}]" if ci else " [unbounded]")
 
@@ -194,12 +196,12 @@ def plot_survival_vs_impulse(summary: dict[str, Any], path: Path) -> None:
             p, plo, phi = logistic_band(fit, xs)
             ax.plot(xs, p, color=color)
             ax.fill_between(xs, plo, phi, color=color, alpha=0.2)
-            if fit["x50"] is not None:
+            if fit["x50"] is not None and fit["x50"] > 0:
                 label += f" (J50 {fit['x50']:.2f} N s)"
         flat = s.get("flat_foot", {}).get("logistic_impulse", {})
         if flat.get("a") is not None:
             ax.plot(xs, logistic_band(flat, xs)[0], color=color, ls=":", lw=1.5)
-            if flat["x50"] is not None:
+            if flat["x50"] is not None and flat["x50"] > 0:
                 label += f"; flat-footed J50 {flat['x50']:.2f} N s"
         ax.plot([], [], color=color, marker=marker, label=label)
     ax.plot([], [], color="0.3", ls=":", label="dotted: flat-footed survival (no fall, no foot rotation), fit")
