@@ -24,7 +24,7 @@ from typing import Any, Callable, Sequence
 from ..errors import ConfigError
 from .engines import DEFAULT_CONNECT_TIMEOUT_S, DaskEngine, LocalEngine, make_engine, map_tasks, tls_security
 from .sampling import draw_sample
-from .spec import CampaignSpec, TlsFiles, load_spec
+from .spec import CampaignSpec, TlsFiles, load_spec, read_campaign_toml, same_tasks
 from .store import TaskStore, check_out_dir
 from .task import RecordError, error_record, run_task, task_input, validate_record
 
@@ -58,6 +58,26 @@ class CampaignResult:
 def default_out(spec_path: str | Path) -> Path:
     """``results/campaign/<file stem>/``."""
     return Path("results") / "campaign" / Path(spec_path).stem
+
+
+def check_same_campaign(out: Path, spec: CampaignSpec) -> None:
+    """``--resume`` into a folder whose ``campaign.toml`` defines other tasks is refused (key ``--resume``).
+
+    The folder keeps a copy of the campaign file its records came from; a
+    resume must read the same file, up to ``samples`` and ``controllers``
+    (:func:`~fri_mpc.campaign.spec.same_tasks`), or its records would join
+    another campaign's in the same ``tasks.jsonl``.
+    """
+    kept = Path(out) / "campaign.toml"
+    if not kept.is_file():
+        return
+    try:
+        same = same_tasks(read_campaign_toml(kept), read_campaign_toml(spec.path))
+    except ConfigError:
+        same = False  # an unreadable copy cannot vouch for the records
+    if not same:
+        raise ConfigError("--resume", str(spec.path), f"the campaign that {out} holds ({kept}; another campaign "
+                          "file would append its records to the same tasks.jsonl: choose another --out)")
 
 
 def plan_tasks(spec: CampaignSpec) -> list[dict[str, Any]]:
@@ -98,8 +118,12 @@ def run_campaign(
     from .report import summarize, write_report
 
     spec = load_spec(path, samples=samples, controllers=controllers)
+    if out is not None and str(out) == "":  # Path("") is the current folder
+        raise ConfigError("--out", "''", "a folder name (an empty --out would write into the current folder)")
     out = Path(out) if out is not None else default_out(path)
     check_out_dir(out, resume)
+    if resume:
+        check_same_campaign(out, spec)
     if isinstance(engine, str):
         if tls is not None and not (engine == "dask" and scheduler):
             raise ConfigError("--tls-ca-file", tls.ca_file, "TLS files only with --engine dask --scheduler tls://...")
@@ -120,7 +144,10 @@ def run_campaign(
     if pending:
         if isinstance(eng, DaskEngine):
             eng.start()  # a scheduler that does not answer is refused here, before anything is submitted
-        out.mkdir(parents=True, exist_ok=True)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:  # checked above; a folder that went away or changed permissions since
+            raise ConfigError("--out", str(out), f"a folder that can be created ({exc.strerror or exc})") from None
         if not (out / "campaign.toml").exists():  # the file the records came from, for provenance
             shutil.copyfile(spec.path, out / "campaign.toml")
         bar = progress_bar(len(pending), f"campaign {spec.name}", enabled=progress, unit="task")

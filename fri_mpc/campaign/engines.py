@@ -22,9 +22,11 @@ for its matrix).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import signal
+import threading
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Iterator, Sequence
@@ -47,6 +49,23 @@ ENGINES = ("local", "dask")
 
 def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored in this process while the block runs (then restored), so that the processes it starts
+    inherit the ignored disposition: a Python started with SIGINT ignored installs no KeyboardInterrupt
+    handler, so Ctrl-C in the terminal, which reaches every process of the group, is handled by the client
+    alone (the Dask workers printed a KeyboardInterrupt traceback each). Outside the main thread, where a
+    handler cannot be set, it does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 class LocalEngine:
@@ -202,7 +221,8 @@ class DaskEngine:
         )
         for attempt in range(1, START_ATTEMPTS + 1):
             try:
-                self.cluster = LocalCluster(**options)
+                with _sigint_ignored():  # the worker processes inherit it: Ctrl-C is the client's alone
+                    self.cluster = LocalCluster(**options)
                 break
             except Exception as exc:
                 # on a saturated machine Dask's event-loop thread can miss its 10 s start-up window

@@ -183,6 +183,62 @@ def _freeze(obj: Any) -> Any:
     return obj
 
 
+def campaign_names() -> list[str]:
+    """The packaged campaign files, by name (``campaign_push``, ...)."""
+    from ..resources import config_names
+
+    return sorted(n for n in config_names() if n.startswith("campaign"))
+
+
+def resolve_campaign_file(path_or_name: str | Path) -> Path:
+    """An existing campaign file, or the packaged campaign of that name (``campaign_push``).
+
+    Refuses (key ``campaign``) a directory, a missing file and an unknown
+    name, listing the packaged campaigns.
+    """
+    p = Path(path_or_name)
+    if p.is_dir():
+        raise ConfigError("campaign", str(p), "a campaign TOML file, not a directory")
+    if p.is_file():
+        return p
+    text = str(path_or_name)
+    if "/" not in text and "\\" not in text and not text.endswith(".toml") and text in campaign_names():
+        from ..resources import find_config
+
+        return find_config(text)
+    raise ConfigError("campaign", text, "an existing campaign TOML file or a packaged campaign: "
+                      + ", ".join(campaign_names()))
+
+
+def read_campaign_toml(p: Path) -> dict[str, Any]:
+    """The TOML of a campaign file; unreadable or invalid is a :class:`ConfigError` on ``campaign``."""
+    try:
+        return tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise ConfigError("campaign", str(p), "an existing campaign TOML file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError("campaign", str(p), f"valid TOML ({exc})") from None
+    except OSError as exc:  # a directory, a file without read permission, ...
+        raise ConfigError("campaign", str(p), f"a readable campaign TOML file ({exc.strerror or exc})") from None
+
+
+def same_tasks(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
+    """Whether two campaign files' TOML define the same tasks, up to ``samples`` and ``controllers``.
+
+    Those two only add or leave out tasks (``--samples`` and ``--controllers``
+    override them on the command line); every other key changes what a task
+    is, or the sample it draws.
+    """
+    def core(raw):
+        c = dict(raw.get("campaign", {}))
+        c.pop("samples", None)
+        c.pop("controllers", None)
+        c.pop("tls", None)  # where the tasks run, not what they are
+        return c
+
+    return core(a) == core(b)
+
+
 def _resolve_base(name_or_path: str, relative_to: Path) -> Path:
     """``campaign.base``: a path relative to the campaign file, any path, or a packaged configuration name."""
     if not isinstance(name_or_path, str) or not name_or_path:
@@ -377,13 +433,8 @@ def load_spec(
     controllers: Sequence[str] | None = None,
 ) -> CampaignSpec:
     """Read and validate a campaign file; ``samples`` and ``controllers`` override the file's."""
-    p = Path(path)
-    try:
-        raw = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise ConfigError("campaign", str(p), "an existing campaign TOML file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError("campaign", str(p), f"valid TOML ({exc})") from None
+    p = resolve_campaign_file(path)
+    raw = read_campaign_toml(p)
     for k in raw:
         if k != "campaign":
             hint = (" (this is a run configuration: run it with fri-mpc run FILE, or name it as campaign.base)"

@@ -17,21 +17,22 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from ..errors import ConfigError
-from ..io import atomic_write_text
+from ..io import atomic_write_text, check_output_dir
 from .task import RecordError, validate_record
 
 TASKS_FILE = "tasks.jsonl"
 
 
 def check_out_dir(out: Path, resume: bool) -> None:
-    """Refuse an output folder that cannot be used, before any work."""
-    if out.exists() and not out.is_dir():
-        raise ConfigError("--out", str(out), "a folder (this path is a file)")
-    probe = out
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
-        raise ConfigError("--out", str(out), f"a writable folder ({probe} is not writable)")
+    """Refuse an output folder that cannot be used, before any work.
+
+    The folder's own checks are :func:`fri_mpc.io.check_output_dir`'s, the
+    ones ``fri-mpc run`` makes (a file, a folder that cannot be created, as
+    under ``/proc`` or ``/sys``, or a folder without write permission); then
+    a ``tasks.jsonl`` that cannot be appended to, or, without ``resume``, one
+    that holds a campaign.
+    """
+    check_output_dir(out, "--out")
     tasks = out / TASKS_FILE
     if tasks.exists() and not os.access(tasks, os.W_OK):
         raise ConfigError("--out", str(out), f"a writable {TASKS_FILE}")

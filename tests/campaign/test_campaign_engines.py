@@ -180,3 +180,15 @@ def test_a_worker_cannot_make_the_client_run_code(tmp_path, dask_engine):
     out = list(dask_engine.map(evil, [0]))
     assert len(out) == 1 and out[0][1] is False
     assert not marker.exists()
+
+
+def test_dask_workers_ignore_sigint(dask_engine):
+    """Ctrl-C reaches every process of the terminal's group: the workers ignore it and the client alone stops.
+
+    Each worker process started with SIGINT ignored (Python then installs no
+    KeyboardInterrupt handler), so it prints no traceback; the client's own
+    handler is the default one again once the cluster is up.
+    """
+    ignored = dask_engine.client.run(lambda: signal.getsignal(signal.SIGINT) == signal.SIG_IGN)
+    assert len(ignored) == 2 and all(ignored.values())
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

@@ -144,3 +144,55 @@ def test_campaign_file_tls_section(tmp_path, write_campaign):
     path.write_text(text + f'\n[campaign.tls]\nca_file = "{path}"\ncert_file = "nope.pem"\nkey_file = "{path}"\n')
     with pytest.raises(ConfigError, match="campaign.tls.cert_file"):
         load_spec(path)
+
+
+def test_a_directory_named_like_a_campaign_is_refused(tmp_path, capsys):
+    """``mkdir d.toml && fri-mpc campaign d.toml``: one line, exit 2 (it raised IsADirectoryError)."""
+    (tmp_path / "d.toml").mkdir()
+    rc = main(["campaign", str(tmp_path / "d.toml"), "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and "not a directory" in err, err
+
+
+@pytest.mark.parametrize("out", ["/proc/fri-mpc-x", "/sys/fri-mpc-x", ""])
+def test_output_folder_that_cannot_be_made_is_refused(out, tmp_path, capsys, write_campaign):
+    """``--out /proc/x`` (FileNotFoundError), ``/sys/x`` (PermissionError) and ``''``: one line naming --out, exit 2.
+
+    Both system folders refuse a new folder even to root, which is what the
+    refusal is about; on a system without them the check still refuses (a
+    missing parent is created only under a writable ancestor: ``/`` is not
+    writable to other users, and root is refused by the kernel).
+    """
+    rc = main(["campaign", str(write_campaign(tmp_path)), "--out", out, "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and "--out" in err, err
+
+
+def test_a_packaged_campaign_is_found_by_name():
+    """``fri-mpc campaign campaign_push``: the packaged file, the same spec as the path in configs/."""
+    from pathlib import Path
+
+    by_name = load_spec("campaign_push")
+    by_path = load_spec(Path(__file__).resolve().parents[2] / "configs" / "campaign_push.toml")
+    assert by_name.path.name == "campaign_push.toml" and by_name.base_digest == by_path.base_digest
+    assert by_name.distributions == by_path.distributions and by_name.fixed == by_path.fixed
+    with pytest.raises(ConfigError, match="campaign_push_mujoco"):  # an unknown name lists the packaged ones
+        load_spec("campaign_nosuch")
+
+
+def test_resume_with_another_campaign_file_is_refused(tmp_path, capsys, write_campaign):
+    """A folder keeps its campaign file; --resume with a file that defines other tasks is refused, one line.
+
+    The same file with more samples (or other controllers) resumes: those only add tasks.
+    """
+    first = write_campaign(tmp_path, samples=1, duration_s=0.3, name="first")
+    out = tmp_path / "out"
+    assert main(["campaign", str(first), "--out", str(out), "--quiet", "--no-figures"]) == 0
+    other = write_campaign(tmp_path, samples=1, duration_s=0.4, name="other")  # another fixed duration
+    before = (out / "tasks.jsonl").read_text()
+    rc = main(["campaign", str(other), "--out", str(out), "--resume", "--quiet", "--no-figures"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and "--resume" in err, err
+    assert (out / "tasks.jsonl").read_text() == before  # nothing appended
+    assert main(["campaign", str(first), "--samples", "2", "--out", str(out), "--resume", "--quiet", "--no-figures"]) == 0
+    assert len((out / "tasks.jsonl").read_text().splitlines()) == 2
