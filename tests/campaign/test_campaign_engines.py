@@ -187,8 +187,21 @@ def test_dask_workers_ignore_sigint(dask_engine):
 
     Each worker process started with SIGINT ignored (Python then installs no
     KeyboardInterrupt handler), so it prints no traceback; the client's own
-    handler is the default one again once the cluster is up.
+    handler is given back once they are started (whatever it was: a test run
+    in the background may itself have SIGINT ignored).
     """
+    from fri_mpc.campaign.engines import _sigint_ignored
+
     ignored = dask_engine.client.run(lambda: signal.getsignal(signal.SIGINT) == signal.SIG_IGN)
     assert len(ignored) == 2 and all(ignored.values())
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+    def mine(signum, frame):  # pragma: no cover - never called
+        pass
+
+    before = signal.signal(signal.SIGINT, mine)
+    try:
+        with _sigint_ignored():
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGINT) is mine
+    finally:
+        signal.signal(signal.SIGINT, before)
