@@ -1,7 +1,8 @@
 """The ``fri-mpc`` command.
 
-``fri-mpc run CONFIG [--set section.key=value ...] [--out DIR]`` runs one
-closed loop and writes its results; ``fri-mpc config --explain`` lists every
+``fri-mpc run CONFIG [--set section.key=value ...] [--out DIR] [--realtime]``
+runs one closed loop and writes its results (``--realtime``: the MPC's
+deadline enforced, as on a robot); ``fri-mpc config --explain`` lists every
 configuration key; ``fri-mpc controllers`` lists the registered controllers.
 
 A configuration that is refused exits with code 2 and one line naming the
