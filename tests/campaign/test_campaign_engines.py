@@ -179,3 +179,28 @@ def test_a_worker_cannot_make_the_client_run_code(tmp_path, dask_engine):
     out = list(dask_engine.map(evil, [0]))
     assert len(out) == 1 and out[0][1] is False
     assert not marker.exists()
+
+
+def test_dask_workers_ignore_sigint(dask_engine):
+    """Ctrl-C reaches every process of the terminal's group: the workers ignore it and the client alone stops.
+
+    Each worker process started with SIGINT ignored (Python then installs no
+    KeyboardInterrupt handler), so it prints no traceback; the client's own
+    handler is given back once they are started (whatever it was: a test run
+    in the background may itself have SIGINT ignored).
+    """
+    from fri_mpc.campaign.engines import _sigint_ignored
+
+    ignored = dask_engine.client.run(lambda: signal.getsignal(signal.SIGINT) == signal.SIG_IGN)
+    assert len(ignored) == 2 and all(ignored.values())
+
+    def mine(signum, frame):  # pragma: no cover - never called
+        pass
+
+    before = signal.signal(signal.SIGINT, mine)
+    try:
+        with _sigint_ignored():
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGINT) is mine
+    finally:
+        signal.signal(signal.SIGINT, before)
