@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from fri_mpc.campaign import load_spec, plan_tasks
-from fri_mpc.campaign.report import (plot_survival_vs_direction, plot_survival_vs_impulse, summarize,
-                                     summary_markdown)
+from fri_mpc.campaign.report import plot_survival_vs_direction, plot_survival_vs_impulse, summarize, summary_markdown
 from fri_mpc.campaign.task import RECORD_FIELDS
 
 
