@@ -20,6 +20,7 @@ from typing import Callable
 
 from .config import SCHEMA, Config
 from .controllers import ControllerContext, make_controller
+from .controllers.registry import registry_entry
 from .controllers.base import Controller
 from .disturbance import Disturbance, Push, random_pushes
 from .errors import ConfigError, ParameterError
@@ -30,6 +31,7 @@ from .plants.contact import make_contact
 from .plants.lipm import LIPMPlant
 from .reference import PaperReference, Reference, SampledReference
 from .simulation import SimulationLog, Simulator
+from .stepping.setup import check_stepping, stepping_support
 from .support import SupportPolygon, SupportSchedule, nao_double_support, nao_sole
 from .walking import FootstepPlan, WalkingReference, WalkingSchedule
 
@@ -74,6 +76,8 @@ def build_support(cfg: Config, reference: Reference) -> SupportSchedule:
         if not isinstance(reference, WalkingReference):
             raise ConfigError("support.kind", "footsteps", "a walking reference (reference.kind = 'walk' or 'walk_turn')")
         return WalkingSchedule(reference.plan)
+    if cfg.stepping.enabled:
+        return stepping_support(cfg, build_polygon(cfg))
     return SupportSchedule(build_polygon(cfg))
 
 
@@ -221,6 +225,7 @@ def check_engine(cfg: Config) -> None:
 
 def _build(cfg: Config) -> Run:
     check_engine(cfg)
+    check_stepping(cfg, registry_entry(cfg.controller.name).factory)
     p = cfg.plant
     params = LIPMParameters(p.mass_kg, p.com_height_m, p.gravity_mps2, p.ankle_height_m)
     sim = cfg.simulation

@@ -136,6 +136,11 @@ def plot_support(log: SimulationLog, support: SupportSchedule, path: str | Path,
         if poly.is_bounded and key not in drawn:
             drawn.add(key)
             _draw_polygon(ax, poly.vertices_m, facecolor="C2", alpha=0.15, edgecolor="C2", lw=1.5)
+    for i, step in enumerate(getattr(support, "steps_taken", ())):  # a stepping support: where each foot landed
+        x, y = 100 * np.asarray(step.landing_m)
+        ax.plot(x, y, "kx", ms=9, mew=2, zorder=3, label="landed ankle" if i == 0 else None)
+        ax.annotate(f"step {i + 1}: {step.touchdown_s:.2f} s", (x, y), textcoords="offset points", xytext=(6, 6),
+                    fontsize=8)
     inside = out <= 1e-9
     ax.plot(100 * cop[:, 0], 100 * cop[:, 1], color="0.6", lw=0.5, zorder=1)
     ax.scatter(100 * cop[inside, 0], 100 * cop[inside, 1], s=2, color="C0", label="demanded CoP, inside", zorder=2)

@@ -189,7 +189,11 @@ class Simulator:
         t_grid = np.arange(n) * T
         ref = self.reference.sample(t_grid)
         d_true = self.disturbance.value(t_grid)
-        falls = DCMFallTest(p.omega, self.support, ref.com_m + ref.com_velocity_mps / p.omega, st.fall_dcm_distance_m)
+        stepping = getattr(self.support, "command_step", None)  # a support that footstep commands extend
+        if stepping is not None:
+            self.support.reset()
+        falls = DCMFallTest(p.omega, getattr(self.support, "fall_support", self.support),
+                            ref.com_m + ref.com_velocity_mps / p.omega, st.fall_dcm_distance_m)
         rec = SignalRecorder(n)
         sig = rec.signals
         sensor = Sensor(self.sensor_settings, n)
@@ -214,6 +218,8 @@ class Simulator:
                 t0 = clock()
                 cmd, u_dem = control(meas)
                 step_rec[k] = (clock() - t0) / 1e3
+                if cmd.footstep is not None and stepping is not None:
+                    stepping(t, cmd.footstep)
                 out = advance(t, u_dem)
                 com[k] = state.com_m
                 vel[k] = state.com_velocity_mps
@@ -252,6 +258,10 @@ class Simulator:
         report = self.controller.report()
         for name, count in self._faults.items():
             report.setdefault("faults", {})[name] = count
+        support_report = getattr(self.support, "report", None)  # a stepping support: the steps taken
+        if support_report is not None:
+            report.update(support_report())
+            sig["stance_ankle_m"] = self.support.stance_ankles(sig["time_s"])
         plant_report = getattr(self.plant, "report", None)  # optional: an engine's own figures (MuJoCo warnings)
         if plant_report is not None:
             for key, value in plant_report().items():
@@ -261,7 +271,7 @@ class Simulator:
                     report.setdefault(key, value)
         contact = getattr(self.plant, "contact_name", None) or getattr(getattr(self.plant, "contact", None), "name", "ideal")
         return SimulationLog(sig, fell, fall_time, report, self.settings, getattr(self.plant, "engine", "lipm"),
-                             contact, reason, tuple(rec.extra))
+                             contact, reason, tuple(rec.extra) + (("stance_ankle_m",) if support_report else ()))
 
     def _cop_outside(self, times_s: np.ndarray, cop_m: np.ndarray) -> np.ndarray:
         """Distance of each demanded CoP outside the polygon of its sample, in [m]."""

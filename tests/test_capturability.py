@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -10,8 +11,14 @@ import pytest
 from fri_mpc.bench.capability import push_bound_N, ray_to_edge_m
 from fri_mpc.errors import ConfigError
 from fri_mpc.model import LIPMParameters
-from fri_mpc.stepping.bounds import (capture_distance_m, capture_pieces, impulse_bound_Ns, koolen_distance_m,
-                                     pulse_bound_mps2, ray_distance_m)
+from fri_mpc.stepping.bounds import (
+    capture_distance_m,
+    capture_pieces,
+    impulse_bound_Ns,
+    koolen_distance_m,
+    pulse_bound_mps2,
+    ray_distance_m,
+)
 from fri_mpc.stepping.region import ReachableRegion, step_sequence
 from fri_mpc.support import SupportPolygon, nao_sole
 
@@ -67,7 +74,7 @@ def test_short_push_tends_to_the_impulsive_limit(n):
         assert J_T > J  # a finite push needs more impulse: part of it comes while the CoP already pushes back
         errors.append(J_T / J - 1.0)
     assert errors[-1] == pytest.approx(G1.omega * 1e-4 / 2, rel=1e-3)  # (wT) / (1 - e^{-wT}) = 1 + wT/2 + ...
-    assert all(e2 < e1 / 9 for e1, e2 in zip(errors, errors[1:]))
+    assert all(e2 < e1 / 9 for e1, e2 in itertools.pairwise(errors))
 
 
 @pytest.mark.parametrize("direction", [(1.0, 0.0), (0.0, -1.0), (1.0, -1.0), (-1.0, 0.0)])
@@ -75,7 +82,7 @@ def test_monotonic_in_the_number_of_steps(direction):
     """At most N + 1 steps survive everything at most N steps survive."""
     nao = LIPMParameters()
     values = [_distance(nao, nao_sole("left"), ReachableRegion(0.15, 0.08, 0.2), n, direction) for n in range(5)]
-    assert all(b >= a for a, b in zip(values, values[1:]))
+    assert all(b >= a for a, b in itertools.pairwise(values))
     assert values[2] > values[0]
 
 

@@ -33,6 +33,7 @@ from .settings import (
     SensorSettings,
     Settings,
     SimulationSettings,
+    SteppingSettings,
     SupportSettings,
 )
 
@@ -56,6 +57,7 @@ class Config:
     controller: ControllerSettings = field(default_factory=ControllerSettings)
     estimator: EstimatorSettings = field(default_factory=EstimatorSettings)
     mujoco: MujocoSettings = field(default_factory=MujocoSettings)
+    stepping: SteppingSettings = field(default_factory=SteppingSettings)
     source: str = "<defaults>"
 
     def __getitem__(self, section: str) -> Settings:

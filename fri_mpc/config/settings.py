@@ -527,6 +527,38 @@ class MujocoSettings(Settings):
         return self
 
 
+class SteppingSettings(Settings):
+    """``[stepping]``: push recovery by stepping on the LIPM engine (docs/formulation.md, section 15).
+
+    The defaults are the NAO's (paper Table I, ``Zc = 0.32 m``): a step of
+    0.6 ``Zc`` and a swing of 0.2 s (the G1's 0.3 s scaled by the pendulum's
+    time constant, ``1 / w``).
+    """
+
+    section: ClassVar[str] = "stepping"
+
+    enabled: Flag = Field(
+        False, description="the controller may step (oracle_step; the support switches to the landed sole)")
+    max_step_length_m: real(0.0, 2.0, low_open=True, unit="m") = Field(
+        0.19, description="largest forward or backward ankle displacement of a step (at most plant.com_height_m)")
+    min_step_width_m: real(0.0, 2.0, unit="m") = Field(
+        0.09, description="smallest lateral distance from the stance ankle to the landed one (the legs never cross)")
+    max_step_width_m: real(0.0, 2.0, low_open=True, unit="m") = Field(
+        0.25, description="largest lateral distance from the stance ankle to the landed one")
+    min_swing_time_s: real(0.05, 2.0, unit="s") = Field(0.2, description="shortest lift-off to touchdown")
+    max_steps: integer(1, 2) = Field(1, description="steps a run may take")
+    first_swing_foot: choice(("left", "right")) = Field(
+        "right", description="the foot that takes the first step (the other stands on the support polygon)")
+
+    @model_validator(mode="after")
+    def _region(self) -> "SteppingSettings":
+        if self.max_step_width_m < self.min_step_width_m:
+            raise ConfigError("stepping.max_step_width_m", self.max_step_width_m,
+                              f"at least min_step_width_m = {self.min_step_width_m:g} m (else the reachable region "
+                              "has no point)")
+        return self
+
+
 #: TOML section name -> its settings model, in the order ``--explain`` lists them
 SECTIONS: dict[str, type[Settings]] = {
     "plant": PlantSettings,
@@ -539,6 +571,7 @@ SECTIONS: dict[str, type[Settings]] = {
     "controller": ControllerSettings,
     "estimator": EstimatorSettings,
     "mujoco": MujocoSettings,
+    "stepping": SteppingSettings,
 }
 
 

@@ -80,10 +80,15 @@ class ControlCommand(NamedTuple):  # immutable; made every control period, cheap
     disturbance_estimate_mps2:
         The controller's estimate ``dhat`` of ``d`` per axis, in [m/s^2], or
         ``None`` when it has no estimator.
+    footstep:
+        A :class:`~fri_mpc.stepping.support.Footstep` (landing position in
+        [m], touchdown time in [s]) for the stepping support, or ``None``
+        (no step commanded this period; only a controller with ``can_step``).
     """
 
     torque_Nm: np.ndarray
     disturbance_estimate_mps2: np.ndarray | None = None
+    footstep: Any = None
 
 
 @dataclass(frozen=True)
@@ -126,6 +131,8 @@ class Controller(ABC):
     name: str = ""
     uses_estimator: bool = False
     privileged: bool = False
+    #: whether the control law may command footsteps (``[stepping] enabled = true`` needs it)
+    can_step: bool = False
 
     def __init__(self, context: ControllerContext) -> None:
         self.context = context
@@ -137,6 +144,7 @@ class Controller(ABC):
             self.estimator = LIPMDisturbanceEstimator(context.model, context.control_period_s, context.estimator)
         self._zero_estimate = np.zeros(2)
         self._com_now_m = np.zeros(2)  # the CoM of the measurement being acted on (for _torque_from_cop)
+        self._footstep = None  # set by a stepping control law for the command of this period
 
     def reset(self, measurement: Measurement) -> None:
         """Start a run from ``measurement`` (clears all internal state)."""
@@ -157,7 +165,8 @@ class Controller(ABC):
         est = self.estimator
         if est is None:
             torque = np.asarray(self._control(measurement, self._zero_estimate), dtype=float)
-            self._last = ControlCommand(torque, None)
+            footstep, self._footstep = self._footstep, None
+            self._last = ControlCommand(torque, None, footstep)
             return self._last
         dhat = np.array(est.update_values([v0, v1]))  # paper eq. (21)
         try:
@@ -168,7 +177,8 @@ class Controller(ABC):
             est.hold_values([x0, x1], [v0, v1], _applied(self._last.torque_Nm))
             raise
         est.hold_values([x0, x1], [v0, v1], _applied(torque))
-        self._last = ControlCommand(torque, dhat)
+        footstep, self._footstep = self._footstep, None
+        self._last = ControlCommand(torque, dhat, footstep)
         return self._last
 
     @property

@@ -30,6 +30,7 @@ BUILTIN_MODULES = {
     "preview": "preview",
     "preview_ude": "preview",
     "oracle_dcm": "oracle",
+    "oracle_step": "oracle_step",
 }
 
 

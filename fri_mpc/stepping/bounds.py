@@ -73,7 +73,7 @@ stance foot's side gains nothing from the first step.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from scipy.spatial import ConvexHull
