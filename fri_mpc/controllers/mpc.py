@@ -42,6 +42,7 @@ velocity, torque)`` records the torque held over the period.
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any
 
@@ -52,8 +53,12 @@ from ..mpc.plan import Plan
 from ..mpc.predictor import DisturbancePredictor, estimator_lag_s
 from ..mpc.problem import MPCProblem
 from ..mpc.solver import MPCSolver
+from ..mpc.stepping import solve_step
+from ..stepping.region import mirrored
+from ..stepping.support import Footstep, SteppingSupport
 from ..mpc.timing import LatencyHistogram
 from ..mpc.window import HorizonWindow, padded_halfplanes
+from ..errors import FriMpcError
 from .base import Controller, ControllerContext, Measurement, register
 
 #: slack above this counts as a slack step, in [m]
@@ -68,6 +73,7 @@ PROJECTION_TOL_M = 1e-9
 class _MPCController(Controller):
     """Shared by ``mpc`` and ``mpc_ude``."""
 
+    can_step = True  # with a SteppingSupport (``[stepping] enabled = true``): fri_mpc/mpc/stepping.py
 
     def __init__(self, context: ControllerContext) -> None:
         super().__init__(context)
@@ -104,6 +110,12 @@ class _MPCController(Controller):
         #: clock is a system call that itself took over 0.5 ms on 0.07 % of the calls on
         #: this machine's VM, twice per step; benchmarks/soak.py reports the run's CPU share.)
         self.timer = LatencyHistogram()
+        self._stepping = context.support if isinstance(context.support, SteppingSupport) else None
+        if self._stepping is not None:
+            import qpsolvers  # noqa: F401  (the stepping QP's solver stack, loaded now rather than in the first step)
+
+            T = context.control_period_s
+            self._swing_s = math.ceil(self._stepping.min_swing_time_s / T - 1e-9) * T  # on the control grid
         self._reset_counters()
 
     def _reset_counters(self) -> None:
@@ -120,6 +132,10 @@ class _MPCController(Controller):
         self.timer.reset()
         self.solver.reset()
         self.predictor.reset()
+        self._touchdown_s = None  # a swing in progress: its touchdown time
+        self.step_qp_solves = 0
+        self.step_qp_slack_max_m = 0.0
+        self.step_qp_failures = 0
 
     def _reset(self, measurement: Measurement) -> None:
         self._reset_counters()
@@ -136,6 +152,12 @@ class _MPCController(Controller):
         # base class's (measurement and estimate: (2,) float arrays): no per-step checks
         t0 = time.perf_counter_ns()
         t = measurement.time_s
+        if self._stepping is not None:
+            cop = self._step_control(measurement, dhat)
+            if cop is not None:
+                self.timer.add((time.perf_counter_ns() - t0) * 1e-3)
+                self._cop_prev = cop
+                return self._torque_from_cop(cop)
         window = self.window.at(t)
         forecast = self.predictor.forecast(dhat)
         deadline_ns = t0 + self._deadline_ns
@@ -175,6 +197,46 @@ class _MPCController(Controller):
         self._cop_prev = cop = np.array(cop, dtype=float)
         return self._torque_from_cop(cop)  # the ground CoP at the measured CoM (ankle height aware)
 
+    def _step_control(self, measurement: Measurement, dhat: np.ndarray) -> np.ndarray | None:
+        """The CoP of a step (and its footstep command), or None when the ankle-only MPC acts this period.
+
+        A step starts when the capture point ``q = xi + dhat / w2`` leaves the
+        polygon in force (what the ankle can absorb with the estimate held) and
+        a step is left; until its touchdown the stepping QP plans the CoP and
+        moves the landing. At touchdown the ankle-only MPC takes over on the
+        new support (its window is sampled afresh: the schedule changed).
+        """
+        t = measurement.time_s
+        st = self._stepping
+        w = self.model.omega
+        q = measurement.com_m + measurement.com_velocity_mps / w + dhat / self.model.omega2
+        if self._touchdown_s is not None and t >= self._touchdown_s - 1e-9:
+            self._touchdown_s = None
+            self.window.invalidate()
+        if self._touchdown_s is None:
+            ankle, sole_rel, swing, left = st.stance(t)
+            if left <= 0 or st.polygon_at(t).excess_xy(float(q[0]), float(q[1])) <= 0.0:
+                return None
+            self._touchdown_s = t + self._swing_s
+        ankle, sole_rel, swing, _ = st.stance(t)
+        region = st.region.polygon(swing).transformed(ankle)
+        try:
+            plan = solve_step(w, self.problem.first_s, self._touchdown_s - t, q, self._cop_prev, ankle,
+                              sole_rel.transformed(ankle), mirrored(sole_rel), region)
+        except FriMpcError:
+            plan = None
+        self.step_qp_solves += 1
+        stance = sole_rel.transformed(ankle)
+        if plan is None or plan.status != "optimal":
+            self.step_qp_failures += 1
+            landing = region.project(q)
+            cop = stance.project(q)
+        else:
+            self.step_qp_slack_max_m = max(self.step_qp_slack_max_m, plan.slack_m)
+            landing, cop = plan.landing_m, stance.project(plan.cop_m)
+        self._footstep = Footstep((float(landing[0]), float(landing[1])), self._touchdown_s)
+        return np.array(cop, dtype=float)
+
     def report(self) -> dict[str, Any]:
         out = super().report()
         out["mpc"] = {
@@ -200,6 +262,9 @@ class _MPCController(Controller):
             "mpc_period_s": self.problem.period_s,
             "disturbance_model": self.predictor.model,
         }
+        if self._stepping is not None:
+            out["mpc"]["stepping_qp"] = {"solves": int(self.step_qp_solves), "failures": int(self.step_qp_failures),
+                                         "slack_max_m": float(self.step_qp_slack_max_m)}
         return out
 
 

@@ -287,6 +287,10 @@ class HorizonWindow:
                 self._ids = ids
         self._j0 = j
 
+    def invalidate(self) -> None:
+        """Forget the cached block: the support schedule has changed (a footstep was commanded)."""
+        self._j0 = None
+
     def at(self, time_s: float) -> Window:
         """The window that starts at ``time_s``.
 

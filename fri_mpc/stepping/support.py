@@ -36,6 +36,10 @@ from ..support import SupportPolygon, SupportSchedule
 from .bounds import minkowski_combination
 from .region import ReachableRegion, mirrored, other
 
+#: times closer than this are the same instant, in [s] (a touchdown computed as ``t + swing`` is off the
+#: control grid ``k T`` by rounding)
+TIME_TOL_S = 1e-9
+
 
 @dataclass(frozen=True)
 class Footstep:
@@ -117,18 +121,18 @@ class SteppingSupport(SupportSchedule):
         return SupportPolygon.hull_of([in_force, minkowski_combination(terms).transformed(ankle)])
 
     def _truncate(self, t: float) -> None:
-        i = bisect.bisect_right(self._starts, t)
+        i = bisect.bisect_right(self._starts, t + TIME_TOL_S)
         del self._starts[i:], self._phases[i:]
 
     def _push_phase(self, t: float, in_force: SupportPolygon, reach: SupportPolygon) -> None:
-        self._truncate(t - 1e-12)
+        self._truncate(t - 2 * TIME_TOL_S)
         self._starts.append(t)
         self._phases.append((in_force, reach))
 
     def command_step(self, time_s: float, footstep: Footstep) -> None:
         """Lift off (or move the swing foot's landing) at ``time_s`` for ``footstep``."""
         t = float(time_s)
-        swinging = bool(self._steps) and self._steps[-1].touchdown_s > t
+        swinging = bool(self._steps) and self._steps[-1].touchdown_s > t + TIME_TOL_S
         if not swinging and len(self._steps) >= self.max_steps:
             self._ignored += 1
             return
@@ -163,18 +167,18 @@ class SteppingSupport(SupportSchedule):
 
         A step whose touchdown is still ahead is not counted as landed.
         """
-        landed = sum(1 for s in self._steps if s.touchdown_s <= time_s)
+        landed = sum(1 for s in self._steps if s.touchdown_s <= time_s + TIME_TOL_S)
         ankle, sole, swing = self._stance(landed)
         return ankle, sole, swing, self.max_steps - landed
 
     # -- the schedule -----------------------------------------------------
 
     def polygon_at(self, time_s: float) -> SupportPolygon:
-        return self._phases[bisect.bisect_right(self._starts, time_s) - 1][0]
+        return self._phases[bisect.bisect_right(self._starts, time_s + TIME_TOL_S) - 1][0]
 
     def reach_at(self, time_s: float) -> SupportPolygon:
         """Hull of the polygon in force and every sole the steps left at ``time_s`` can land."""
-        return self._phases[bisect.bisect_right(self._starts, time_s) - 1][1]
+        return self._phases[bisect.bisect_right(self._starts, time_s + TIME_TOL_S) - 1][1]
 
     def known_polygons(self) -> tuple[SupportPolygon, ...]:
         return (self._polygon,)
@@ -193,7 +197,7 @@ class SteppingSupport(SupportSchedule):
         t = np.asarray(times_s, dtype=float)
         out = np.tile(self._ankle0, (len(t), 1))
         for s in self._steps:
-            out[t >= s.touchdown_s] = s.landing_m
+            out[t >= s.touchdown_s - TIME_TOL_S] = s.landing_m
         return out
 
     def report(self) -> dict:

@@ -1,0 +1,162 @@
+"""The stepping QP: the CoPs of the swing and after it, and where the swing foot lands, in one QP.
+
+After Herdt et al. (Advanced Robotics 2010): the landing position ``f`` of
+the next footstep is a decision variable beside the CoPs, and the CoP
+constraints after touchdown are written relative to it, ``A (p - f) <= b``,
+so the QP stays a QP. Timing is fixed: touchdown at lift-off plus
+``stepping.min_swing_time_s`` (the earliest, which is the best,
+docs/formulation.md, section 15 (Push recovery by stepping)); Khadiv's
+adaptive timing is not built.
+
+Model, per axis. With the disturbance estimate ``dhat`` held over the
+horizon (as the ankle-only MPC does), the capture point
+``q = xi + dhat / w2`` obeys ``q' = w (q - p)``; over a sample of length
+``T_k`` with the CoP held, ``q_{k+1} = e_k q_k + (1 - e_k) p_k``,
+``e_k = e^{w T_k}``. So every ``q_k`` is affine in the CoPs. The CoM's stable
+mode is left out: it follows the DCM and cannot make a plan infeasible.
+
+Decision vector ``z = [px_0 .. px_{N-1}, py_0 .. py_{N-1}, fx, fy, s]``::
+
+    J = sum_{k=1}^{N} w_q ||q_k - g_k||^2 + w_f ||f - f_nom||^2
+        + w_rate sum_k ||p_k - p_{k-1}||^2 + rho_1 s + rho_2 s^2
+
+with ``g_k`` the stance ankle before touchdown and ``f`` after it (the
+capture point is brought over the foot it will rest on) and ``f_nom`` the
+nearest landing of the region (the shortest step), subject to::
+
+    A_S p_k <= b_S              samples before touchdown: the stance sole
+    A_L (p_k - f) <= b_L        samples after it: the landed sole (relative to its ankle)
+    A_R f <= b_R                the reachable region (world)
+    A_L (q_N - f) <= b_L + s    soft: the plan ends captured on the landed foot
+
+Once the foot is down the stance and landed soles are both on the ground, and
+the ankle-only MPC takes over on their hull. The QP is dense and small
+(``2 N + 3`` variables) and is built afresh each control step. It is solved
+through qpsolvers with DAQP, the project's default QP solver, or with OSQP
+when DAQP is not installed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SolverError
+from ..support import SupportPolygon
+
+#: sample period of the stepping QP's grid after its first sample, in [s]
+STEP_QP_PERIOD_S = 0.02
+#: samples planned after touchdown (the capture on the landed foot), at STEP_QP_PERIOD_S
+SAMPLES_AFTER_TOUCHDOWN = 10
+
+
+@dataclass(frozen=True)
+class SteppingWeights:
+    """Weights of the stepping QP: ``w_q``, ``w_f``, ``w_rate`` in [1/m^2], ``rho_1`` in [1/m], ``rho_2`` in [1/m^2]."""
+
+    capture_per_m2: float = 1.0e2
+    step_per_m2: float = 1.0
+    cop_rate_per_m2: float = 1.0e1
+    slack_linear_per_m: float = 1.0e6
+    slack_per_m2: float = 1.0e8
+
+
+@dataclass(frozen=True)
+class StepPlan:
+    """The answer of one stepping QP: the CoP to apply now and the landing, in [m]; the slack in [m]."""
+
+    cop_m: np.ndarray
+    landing_m: np.ndarray
+    slack_m: float
+    status: str
+
+
+def capture_matrices(omega: float, durations_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(E (N+1,), M (N+1, N))`` with ``q_k = E_k q_0 + M[k] @ p`` (one axis, CoP held per sample)."""
+    e = np.exp(omega * np.asarray(durations_s, float))
+    n = len(e)
+    E = np.concatenate([[1.0], np.cumprod(e)])
+    M = np.zeros((n + 1, n))
+    for k in range(n):
+        M[k + 1] = e[k] * M[k]
+        M[k + 1, k] += 1.0 - e[k]
+    return E, M
+
+
+def solve_step(omega: float, first_period_s: float, time_to_touchdown_s: float, capture_point_m: np.ndarray,
+               cop_prev_m: np.ndarray, stance_ankle_m: np.ndarray, stance: SupportPolygon, landed_rel: SupportPolygon,
+               region: SupportPolygon, weights: SteppingWeights = SteppingWeights(), solver: str = "daqp") -> StepPlan:
+    """One stepping QP (module docstring) from the capture point ``q_0`` now; ``stance``, ``region`` in world frame."""
+    from qpsolvers import available_solvers, solve_qp  # loaded with the MPC (fri_mpc.controllers.mpc), not here
+
+    T = STEP_QP_PERIOD_S
+    n_before = max(1, int(math.ceil((time_to_touchdown_s - first_period_s) / T - 1e-9)) + 1)
+    durations = np.concatenate([[first_period_s], np.full(n_before - 1 + SAMPLES_AFTER_TOUCHDOWN, T)])
+    N = len(durations)
+    starts = np.concatenate([[0.0], np.cumsum(durations)[:-1]])
+    after = starts >= time_to_touchdown_s - 1e-9  # samples whose CoP acts on the landed foot
+    E, M = capture_matrices(omega, durations)
+    nz = 2 * N + 3
+    ix_f, ix_s = 2 * N, 2 * N + 2
+    w = weights
+    P = np.zeros((nz, nz))
+    c = np.zeros(nz)
+    q0 = np.asarray(capture_point_m, float)
+    a0 = np.asarray(stance_ankle_m, float)
+    # capture term: q_k - g_k, g_k the stance ankle (before) or f (after touchdown); k = 1..N
+    for axis in range(2):
+        cols = slice(axis * N, (axis + 1) * N)
+        for k in range(1, N + 1):
+            row = np.zeros(nz)
+            row[cols] = M[k]
+            const = E[k] * q0[axis]
+            if starts[k - 1] + durations[k - 1] >= time_to_touchdown_s - 1e-9:  # q_k from touchdown on: over f
+                row[ix_f + axis] -= 1.0
+            else:
+                const -= a0[axis]
+            P += 2 * w.capture_per_m2 * np.outer(row, row)
+            c += 2 * w.capture_per_m2 * const * row
+        # CoP rate, with p_{-1} the CoP applied last
+        D = np.eye(N) - np.eye(N, k=-1)
+        P[cols, cols] += 2 * w.cop_rate_per_m2 * D.T @ D
+        c[axis * N] -= 2 * w.cop_rate_per_m2 * cop_prev_m[axis]
+    f_nom = region.project(a0)  # the shortest step
+    P[ix_f:ix_f + 2, ix_f:ix_f + 2] += 2 * w.step_per_m2 * np.eye(2)
+    c[ix_f:ix_f + 2] -= 2 * w.step_per_m2 * f_nom
+    P[ix_s, ix_s] += 2 * w.slack_per_m2
+    c[ix_s] += w.slack_linear_per_m
+    rows, rhs = [], []
+    for k in range(N):
+        poly = landed_rel if after[k] else stance
+        for a_row, b_row in zip(poly.A, poly.b):
+            g = np.zeros(nz)
+            g[k], g[N + k] = a_row
+            if after[k]:
+                g[ix_f:ix_f + 2] = -a_row
+            rows.append(g)
+            rhs.append(b_row)
+    for a_row, b_row in zip(region.A, region.b):
+        g = np.zeros(nz)
+        g[ix_f:ix_f + 2] = a_row
+        rows.append(g)
+        rhs.append(b_row)
+    for a_row, b_row in zip(landed_rel.A, landed_rel.b):  # terminal: A_L (q_N - f) - s <= b_L
+        g = np.zeros(nz)
+        g[:N] = a_row[0] * M[N]
+        g[N:2 * N] = a_row[1] * M[N]
+        g[ix_f:ix_f + 2] = -a_row
+        g[ix_s] = -1.0
+        rows.append(g)
+        rhs.append(b_row - E[N] * float(a_row @ q0))
+    lb = np.full(nz, -np.inf)
+    lb[ix_s] = 0.0
+    name = solver if solver in available_solvers else ("daqp" if "daqp" in available_solvers else "osqp")
+    try:
+        z = solve_qp(0.5 * (P + P.T), c, np.array(rows), np.array(rhs), lb=lb, ub=np.full(nz, np.inf), solver=name)
+    except Exception as exc:  # a solver library's own exception does not leave the project
+        raise SolverError(f"stepping QP ({name}): {exc}") from None
+    if z is None:
+        return StepPlan(stance.project(q0), f_nom, float("inf"), "infeasible")
+    return StepPlan(np.array([z[0], z[N]]), np.array(z[ix_f:ix_f + 2]), float(z[ix_s]), "optimal")
