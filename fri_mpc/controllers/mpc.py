@@ -68,6 +68,9 @@ SLACK_TOL_M = 1e-6
 ROUNDING_M = 1e-12
 #: a projection of the first CoP that moves it farther than this is counted, in [m]
 PROJECTION_TOL_M = 1e-9
+#: after a step that leaves the reference out of reach: CoP = c + k (q - c), the capture-point error decaying at
+#: rate (k - 1) w (as in fri_mpc/controllers/oracle.py)
+HOLD_GAIN = 2.0
 
 
 class _MPCController(Controller):
@@ -133,6 +136,7 @@ class _MPCController(Controller):
         self.solver.reset()
         self.predictor.reset()
         self._touchdown_s = None  # a swing in progress: its touchdown time
+        self._hold_m = None  # after a step that left the reference behind: the capture point held
         self.step_qp_solves = 0
         self.step_qp_slack_max_m = 0.0
         self.step_qp_failures = 0
@@ -213,10 +217,19 @@ class _MPCController(Controller):
         if self._touchdown_s is not None and t >= self._touchdown_s - 1e-9:
             self._touchdown_s = None
             self.window.invalidate()
+            ref = self.context.reference.sample(np.array([t]))
+            ref_dcm = ref.com_m[0] + ref.com_velocity_mps[0] / w
+            polygon = st.polygon_at(t)
+            # the reference stands on the stance foot; when the feet now on the ground no longer reach it, the
+            # capture point is held where it landed (the DCM law of oracle_dcm, with the estimate for D)
+            self._hold_m = None if polygon.contains(ref_dcm) else polygon.project(q)
         if self._touchdown_s is None:
             ankle, sole_rel, swing, left = st.stance(t)
-            if left <= 0 or st.polygon_at(t).excess_xy(float(q[0]), float(q[1])) <= 0.0:
-                return None
+            polygon = st.polygon_at(t)
+            if left <= 0 or polygon.excess_xy(float(q[0]), float(q[1])) <= 0.0:
+                if self._hold_m is None:
+                    return None
+                return polygon.project(self._hold_m + HOLD_GAIN * (q - self._hold_m))
             self._touchdown_s = t + self._swing_s
         ankle, sole_rel, swing, _ = st.stance(t)
         region = st.region.polygon(swing).transformed(ankle)
