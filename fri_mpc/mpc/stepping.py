@@ -105,21 +105,18 @@ def solve_step(omega: float, first_period_s: float, time_to_touchdown_s: float, 
     c = np.zeros(nz)
     q0 = np.asarray(capture_point_m, float)
     a0 = np.asarray(stance_ankle_m, float)
-    # capture term: q_k - g_k, g_k the stance ankle (before) or f (after touchdown); k = 1..N
+    # capture term: q_k - g_k, g_k the stance ankle (before) or f (from touchdown on); k = 1..N
+    over_f = starts + durations >= time_to_touchdown_s - 1e-9
+    D = np.eye(N) - np.eye(N, k=-1)
     for axis in range(2):
         cols = slice(axis * N, (axis + 1) * N)
-        for k in range(1, N + 1):
-            row = np.zeros(nz)
-            row[cols] = M[k]
-            const = E[k] * q0[axis]
-            if starts[k - 1] + durations[k - 1] >= time_to_touchdown_s - 1e-9:  # q_k from touchdown on: over f
-                row[ix_f + axis] -= 1.0
-            else:
-                const -= a0[axis]
-            P += 2 * w.capture_per_m2 * np.outer(row, row)
-            c += 2 * w.capture_per_m2 * const * row
+        rows = np.zeros((N, nz))
+        rows[:, cols] = M[1:]
+        rows[over_f, ix_f + axis] = -1.0
+        const = E[1:] * q0[axis] - np.where(over_f, 0.0, a0[axis])
+        P += 2 * w.capture_per_m2 * rows.T @ rows
+        c += 2 * w.capture_per_m2 * rows.T @ const
         # CoP rate, with p_{-1} the CoP applied last
-        D = np.eye(N) - np.eye(N, k=-1)
         P[cols, cols] += 2 * w.cop_rate_per_m2 * D.T @ D
         c[axis * N] -= 2 * w.cop_rate_per_m2 * cop_prev_m[axis]
     f_nom = region.project(a0)  # the shortest step
@@ -127,34 +124,36 @@ def solve_step(omega: float, first_period_s: float, time_to_touchdown_s: float, 
     c[ix_f:ix_f + 2] -= 2 * w.step_per_m2 * f_nom
     P[ix_s, ix_s] += 2 * w.slack_per_m2
     c[ix_s] += w.slack_linear_per_m
-    rows, rhs = [], []
-    for k in range(N):
-        poly = landed_rel if after[k] else stance
-        for a_row, b_row in zip(poly.A, poly.b):
-            g = np.zeros(nz)
-            g[k], g[N + k] = a_row
-            if after[k]:
-                g[ix_f:ix_f + 2] = -a_row
-            rows.append(g)
-            rhs.append(b_row)
-    for a_row, b_row in zip(region.A, region.b):
-        g = np.zeros(nz)
-        g[ix_f:ix_f + 2] = a_row
-        rows.append(g)
-        rhs.append(b_row)
-    for a_row, b_row in zip(landed_rel.A, landed_rel.b):  # terminal: A_L (q_N - f) - s <= b_L
-        g = np.zeros(nz)
-        g[:N] = a_row[0] * M[N]
-        g[N:2 * N] = a_row[1] * M[N]
-        g[ix_f:ix_f + 2] = -a_row
-        g[ix_s] = -1.0
-        rows.append(g)
-        rhs.append(b_row - E[N] * float(a_row @ q0))
+    blocks, rhs = [], []
+    for k_set, poly, on_f in ((np.flatnonzero(~after), stance, False), (np.flatnonzero(after), landed_rel, True)):
+        nr = len(poly.b)
+        G = np.zeros((len(k_set) * nr, nz))
+        r = np.arange(len(k_set) * nr)
+        kk = np.repeat(k_set, nr)
+        G[r, kk] = np.tile(poly.A[:, 0], len(k_set))
+        G[r, N + kk] = np.tile(poly.A[:, 1], len(k_set))
+        if on_f:
+            G[:, ix_f:ix_f + 2] = -np.tile(poly.A, (len(k_set), 1))
+        blocks.append(G)
+        rhs.append(np.tile(poly.b, len(k_set)))
+    G = np.zeros((len(region.b), nz))  # the reachable region
+    G[:, ix_f:ix_f + 2] = region.A
+    blocks.append(G)
+    rhs.append(region.b)
+    L = landed_rel  # terminal: A_L (q_N - f) - s <= b_L
+    G = np.zeros((len(L.b), nz))
+    G[:, :N] = np.outer(L.A[:, 0], M[N])
+    G[:, N:2 * N] = np.outer(L.A[:, 1], M[N])
+    G[:, ix_f:ix_f + 2] = -L.A
+    G[:, ix_s] = -1.0
+    blocks.append(G)
+    rhs.append(L.b - E[N] * (L.A @ q0))
+    rows, rhs = np.vstack(blocks), np.concatenate(rhs)
     lb = np.full(nz, -np.inf)
     lb[ix_s] = 0.0
     name = solver if solver in available_solvers else ("daqp" if "daqp" in available_solvers else "osqp")
     try:
-        z = solve_qp(0.5 * (P + P.T), c, np.array(rows), np.array(rhs), lb=lb, ub=np.full(nz, np.inf), solver=name)
+        z = solve_qp(0.5 * (P + P.T), c, rows, rhs, lb=lb, ub=np.full(nz, np.inf), solver=name)
     except Exception as exc:  # a solver library's own exception does not leave the project
         raise SolverError(f"stepping QP ({name}): {exc}") from None
     if z is None:
