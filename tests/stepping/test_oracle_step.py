@@ -40,7 +40,7 @@ def _bound(path, steps, direction):
 
 
 def _metrics(path, steps, direction, amplitude, *extra):
-    cfg = load_config(path, ["controller.name=oracle_step", f"stepping.max_steps={steps}",
+    cfg = load_config(path, ["controller.name=oracle_step", f"stepping.max_steps={steps}", "simulation.duration_s=2.0",
                              *_push(direction, amplitude), *extra])
     return build_run(cfg).simulate()[1]
 
