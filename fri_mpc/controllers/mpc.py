@@ -115,8 +115,6 @@ class _MPCController(Controller):
         self.timer = LatencyHistogram()
         self._stepping = context.support if isinstance(context.support, SteppingSupport) else None
         if self._stepping is not None:
-            import qpsolvers  # noqa: F401  (the stepping QP's solver stack, loaded now rather than in the first step)
-
             T = context.control_period_s
             self._swing_s = math.ceil(self._stepping.min_swing_time_s / T - 1e-9) * T  # on the control grid
         self._reset_counters()

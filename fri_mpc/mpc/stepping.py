@@ -42,6 +42,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from qpsolvers import available_solvers, solve_qp
 
 from ..errors import SolverError
 from ..support import SupportPolygon
@@ -89,10 +90,8 @@ def solve_step(omega: float, first_period_s: float, time_to_touchdown_s: float, 
                cop_prev_m: np.ndarray, stance_ankle_m: np.ndarray, stance: SupportPolygon, landed_rel: SupportPolygon,
                region: SupportPolygon, weights: SteppingWeights = SteppingWeights(), solver: str = "daqp") -> StepPlan:
     """One stepping QP (module docstring) from the capture point ``q_0`` now; ``stance``, ``region`` in world frame."""
-    from qpsolvers import available_solvers, solve_qp  # loaded with the MPC (fri_mpc.controllers.mpc), not here
-
     T = STEP_QP_PERIOD_S
-    n_before = max(1, int(math.ceil((time_to_touchdown_s - first_period_s) / T - 1e-9)) + 1)
+    n_before = max(1, math.ceil((time_to_touchdown_s - first_period_s) / T - 1e-9) + 1)
     durations = np.concatenate([[first_period_s], np.full(n_before - 1 + SAMPLES_AFTER_TOUCHDOWN, T)])
     N = len(durations)
     starts = np.concatenate([[0.0], np.cumsum(durations)[:-1]])
@@ -154,7 +153,7 @@ def solve_step(omega: float, first_period_s: float, time_to_touchdown_s: float, 
     name = solver if solver in available_solvers else ("daqp" if "daqp" in available_solvers else "osqp")
     try:
         z = solve_qp(0.5 * (P + P.T), c, rows, rhs, lb=lb, ub=np.full(nz, np.inf), solver=name)
-    except Exception as exc:  # a solver library's own exception does not leave the project
+    except Exception as exc:  # noqa: BLE001  (a solver library's own exception does not leave the project)
         raise SolverError(f"stepping QP ({name}): {exc}") from None
     if z is None:
         return StepPlan(stance.project(q0), f_nom, float("inf"), "infeasible")
