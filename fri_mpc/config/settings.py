@@ -531,20 +531,21 @@ class SteppingSettings(Settings):
     """``[stepping]``: push recovery by stepping on the LIPM engine (docs/formulation.md, section 15).
 
     The defaults are the NAO's (paper Table I, ``Zc = 0.32 m``): a step of
-    0.6 ``Zc`` and a swing of 0.2 s (the G1's 0.3 s scaled by the pendulum's
-    time constant, ``1 / w``).
+    0.6 ``Zc``, landings 0.09-0.19 m to the side (the NAO sole is 0.088 m wide)
+    and a swing of 0.2 s (the G1's 0.3 s scaled by the pendulum's time
+    constant, ``1 / w``).
     """
 
     section: ClassVar[str] = "stepping"
 
     enabled: Flag = Field(
-        False, description="the controller may step (oracle_step; the support switches to the landed sole)")
+        False, description="the controller may step (oracle_step, mpc, mpc_ude; a single sole, LIPM engine)")
     max_step_length_m: real(0.0, 2.0, low_open=True, unit="m") = Field(
         0.19, description="largest forward or backward ankle displacement of a step (at most plant.com_height_m)")
     min_step_width_m: real(0.0, 2.0, unit="m") = Field(
         0.09, description="smallest lateral distance from the stance ankle to the landed one (the legs never cross)")
     max_step_width_m: real(0.0, 2.0, low_open=True, unit="m") = Field(
-        0.25, description="largest lateral distance from the stance ankle to the landed one")
+        0.19, description="largest lateral distance from the stance ankle to the landed one")
     min_swing_time_s: real(0.05, 2.0, unit="s") = Field(0.2, description="shortest lift-off to touchdown")
     max_steps: integer(1, 2) = Field(1, description="steps a run may take")
     first_swing_foot: choice(("left", "right")) = Field(
