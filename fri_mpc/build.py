@@ -21,6 +21,7 @@ import numpy as np
 from .config import SCHEMA, Config
 from .controllers import ControllerContext, make_controller
 from .controllers.base import Controller
+from .controllers.registry import registry_entry
 from .disturbance import Disturbance, Push, random_pushes
 from .errors import ConfigError, ParameterError
 from .metrics import compute_metrics
@@ -29,6 +30,7 @@ from .plants.base import Plant, PlantContext
 from .plants.registry import PlantEntry, plant_entry, plant_names
 from .reference import PaperReference, Reference, SampledReference
 from .simulation import SimulationLog, Simulator
+from .stepping.setup import check_stepping, stepping_support
 from .support import SupportPolygon, SupportSchedule, nao_double_support, nao_sole
 from .walking import FootstepPlan, WalkingReference, WalkingSchedule
 
@@ -73,6 +75,8 @@ def build_support(cfg: Config, reference: Reference) -> SupportSchedule:
         if not isinstance(reference, WalkingReference):
             raise ConfigError("support.kind", "footsteps", "a walking reference (reference.kind = 'walk' or 'walk_turn')")
         return WalkingSchedule(reference.plan)
+    if cfg.stepping.enabled:
+        return stepping_support(cfg, build_polygon(cfg))
     return SupportSchedule(build_polygon(cfg))
 
 
@@ -222,6 +226,7 @@ def build_plant(cfg: Config, entry: PlantEntry, params: LIPMParameters, disturba
 
 def _build(cfg: Config) -> Run:
     entry = check_plant(cfg)
+    check_stepping(cfg, registry_entry(cfg.controller.name).factory)
     p = cfg.plant
     params = LIPMParameters(p.mass_kg, p.com_height_m, p.gravity_mps2, p.ankle_height_m)
     sim = cfg.simulation

@@ -35,6 +35,7 @@ from .settings import (
     SensorSettings,
     Settings,
     SimulationSettings,
+    SteppingSettings,
     SupportSettings,
 )
 
@@ -59,6 +60,7 @@ class Config:
     estimator: EstimatorSettings = field(default_factory=EstimatorSettings)
     mujoco: MujocoSettings = field(default_factory=MujocoSettings)
     humanoid: HumanoidSettings = field(default_factory=HumanoidSettings)
+    stepping: SteppingSettings = field(default_factory=SteppingSettings)
     source: str = "<defaults>"
     #: sections of plants registered from Python (:func:`fri_mpc.register_plant`): name -> settings
     plant_sections: Mapping[str, Settings] = field(default_factory=dict, hash=False)
