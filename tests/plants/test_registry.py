@@ -9,6 +9,7 @@ import pytest
 from pydantic import Field
 
 import fri_mpc
+from fri_mpc.build import build_run
 from fri_mpc.config import Settings, load_config
 from fri_mpc.config.settings import real
 from fri_mpc.errors import ConfigError, ParameterError
@@ -112,7 +113,7 @@ def test_register_plant_refuses_a_bad_entry(kwargs, key):
 def test_every_builtin_plant_implements_the_whole_protocol(engine):
     """Each hook the simulator calls exists; the declared extra signals are the ones an advance reports."""
     cfg = load_config("paper", {"plant.engine": engine, "support.kind": "nao_double"})
-    run = fri_mpc.build_run(cfg)
+    run = build_run(cfg)
     plant = run.plant
     assert isinstance(plant, Plant) and plant.engine == engine == plant_entry(engine).name
     assert plant.can_walk == plant_entry(engine).can_walk
