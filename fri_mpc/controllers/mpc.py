@@ -57,10 +57,10 @@ from ..mpc.plan import Plan
 from ..mpc.predictor import DisturbancePredictor, estimator_lag_s
 from ..mpc.problem import MPCProblem
 from ..mpc.solver import MPCSolver
-from ..mpc.stepping import solve_step
+from ..mpc.stepping_workspace import SteppingQP
 from ..mpc.timing import LatencyHistogram
 from ..mpc.window import HorizonWindow, padded_halfplanes
-from ..stepping.region import mirrored
+from ..stepping.region import mirrored, other
 from ..stepping.support import Footstep, SteppingSupport
 from .base import Controller, ControllerContext, Measurement, register
 
@@ -120,6 +120,12 @@ class _MPCController(Controller):
         if self._stepping is not None:
             T = context.control_period_s
             self._swing_s = math.ceil(self._stepping.min_swing_time_s / T - 1e-9) * T  # on the control grid
+            self._step_qp = SteppingQP(self.model.omega, self.problem.first_s)  # its shapes persist across runs
+            _, sole, swing, left = self._stepping.stance(0.0)
+            for _ in range(left):  # every shape of every step the run may take, built now and not inside a step
+                region = self._stepping.region.polygon(swing)
+                self._step_qp.prepare(self._swing_s, sole, mirrored(sole), region)
+                sole, swing = mirrored(sole), other(swing)
         self._reset_counters()
 
     def _reset_counters(self) -> None:
@@ -233,17 +239,17 @@ class _MPCController(Controller):
                 return polygon.project(self._hold_m + HOLD_GAIN * (q - self._hold_m))
             self._touchdown_s = t + self._swing_s
         ankle, sole_rel, swing, _ = st.stance(t)
-        region = st.region.polygon(swing).transformed(ankle)
+        region_rel = st.region.polygon(swing)
         try:
-            plan = solve_step(w, self.problem.first_s, self._touchdown_s - t, q, self._cop_prev, ankle,
-                              sole_rel.transformed(ankle), mirrored(sole_rel), region)
+            plan = self._step_qp.solve(self._touchdown_s - t, q, self._cop_prev, ankle, sole_rel, mirrored(sole_rel),
+                                       region_rel)
         except FriMpcError:
             plan = None
         self.step_qp_solves += 1
         stance = sole_rel.transformed(ankle)
         if plan is None or plan.status != "optimal":
             self.step_qp_failures += 1
-            landing = region.project(q)
+            landing = region_rel.transformed(ankle).project(q)
             cop = stance.project(q)
         else:
             self.step_qp_slack_max_m = max(self.step_qp_slack_max_m, plan.slack_m)

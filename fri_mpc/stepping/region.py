@@ -67,9 +67,19 @@ def other(side: str) -> str:
     return "right" if side == "left" else "left"
 
 
+#: mirrored soles by their vertices: a stance query mirrors every control period, and a hull costs 0.3 ms
+_MIRRORED: dict[bytes, SupportPolygon] = {}
+
+
 def mirrored(sole: SupportPolygon) -> SupportPolygon:
-    """``sole`` mirrored ``y -> -y`` about its ankle (the other foot's sole)."""
-    return SupportPolygon.from_vertices(sole.vertices_m * np.array([1.0, -1.0]))
+    """``sole`` mirrored ``y -> -y`` about its ankle (the other foot's sole); the same object for the same sole."""
+    key = sole.vertices_m.tobytes()
+    out = _MIRRORED.get(key)
+    if out is None:
+        if len(_MIRRORED) > 256:  # many soles (a caller's sweep): keep memory bounded
+            _MIRRORED.clear()
+        out = _MIRRORED[key] = SupportPolygon.from_vertices(sole.vertices_m * np.array([1.0, -1.0]))
+    return out
 
 
 def step_sequence(region: ReachableRegion, stance_sole: SupportPolygon, first_swing_foot: str,
