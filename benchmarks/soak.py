@@ -146,7 +146,11 @@ def main(argv=None) -> int:
                     help="CPython's cyclic collector during the loop: on (default: the simulator freezes what exists "
                          "before its loop), off, or freeze (collect and freeze again after the first step)")
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--stepping", action="store_true",
+                    help="push recovery by stepping instead of walking: see stepping_soak()")
     args = ap.parse_args(argv)
+    if args.stepping:
+        return stepping_soak(args)
 
     duration = 60.0 * args.minutes
     step_period = 0.5  # single + double support of configs/walk.toml
@@ -241,6 +245,89 @@ def main(argv=None) -> int:
               f"(step, generation, us) of those: {tail['gc_over_500us_at']})")
         print(f"  process CPU time / wall time over the run: {out['cpu_share_of_wall']:.3f}")
         print(f"  load average during the run: {os.getloadavg()[0]:.2f} (1 min), {os.cpu_count()} CPUs")
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2))
+    return 0
+
+
+def stepping_soak(args) -> int:
+    """``--stepping``: the stepping MPC step against the 1 ms deadline, on pushes that need a step.
+
+    The stepping scenarios stand on one sole and take one step, so the soak is
+    a sequence of 1.5 s runs of benchmarks/scenarios/capability/g1_stepping.toml
+    (``--controller``: mpc_ude by default, or mpc), each from rest
+    with one 0.1 s push 0.2 s in, forward or sideways at random, of a size drawn
+    between 1.1 x the 0-step bound (the ankle alone cannot take it) and 0.85 x
+    the 1-step bound (the stepping MPC reaches 0.93-0.97 of it), restarting after
+    each recovery. Every controller step is timed in wall time and in the
+    thread's CPU time; the steps that solved a stepping QP, and the touchdown
+    steps (the ankle-only MPC's first on the new double support: a new polygon
+    window), are reported apart.
+    ``--minutes`` is simulated time over all runs.
+    """
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from stepping_capability import DIRECTIONS, ROBOTS, bounds_mps2
+
+    from fri_mpc.build import build_run
+    from fri_mpc.config import load_config
+
+    run_s, push_start_s, push_s = 1.5, 0.2, 0.1
+    n_runs = max(1, int(round(60.0 * args.minutes / run_s)))
+    rng = np.random.default_rng(2026)
+    bounds = {d: bounds_mps2(ROBOTS["g1"], u) for d, u in DIRECTIONS.items()}
+    wall, cpu, stepped, landed = [], [], [], []
+    falls = steps_taken = qp_failures = 0
+    print(f"soak --stepping: {args.controller}, {n_runs} runs of {run_s} s (G1 on one sole, one step each), "
+          "pushes 1.1 x the 0-step to 0.85 x the 1-step bound")
+    if args.gc == "off":
+        gc.disable()
+    t_start = time.perf_counter()
+    for i in range(n_runs):
+        dname = "forward" if rng.random() < 0.5 else "sideways"
+        b = bounds[dname]
+        A = rng.uniform(1.1 * b[0], 0.85 * b[1])
+        u = DIRECTIONS[dname]
+        run = build_run(load_config(ROBOTS["g1"], [
+            f"controller.name={args.controller}", f"simulation.duration_s={run_s}",
+            f"disturbance.pulse_mps2=[{A * u[0]!r}, {A * u[1]!r}]", f"disturbance.pulse_start_s={push_start_s}",
+            f"disturbance.pulse_duration_s={push_s}"]))
+        ctrl = run.controller
+        inner = ctrl.step
+
+        def timed(meas, inner=inner, ctrl=ctrl):
+            solves, swinging = ctrl.step_qp_solves, ctrl._touchdown_s is not None
+            c0, t0 = time.thread_time_ns(), time.perf_counter_ns()
+            out = inner(meas)
+            wall.append((time.perf_counter_ns() - t0) / 1e3)
+            cpu.append((time.thread_time_ns() - c0) / 1e3)
+            stepped.append(ctrl.step_qp_solves != solves)
+            landed.append(swinging and ctrl._touchdown_s is None)  # the ankle-only MPC's first step on the new support
+            return out
+
+        ctrl.step = timed
+        _, metrics = run.simulate()
+        falls += bool(metrics["fell"])
+        steps_taken += len(metrics["steps"]["taken"])
+        qp_failures += metrics["mpc"]["stepping_qp"]["failures"]
+        if (i + 1) % 10 == 0 or i + 1 == n_runs:
+            print(f"  {i + 1}/{n_runs} runs, wall {time.perf_counter() - t_start:.0f} s", flush=True)
+    gc.enable()
+    wall_a, cpu_a, on = np.array(wall), np.array(cpu), np.array(stepped)
+    out = {"controller": args.controller, "runs": n_runs, "falls": falls, "steps_taken": steps_taken,
+           "stepping_qp_failures": qp_failures, "load_average_1min": os.getloadavg()[0]}
+    print(f"{n_runs} runs: {falls} falls, {steps_taken} steps taken, {qp_failures} stepping-QP failures")
+    touch = np.array(landed)
+    for label, sel in (("steps with a stepping QP", on), ("touchdown steps", touch),
+                       ("all other steps", ~on & ~touch), ("all controller steps", np.ones_like(on))):
+        for clock, v in (("wall", wall_a[sel]), ("CPU", cpu_a[sel])):
+            row = {"steps": int(len(v)), "median_us": float(np.median(v)), "p99_us": float(np.percentile(v, 99)),
+                   "p99_9_us": float(np.percentile(v, 99.9)), "max_us": float(v.max()),
+                   "over_1ms": int(np.count_nonzero(v > 1000.0))}
+            out[f"{label}, {clock}"] = row
+            print(f"  {label:25s} {clock:4s} us: median {row['median_us']:6.1f}, p99 {row['p99_us']:7.1f}, "
+                  f"p99.9 {row['p99_9_us']:7.1f}, max {row['max_us']:7.0f}; over the 1 ms deadline "
+                  f"{row['over_1ms']} of {row['steps']} ({100 * row['over_1ms'] / row['steps']:.3f} %)")
+    print(f"  load average during the run: {os.getloadavg()[0]:.2f} (1 min), {os.cpu_count()} CPUs")
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))
     return 0

@@ -76,6 +76,13 @@ PROJECTION_TOL_M = 1e-9
 HOLD_GAIN = 2.0
 
 
+def _inside(polygon, point_m: np.ndarray) -> np.ndarray:
+    """``point_m`` if ``polygon`` holds it, else its projection (a projection costs about 0.1 ms, the test 2 us)."""
+    if polygon.excess_xy(float(point_m[0]), float(point_m[1])) <= 0.0:
+        return point_m
+    return polygon.project(point_m)
+
+
 class _MPCController(Controller):
     """Shared by ``mpc`` and ``mpc_ude``."""
 
@@ -121,10 +128,11 @@ class _MPCController(Controller):
             T = context.control_period_s
             self._swing_s = math.ceil(self._stepping.min_swing_time_s / T - 1e-9) * T  # on the control grid
             self._step_qp = SteppingQP(self.model.omega, self.problem.first_s)  # its shapes persist across runs
+            #: the reachable region of each swing foot, relative to the stance ankle (built once: a box costs 0.3 ms)
+            self._regions = {side: self._stepping.region.polygon(side) for side in ("left", "right")}
             _, sole, swing, left = self._stepping.stance(0.0)
             for _ in range(left):  # every shape of every step the run may take, built now and not inside a step
-                region = self._stepping.region.polygon(swing)
-                self._step_qp.prepare(self._swing_s, sole, mirrored(sole), region)
+                self._step_qp.prepare(self._swing_s, sole, mirrored(sole), self._regions[swing])
                 sole, swing = mirrored(sole), other(swing)
         self._reset_counters()
 
@@ -236,24 +244,24 @@ class _MPCController(Controller):
             if left <= 0 or polygon.excess_xy(float(q[0]), float(q[1])) <= 0.0:
                 if self._hold_m is None:
                     return None
-                return polygon.project(self._hold_m + HOLD_GAIN * (q - self._hold_m))
+                return _inside(polygon, self._hold_m + HOLD_GAIN * (q - self._hold_m))
             self._touchdown_s = t + self._swing_s
         ankle, sole_rel, swing, _ = st.stance(t)
-        region_rel = st.region.polygon(swing)
+        region_rel = self._regions[swing]
         try:
             plan = self._step_qp.solve(self._touchdown_s - t, q, self._cop_prev, ankle, sole_rel, mirrored(sole_rel),
                                        region_rel)
         except FriMpcError:
             plan = None
         self.step_qp_solves += 1
-        stance = sole_rel.transformed(ankle)
         if plan is None or plan.status != "optimal":
             self.step_qp_failures += 1
-            landing = region_rel.transformed(ankle).project(q)
-            cop = stance.project(q)
+            landing = ankle + region_rel.project(q - ankle)
+            cop = ankle + sole_rel.project(q - ankle)
         else:
             self.step_qp_slack_max_m = max(self.step_qp_slack_max_m, plan.slack_m)
-            landing, cop = plan.landing_m, stance.project(plan.cop_m)
+            # the QP's CoP is in the stance sole to DAQP's tolerance: projected only when it is outside
+            landing, cop = plan.landing_m, ankle + _inside(sole_rel, plan.cop_m - ankle)
         self._footstep = Footstep((float(landing[0]), float(landing[1])), self._touchdown_s)
         return np.array(cop, dtype=float)
 
