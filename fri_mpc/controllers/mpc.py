@@ -232,8 +232,8 @@ class _MPCController(Controller):
         if self._touchdown_s is not None and t >= self._touchdown_s - 1e-9:
             self._touchdown_s = None
             self.window.invalidate()
-            ref = self.context.reference.sample(np.array([t]))
-            ref_dcm = ref.com_m[0] + ref.com_velocity_mps[0] / w
+            ref = self.context.reference.sample(t)  # a grid time: the sampled reference's table, not a new sample
+            ref_dcm = ref.com_m + ref.com_velocity_mps / w
             polygon = st.polygon_at(t)
             # the reference stands on the stance foot; when the feet now on the ground no longer reach it, the
             # capture point is held where it landed (the DCM law of oracle_dcm, with the estimate for D)

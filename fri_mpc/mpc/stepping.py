@@ -31,9 +31,11 @@ nearest landing of the region (the shortest step), subject to::
 
 Once the foot is down the stance and landed soles are both on the ground, and
 the ankle-only MPC takes over on their hull. The QP is dense and small
-(``2 N + 3`` variables) and is built afresh each control step. It is solved
+(``2 N + 3`` variables). :func:`solve_step` builds it afresh and solves it
 through qpsolvers with DAQP, the project's default QP solver, or with OSQP
-when DAQP is not installed.
+when DAQP is not installed: the reference route (tests, and
+benchmarks/stepping_qp_speed.py). The controller solves the same QP in a
+persistent DAQP workspace, :class:`~fri_mpc.mpc.stepping_workspace.SteppingQP`.
 """
 
 from __future__ import annotations
