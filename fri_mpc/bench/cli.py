@@ -25,6 +25,8 @@ def add_parser(sub) -> None:
     b.add_argument("--scenario-dir", help="folder of scenario .toml files (default: the packaged ones)")
     b.add_argument("--jobs", type=int, default=default_jobs(), help="worker processes (default: up to 2)")
     b.add_argument("--no-capability", action="store_true", help="skip the disturbance capability sweep")
+    b.add_argument("--no-stepping", action="store_true",
+                   help="skip the stepping sweep (capability against step length; runs with the capability sweep)")
     b.add_argument("--no-ude-sweep", action="store_true", help="skip the UDE frequency sweep")
     b.add_argument("--no-engines", action="store_true", help="skip the LIPM-vs-MuJoCo section")
     b.add_argument("--engine", choices=("local", "dask"), default="local",
@@ -51,6 +53,7 @@ def cmd_bench(args) -> int:
         scenario_dir=Path(args.scenario_dir) if args.scenario_dir else None,
         capability=not args.no_capability,
         ude_sweep=not args.no_ude_sweep,
+        stepping=not args.no_stepping,
         engines=not args.no_engines,
         engine=args.engine,
         speed=not args.no_speed,

@@ -25,6 +25,8 @@ class BenchOptions:
     ude_sweep: bool = True
     speed: bool = True
     engines: bool = True
+    #: the stepping sweep (fri_mpc/bench/stepping.py); runs with the capability sweeps only
+    stepping: bool = True
     progress: bool | None = None
     #: where the scenario matrix runs: "local" (process pool) or "dask" (a loopback LocalCluster)
     engine: str = "local"

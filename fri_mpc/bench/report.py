@@ -237,6 +237,7 @@ def write_markdown(
     peers_md: str | None = None,
     engines_md: str | None = None,
     dominance: dict | None = None,
+    stepping_md: str | None = None,
 ) -> str:
     """Write results.md, its sections in order; returns its text."""
     from ..io import atomic_write_text
@@ -246,6 +247,8 @@ def write_markdown(
     out += scenario_sections(records, scenarios)
     if capability:
         out += capability_section(capability)
+    if stepping_md:
+        out += ["", stepping_md.rstrip()]
     if ude_sweep:
         out += ude_sweep_section(ude_sweep)
     out += speed_section(engines_md, speed_md, peers_md)

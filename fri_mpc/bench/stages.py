@@ -93,6 +93,14 @@ def _capability(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict:
     return cap
 
 
+def _stepping(opts: BenchOptions, out: Path) -> dict:
+    """Capability against step length beside the N-step bounds (fri_mpc/bench/stepping.py), ``stepping.png``."""
+    from .stepping import stepping_stage
+
+    progress = fraction_callback("stepping sweep", enabled=opts.progress)
+    return stepping_stage(opts.scenario_dir, opts.quick, out, [REPRODUCIBLE], progress)
+
+
 def _dominance(records: Sequence[dict]) -> dict:
     """Per scenario: does mpc_ude survive flat-footed everything another (non-oracle) controller survives?"""
     from .capability import dominance

@@ -29,13 +29,14 @@ from .stages import (
     _capability,
     _dominance,
     _engines,
+    _stepping,
     _ude_sweep,
     package_speed_stage,
 )
 
 #: the files a bench writes under fixed names (the per-scenario figures follow :data:`SCENARIO_FIGURES`)
 BENCH_FILES = ("results.json", "results.md", "mpc_step.json", "peers.json", "step_time.png", "capability.png",
-               "ude_sweep.png", "engines_tilt.png")
+               "ude_sweep.png", "engines_tilt.png", "stepping.png")
 
 #: the per-scenario figures, ``<scenario><suffix>``
 SCENARIO_FIGURES = ("_fri.png", "_cop.png", "_ude.png")
@@ -217,12 +218,14 @@ def run_bench(opts: BenchOptions) -> int:
     records = result.records
     header["interrupted"] = result.interrupted
 
-    capability = ude_sweep = engines = None
+    capability = ude_sweep = engines = stepping = None
     speed_md = peers_md = None
     if not result.interrupted:
         try:
             if opts.capability:
                 capability = _capability(opts, ctrls, out)
+                if opts.stepping:
+                    stepping = _stepping(opts, out)
             if opts.ude_sweep:
                 ude_sweep = _ude_sweep(opts, out)
             if opts.engines:
@@ -243,6 +246,8 @@ def run_bench(opts: BenchOptions) -> int:
     if capability:
         payload["capability"] = capability
     payload["dominance"] = _dominance(records)
+    if stepping:
+        payload["stepping"] = {k: v for k, v in stepping.items() if k != "markdown"}
     if ude_sweep:
         payload["ude_sweep"] = ude_sweep
     if engines:
@@ -263,7 +268,8 @@ def run_bench(opts: BenchOptions) -> int:
         figures.plot_step_times(records, ctrls, out / "step_time.png")
     text = report.write_markdown(out / "results.md", records, scenarios, ctrls, header, capability, ude_sweep, speed_md,
                                  peers_md, engines_md=engines["markdown"] if engines else None,
-                                 dominance=payload["dominance"])
+                                 dominance=payload["dominance"],
+                                 stepping_md=stepping["markdown"] if stepping else None)
     summary_start = text.index("## Summary")
     summary_end = text.index("\n## ", summary_start + 5) if "\n## " in text[summary_start + 5:] else len(text)
     print(text[summary_start:summary_end].rstrip())
