@@ -200,7 +200,10 @@ class Simulator:
         t_grid = np.arange(n) * T
         ref = self.reference.sample(t_grid)
         d_true = self.disturbance.value(t_grid)
-        falls = DCMFallTest(p.omega, self.support, ref.com_m + ref.com_velocity_mps / p.omega, st.fall_dcm_distance_m)
+        support = self.support
+        support.reset()  # a schedule that footstep commands extend forgets the last run's steps (else a no-op)
+        falls = DCMFallTest(p.omega, support.fall_support, ref.com_m + ref.com_velocity_mps / p.omega,
+                            st.fall_dcm_distance_m)
         rec = SignalRecorder(n, self.plant.extra_signals)
         sig = rec.signals
         sensor = Sensor(self.sensor_settings, n)
@@ -217,6 +220,7 @@ class Simulator:
         dhat_rec, step_rec = sig["disturbance_estimate_mps2"], sig["controller_step_us"]
         measure, control, advance, check, plant_fall = (sensor.measure, self._control, self.plant.advance,
                                                         falls.check, self.plant.fall_reason)
+        command_step = support.command_step
         with _collector_frozen():
             clock = time.perf_counter_ns
             for k in range(n):
@@ -225,6 +229,8 @@ class Simulator:
                 t0 = clock()
                 cmd, u_dem = control(meas)
                 step_rec[k] = (clock() - t0) / 1e3
+                if cmd.footstep is not None:  # a stepping controller's landing (a no-op on a fixed support)
+                    command_step(t, cmd.footstep)
                 out = advance(t, u_dem)
                 com[k] = state.com_m
                 vel[k] = state.com_velocity_mps
@@ -263,13 +269,18 @@ class Simulator:
         report = self.controller.report()
         for name, count in self._faults.items():
             report.setdefault("faults", {})[name] = count
+        extra = tuple(rec.extra)
+        if self.support.can_step:  # the steps taken, and the stance ankle over the run
+            report.update(self.support.report())
+            sig["stance_ankle_m"] = self.support.stance_ankles(sig["time_s"])
+            extra += ("stance_ankle_m",)
         for key, value in self.plant.report().items():  # an engine's own figures (MuJoCo: its warnings)
             if key == "faults":
                 report.setdefault("faults", {}).update(value)
             else:
                 report.setdefault(key, value)
         return SimulationLog(sig, fell, fall_time, report, self.settings, self.plant.engine, self.plant.contact_name,
-                             reason, tuple(rec.extra))
+                             reason, extra)
 
     def _cop_outside(self, times_s: np.ndarray, cop_m: np.ndarray) -> np.ndarray:
         """Distance of each demanded CoP outside the polygon of its sample, in [m]."""

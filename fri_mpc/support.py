@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
@@ -249,8 +250,15 @@ class SupportSchedule:
     """The support polygon in force at each time.
 
     The base schedule is constant; walking plans (phase-dependent polygons)
-    subclass it and override :meth:`polygon_at`.
+    subclass it and override :meth:`polygon_at`. A schedule that footstep
+    commands extend (push recovery by stepping,
+    :class:`~fri_mpc.stepping.support.SteppingSupport`) sets :attr:`can_step`
+    and overrides the stepping hooks below, which are no-ops for a fixed or
+    planned support: the simulator calls them on every schedule.
     """
+
+    #: whether the controller's footstep commands change this schedule (the hooks below then do something)
+    can_step: bool = False
 
     def __init__(self, polygon: SupportPolygon) -> None:
         self._polygon = polygon
@@ -270,3 +278,29 @@ class SupportSchedule:
     @property
     def is_constant(self) -> bool:
         return type(self).polygon_at is SupportSchedule.polygon_at
+
+    # -- stepping hooks: no-ops unless footstep commands extend the schedule --
+
+    def reset(self) -> None:
+        """Back to the schedule of ``t = 0`` (a new run); nothing to forget for a fixed or planned support."""
+
+    def command_step(self, time_s: float, footstep: Any) -> None:
+        """A footstep command (:class:`~fri_mpc.stepping.support.Footstep`) at ``time_s``; ignored here."""
+
+    @property
+    def fall_support(self) -> "SupportSchedule":
+        """The schedule the DCM fall test reads: the polygon in force (a stepping support widens it)."""
+        return self
+
+    @property
+    def steps_taken(self) -> tuple:
+        """The steps of the run so far (none: this schedule does not step)."""
+        return ()
+
+    def stance_ankles(self, times_s) -> np.ndarray:
+        """The stance ankle at each of ``times_s`` in [m], shape ``(n, 2)``: unknown (NaN) unless the schedule steps."""
+        return np.full((len(np.asarray(times_s)), 2), np.nan)
+
+    def report(self) -> dict[str, Any]:
+        """Figures for ``metrics.json`` (a stepping support: the steps taken); none here."""
+        return {}

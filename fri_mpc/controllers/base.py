@@ -84,10 +84,15 @@ class ControlCommand(NamedTuple):  # immutable; made every control period, cheap
     disturbance_estimate_mps2:
         The controller's estimate ``dhat`` of ``d`` per axis, in [m/s^2], or
         ``None`` when it has no estimator.
+    footstep:
+        A :class:`~fri_mpc.stepping.support.Footstep` (landing position in
+        [m], touchdown time in [s]) for the stepping support, or ``None``
+        (no step commanded this period; only a controller with ``can_step``).
     """
 
     torque_Nm: np.ndarray
     disturbance_estimate_mps2: np.ndarray | None = None
+    footstep: Any = None
 
 
 @dataclass(frozen=True)
@@ -124,6 +129,8 @@ class Controller(ABC):
     name: str = ""
     uses_estimator: bool = False
     privileged: bool = False
+    #: whether the control law may command footsteps (``[stepping] enabled = true`` needs it)
+    can_step: bool = False
 
     def __init__(self, context: ControllerContext) -> None:
         self.context = context
@@ -136,12 +143,14 @@ class Controller(ABC):
         self._zero_estimate = np.zeros(2)
         self._com_now_m = np.zeros(2)  # the CoM of the measurement being acted on (for _torque_from_cop)
         self._awaiting: tuple[list[float], list[float]] | None = None  # the sample whose applied torque is due
+        self._footstep = None  # set by a stepping control law for the command of this period
 
     def reset(self, measurement: Measurement) -> None:
         """Start a run from ``measurement`` (clears all internal state)."""
         self.bad_measurement_steps = 0
         self._last = ControlCommand(np.zeros(2), None)
         self._awaiting = None
+        self._footstep = None
         if self.estimator is not None:
             self.estimator.reset(measurement.com_velocity_mps)
         self._reset(measurement)
@@ -162,7 +171,8 @@ class Controller(ABC):
         est = self.estimator
         if est is None:
             torque = np.asarray(self._control(measurement, self._zero_estimate), dtype=float)
-            self._last = ControlCommand(torque, None)
+            footstep, self._footstep = self._footstep, None
+            self._last = ControlCommand(torque, None, footstep)
             return self._last
         if self._awaiting is not None:  # the last command was never acknowledged: it was applied as it was
             self.applied(self._last.torque_Nm)
@@ -171,7 +181,8 @@ class Controller(ABC):
         # measured state it is held from is that of this sample, whether or not the control law succeeds
         self._awaiting = ([x0, x1], [v0, v1])
         torque = np.asarray(self._control(measurement, dhat), dtype=float)
-        self._last = ControlCommand(torque, dhat)
+        footstep, self._footstep = self._footstep, None
+        self._last = ControlCommand(torque, dhat, footstep)
         return self._last
 
     def applied(self, torque_Nm) -> None:

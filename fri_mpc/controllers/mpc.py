@@ -45,18 +45,23 @@ velocity, torque)`` records the torque held over the period.
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any
 
 import numpy as np
 
+from ..errors import FriMpcError
 from ..mpc.backends import check_backend
 from ..mpc.plan import Plan
 from ..mpc.predictor import DisturbancePredictor, estimator_lag_s
 from ..mpc.problem import MPCProblem
 from ..mpc.solver import MPCSolver
+from ..mpc.stepping_workspace import SteppingQP
 from ..mpc.timing import LatencyHistogram
 from ..mpc.window import HorizonWindow, padded_halfplanes
+from ..stepping.region import mirrored, other
+from ..stepping.support import Footstep, SteppingSupport
 from .base import Controller, ControllerContext, Measurement, register
 
 #: slack above this counts as a slack step, in [m]
@@ -66,11 +71,22 @@ SLACK_TOL_M = 1e-6
 ROUNDING_M = 1e-12
 #: a projection of the first CoP that moves it farther than this is counted, in [m]
 PROJECTION_TOL_M = 1e-9
+#: after a step that leaves the reference out of reach: CoP = c + k (q - c), the capture-point error decaying at
+#: rate (k - 1) w (as in fri_mpc/controllers/oracle.py)
+HOLD_GAIN = 2.0
+
+
+def _inside(polygon, point_m: np.ndarray) -> np.ndarray:
+    """``point_m`` if ``polygon`` holds it, else its projection (a projection costs about 0.1 ms, the test 2 us)."""
+    if polygon.excess_xy(float(point_m[0]), float(point_m[1])) <= 0.0:
+        return point_m
+    return polygon.project(point_m)
 
 
 class _MPCController(Controller):
     """Shared by ``mpc`` and ``mpc_ude``."""
 
+    can_step = True  # with a SteppingSupport (``[stepping] enabled = true``): fri_mpc/mpc/stepping.py
 
     def __init__(self, context: ControllerContext) -> None:
         super().__init__(context)
@@ -107,6 +123,17 @@ class _MPCController(Controller):
         #: clock is a system call that itself took over 0.5 ms on 0.07 % of the calls on
         #: this machine's VM, twice per step; benchmarks/soak.py reports the run's CPU share.)
         self.timer = LatencyHistogram()
+        self._stepping = context.support if isinstance(context.support, SteppingSupport) else None
+        if self._stepping is not None:
+            T = context.control_period_s
+            self._swing_s = math.ceil(self._stepping.min_swing_time_s / T - 1e-9) * T  # on the control grid
+            self._step_qp = SteppingQP(self.model.omega, self.problem.first_s)  # its shapes persist across runs
+            #: the reachable region of each swing foot, relative to the stance ankle (built once: a box costs 0.3 ms)
+            self._regions = {side: self._stepping.region.polygon(side) for side in ("left", "right")}
+            _, sole, swing, left = self._stepping.stance(0.0)
+            for _ in range(left):  # every shape of every step the run may take, built now and not inside a step
+                self._step_qp.prepare(self._swing_s, sole, mirrored(sole), self._regions[swing])
+                sole, swing = mirrored(sole), other(swing)
         self._reset_counters()
 
     def _reset_counters(self) -> None:
@@ -123,6 +150,11 @@ class _MPCController(Controller):
         self.timer.reset()
         self.solver.reset()
         self.predictor.reset()
+        self._touchdown_s = None  # a swing in progress: its touchdown time
+        self._hold_m = None  # after a step that left the reference behind: the capture point held
+        self.step_qp_solves = 0
+        self.step_qp_slack_max_m = 0.0
+        self.step_qp_failures = 0
 
     def _reset(self, measurement: Measurement) -> None:
         self._reset_counters()
@@ -139,6 +171,12 @@ class _MPCController(Controller):
         # base class's (measurement and estimate: (2,) float arrays): no per-step checks
         t0 = time.perf_counter_ns()
         t = measurement.time_s
+        if self._stepping is not None:
+            cop = self._step_control(measurement, dhat)
+            if cop is not None:
+                self.timer.add((time.perf_counter_ns() - t0) * 1e-3)
+                self._cop_prev = cop
+                return self._torque_from_cop(cop)
         window = self.window.at(t)
         forecast = self.predictor.forecast(dhat)
         deadline_ns = t0 + self._deadline_ns
@@ -178,6 +216,55 @@ class _MPCController(Controller):
         self._cop_prev = cop = np.array(cop, dtype=float)
         return self._torque_from_cop(cop)  # the ground CoP at the measured CoM (ankle height aware)
 
+    def _step_control(self, measurement: Measurement, dhat: np.ndarray) -> np.ndarray | None:
+        """The CoP of a step (and its footstep command), or None when the ankle-only MPC acts this period.
+
+        A step starts when the capture point ``q = xi + dhat / w2`` leaves the
+        polygon in force (what the ankle can absorb with the estimate held) and
+        a step is left; until its touchdown the stepping QP plans the CoP and
+        moves the landing. At touchdown the ankle-only MPC takes over on the
+        new support (its window is sampled afresh: the schedule changed).
+        """
+        t = measurement.time_s
+        st = self._stepping
+        w = self.model.omega
+        q = measurement.com_m + measurement.com_velocity_mps / w + dhat / self.model.omega2
+        if self._touchdown_s is not None and t >= self._touchdown_s - 1e-9:
+            self._touchdown_s = None
+            self.window.invalidate()
+            ref = self.context.reference.sample(t)  # a grid time: the sampled reference's table, not a new sample
+            ref_dcm = ref.com_m + ref.com_velocity_mps / w
+            polygon = st.polygon_at(t)
+            # the reference stands on the stance foot; when the feet now on the ground no longer reach it, the
+            # capture point is held where it landed (the DCM law of oracle_dcm, with the estimate for D)
+            self._hold_m = None if polygon.contains(ref_dcm) else polygon.project(q)
+        if self._touchdown_s is None:
+            ankle, sole_rel, swing, left = st.stance(t)
+            polygon = st.polygon_at(t)
+            if left <= 0 or polygon.excess_xy(float(q[0]), float(q[1])) <= 0.0:
+                if self._hold_m is None:
+                    return None
+                return _inside(polygon, self._hold_m + HOLD_GAIN * (q - self._hold_m))
+            self._touchdown_s = t + self._swing_s
+        ankle, sole_rel, swing, _ = st.stance(t)
+        region_rel = self._regions[swing]
+        try:
+            plan = self._step_qp.solve(self._touchdown_s - t, q, self._cop_prev, ankle, sole_rel, mirrored(sole_rel),
+                                       region_rel)
+        except FriMpcError:
+            plan = None
+        self.step_qp_solves += 1
+        if plan is None or plan.status != "optimal":
+            self.step_qp_failures += 1
+            landing = ankle + region_rel.project(q - ankle)
+            cop = ankle + sole_rel.project(q - ankle)
+        else:
+            self.step_qp_slack_max_m = max(self.step_qp_slack_max_m, plan.slack_m)
+            # the QP's CoP is in the stance sole to DAQP's tolerance: projected only when it is outside
+            landing, cop = plan.landing_m, ankle + _inside(sole_rel, plan.cop_m - ankle)
+        self._footstep = Footstep((float(landing[0]), float(landing[1])), self._touchdown_s)
+        return np.array(cop, dtype=float)
+
     def report(self) -> dict[str, Any]:
         out = super().report()
         out["mpc"] = {
@@ -203,6 +290,9 @@ class _MPCController(Controller):
             "mpc_period_s": self.problem.period_s,
             "disturbance_model": self.predictor.model,
         }
+        if self._stepping is not None:
+            out["mpc"]["stepping_qp"] = {"solves": int(self.step_qp_solves), "failures": int(self.step_qp_failures),
+                                         "slack_max_m": float(self.step_qp_slack_max_m)}
         return out
 
 
