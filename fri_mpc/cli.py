@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 from pathlib import Path
 from typing import Sequence
 
@@ -215,9 +217,27 @@ def refusal_line(exc: ValueError) -> str:
     return f"fri-mpc: {what} refused: {' '.join(str(exc).split())}"
 
 
+def _catch_sigint() -> object | None:
+    """Make SIGINT raise KeyboardInterrupt even when the command started with it ignored; the old handler.
+
+    A command started in the background of a script (``fri-mpc bench &``) inherits
+    SIGINT ignored, and Python then never raises KeyboardInterrupt: ``kill -INT``
+    (or Ctrl-C reaching the script's process group) left the bench running
+    until SIGTERM. Every command's interrupt path (records kept, one line, exit
+    130) needs the default handler; the pool workers ignore SIGINT themselves.
+    Returns the handler replaced (None when nothing was changed).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        return None
+    return signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     choose_matplotlib_backend()
+    replaced = _catch_sigint()
     try:
         return args.func(args)
     except ValueError as exc:
@@ -235,6 +255,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         except OSError:
             pass
         return 141
+    finally:
+        if replaced is not None:
+            signal.signal(signal.SIGINT, replaced)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
 import re
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -138,6 +140,53 @@ def test_ctrl_c_keeps_the_complete_records(tmp_path, jobs):
     assert 1 <= len(data["records"]) < 4
     assert all("fri_error_rms_m" in r["metrics"]["axes"]["x"] for r in data["records"])
     assert data["header"]["interrupted"] is True
+
+
+def _children(pid: int) -> list[str]:
+    """The child processes of ``pid`` (Linux: /proc/<pid>/task/<pid>/children)."""
+    try:
+        return Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    except OSError:
+        return []
+
+
+def test_sigint_stops_the_capability_stage_even_when_started_ignoring_it(tmp_path):
+    """SIGINT on a bench started with SIGINT ignored (``cmd &`` in a script), mid capability sweep on 2 workers.
+
+    Python raises no KeyboardInterrupt for an inherited SIG_IGN, so before the
+    CLI restored the handler this bench ran on until SIGTERM. Now: exit 130
+    within seconds, the bench's one interrupted line, no traceback.
+    """
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    scen = _small_suite(tmp_path)
+    (scen / "paper_double_support.toml").unlink()
+    shutil.copytree(BENCH / "scenarios" / "capability", scen / "capability")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "fri_mpc.cli", "bench", "--scenario-dir", str(scen), "--out", str(tmp_path / "out"),
+         "--controllers", "sfc", "--jobs", "2", "--no-ude-sweep", "--no-engines", "--no-speed", "--quiet"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+        start_new_session=True,  # so that a failure can stop the workers too (they hold the pipes open)
+    )
+    deadline = time.time() + 120  # the matrix runs in this process (1 cell); the capability pool is the first child
+    while len(_children(proc.pid)) < 2 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.1)
+    assert len(_children(proc.pid)) >= 2, proc.communicate()
+    time.sleep(1.0)  # the workers are bisecting (a sweep takes minutes)
+    proc.send_signal(signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        pytest.fail("SIGINT did not stop the capability stage within 30 s")
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    assert err.strip().splitlines()[-1] == "bench: interrupted; the records already complete are kept"
 
 
 # ---------------------------------------------------------------------------
