@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import fri_mpc
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
@@ -217,6 +219,24 @@ def test_own_plant_main_prints_both_controllers(own_plant, capsys):
     assert own_plant.main(["--duration", "0.8"]) == 0
     rows = [line.split() for line in capsys.readouterr().out.splitlines() if line.strip().startswith("sfc")]
     assert [r[0] for r in rows] == ["sfc", "sfc_ude"] and all(r[-2:] == ["stays", "up"] for r in rows)
+
+
+def test_explain_lists_the_section_of_a_plant_registered_from_python(own_plant):
+    """fri_mpc.explain() shows [actuator_lag] with its key, default, unit and range once the plant is registered."""
+    from fri_mpc.plants.registry import PLANTS
+
+    assert own_plant.ENGINE in PLANTS  # the fixture loaded the example, which registers its plant
+    lines = fri_mpc.explain().splitlines()
+    at = lines.index("[actuator_lag]")
+    key = lines[at + 1]
+    # the example's field: time_constant_s = 0.02 in [s], real in [0, 1]
+    assert key.strip().startswith("time_constant_s = 0.02") and "[s]" in key and "first-order lag" in key
+    assert lines.index("[mujoco]") < at  # after the built-in sections
+    entry = PLANTS.pop(own_plant.ENGINE)
+    try:
+        assert "[actuator_lag]" not in fri_mpc.explain().splitlines()  # read from the registry, not remembered
+    finally:
+        PLANTS[own_plant.ENGINE] = entry
 
 
 @pytest.mark.parametrize("argv", [["--lag", "-0.1"], ["--lag", "x"], ["--duration", "0.1"]])

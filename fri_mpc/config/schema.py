@@ -2,7 +2,9 @@
 
 :data:`SCHEMA` maps each section to its keys (:class:`Key`: kind, default,
 unit, range or choices, meaning), read off the models of :mod:`.settings`;
-nothing here is defined twice. ``fri-mpc config --explain`` prints it.
+nothing here is defined twice. :func:`explain` lists it, followed by the
+section of every plant registered from Python since
+(:func:`fri_mpc.register_plant`); ``fri-mpc config --explain`` prints it.
 """
 
 from __future__ import annotations
@@ -10,7 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from .settings import SECTIONS, Spec, field_spec
+from ..plants.registry import registered_sections
+from .settings import SECTIONS, Settings, Spec, field_spec
 
 
 @dataclass(frozen=True)
@@ -35,8 +38,8 @@ class Key:
         return self.spec.range_text()
 
 
-def _keys(section: str) -> dict[str, Key]:
-    model = SECTIONS[section]
+def _keys(section: str, model: type[Settings] | None = None) -> dict[str, Key]:
+    model = SECTIONS[section] if model is None else model
     out = {}
     for name, info in model.model_fields.items():
         default = info.default
@@ -57,10 +60,16 @@ def _toml_value(v: Any) -> str:
     return str(v)
 
 
+def registered_schema() -> dict[str, dict[str, Key]]:
+    """:data:`SCHEMA` and, after it, the keys of every plant section registered from Python so far."""
+    user = {sec: _keys(sec, cls) for sec, cls in registered_sections().items() if sec not in SCHEMA}
+    return {**SCHEMA, **user}
+
+
 def explain() -> str:
-    """Plain-text listing of every key: default, unit, range, meaning."""
+    """Plain-text listing of every key: default, unit, range, meaning (registered plants' sections included)."""
     lines = []
-    for sec, keys in SCHEMA.items():
+    for sec, keys in registered_schema().items():
         lines.append(f"[{sec}]")
         for k in keys.values():
             lines.append(f"  {k.name} = {_toml_value(k.default)}    # [{k.unit}] {k.range_text()}; {k.doc}")
