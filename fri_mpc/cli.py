@@ -168,8 +168,18 @@ def cmd_controllers(args) -> int:
     return 0
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse's parser whose refusals are one line (argparse prints the usage too), exit code 2.
+
+    Its sub-commands' parsers are of the same class (argparse makes them with ``type(self)``).
+    """
+
+    def error(self, message: str):
+        self.exit(EXIT_CONFIG, f"{self.prog}: option refused: {' '.join(message.split())} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="fri-mpc", description="Robust FRI tracking for humanoid balance on the LIPM.")
+    p = OneLineParser(prog="fri-mpc", description="Robust FRI tracking for humanoid balance on the LIPM.")
     p.add_argument("--version", action="version", version=f"fri-mpc {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 

@@ -100,6 +100,34 @@ def test_an_output_path_that_is_a_file_is_refused_before_any_work(tmp_path, caps
     assert f.read_text() == "x"  # untouched
 
 
+def _exit_code(argv) -> int:
+    """main's exit code, whether returned or raised by argparse (SystemExit)."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+@pytest.mark.parametrize("argv, words", [
+    # an empty file: valid TOML, but no section to run (a failed write, most often); the defaults are `config` alone
+    (["run", "{empty}"], ["config", "empty.toml", "at least one [section]"]),
+    (["config", "{empty}"], ["config", "empty.toml", "at least one [section]"]),
+    # argparse's own refusals (a wrong type, an unknown argument): one line, not the usage block above the error
+    (["bench", "--jobs", "x"], ["--jobs", "'x'", "invalid int value"]),
+    (["ude-response", "--corner", "x"], ["--corner", "'x'", "invalid float value"]),
+    (["controllers", "extra"], ["unrecognized arguments", "extra"]),
+    (["no_such_command"], ["invalid choice", "no_such_command"]),
+])
+def test_bad_files_and_argument_types_are_refused_in_one_line(tmp_path, capsys, monkeypatch, argv, words):
+    """Exit 2 and one line naming the option or file, the value and what was expected; nothing ran."""
+    _no_work(monkeypatch)
+    (tmp_path / "empty.toml").write_text("")
+    assert _exit_code([a.format(empty=tmp_path / "empty.toml") for a in argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Traceback" not in err[0] and "usage:" not in err[0], err
+    assert all(w in err[0] for w in words), err[0]
+
+
 def test_config_set_without_a_file_is_validated_against_the_defaults(capsys):
     """`config --set` alone: a bad value or a misspelt key exits 2 naming it; a good one prints the full config."""
     assert "plant.mass_kg" in _refused(capsys, ["config", "--set", "plant.mass_kg=1e9"])

@@ -215,7 +215,7 @@ def read_toml(p: Path, key: str = "config") -> dict[str, Any]:
     """Parse a TOML file; every way it can be unreadable is a :class:`ConfigError` on ``key``."""
     try:
         with open(p, "rb") as fh:
-            return tomllib.load(fh)
+            data = tomllib.load(fh)
     except FileNotFoundError:
         raise ConfigError(key, str(p), "an existing TOML file") from None
     except IsADirectoryError:
@@ -228,6 +228,9 @@ def read_toml(p: Path, key: str = "config") -> dict[str, Any]:
         raise ConfigError(key, str(p), f"valid TOML ({exc})") from None
     except OSError as exc:
         raise ConfigError(key, str(p), f"a readable file ({exc.strerror})") from None
+    if not data:  # most often a write that failed; the defaults alone are `fri-mpc config` without a file
+        raise ConfigError(key, str(p), "a TOML file with at least one [section] (this one has none)")
+    return data
 
 
 def load_config(path_or_name: str | Path | Mapping[str, Any] | Config,
