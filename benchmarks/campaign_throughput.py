@@ -19,8 +19,8 @@ printed from the warm rate and the full-length task time of ``--project``
 
 from __future__ import annotations
 
-import argparse
 import json
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -74,7 +74,10 @@ def run_engine(kind: str, workers: int, tasks: list[dict]) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    from fri_mpc.arguments import OneLineParser, check_number, check_output_file
+    from fri_mpc.errors import ConfigError
+
+    ap = OneLineParser(prog="campaign_throughput.py", description=__doc__.splitlines()[0])
     ap.add_argument("--tasks", type=int, default=200)
     ap.add_argument("--duration", type=float, default=0.5, help="simulated seconds per task")
     ap.add_argument("--rounds", type=int, default=2)
@@ -83,11 +86,20 @@ def main(argv=None) -> int:
 
     from fri_mpc.campaign import load_spec, plan_tasks
 
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "throughput.toml"
-        path.write_text(CAMPAIGN.format(base=ROOT / "configs" / "push.toml", samples=args.tasks,
-                                        duration=args.duration, onset_hi=max(0.11, args.duration / 2)))
-        tasks = plan_tasks(load_spec(path))
+    try:  # every refusal before an engine starts: one line, exit 2
+        check_number("--tasks", args.tasks, 1, 100_000, "an integer")
+        check_number("--duration", args.duration, 0.01, 3600.0, "simulated seconds")
+        check_number("--rounds", args.rounds, 1, 100, "an integer")
+        if args.json is not None:
+            check_output_file(args.json)
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "throughput.toml"
+            path.write_text(CAMPAIGN.format(base=ROOT / "configs" / "push.toml", samples=args.tasks,
+                                            duration=args.duration, onset_hi=max(0.11, args.duration / 2)))
+            tasks = plan_tasks(load_spec(path))
+    except ConfigError as exc:
+        print(f"campaign_throughput: {exc}", file=sys.stderr)
+        return 2
     best: dict[tuple[str, int], dict] = {}
     for r in range(args.rounds):
         for kind, workers in (("local", 1), ("dask", 1), ("local", 2), ("dask", 2)):

@@ -24,14 +24,15 @@ against the joint QP on the same recorded steps.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy: BLAS threads only add jitter here
 
-from fri_mpc.bench.speed import speed_tables  # noqa: E402
+from fri_mpc.arguments import OneLineParser, check_number, check_output_file  # noqa: E402
+from fri_mpc.bench.speed import backend_pairs, speed_tables  # noqa: E402
+from fri_mpc.errors import ConfigError  # noqa: E402
 
 
 def budget(scenario: str, steps: int) -> str:
@@ -202,7 +203,7 @@ def split_probe(steps: int) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="mpc_step.py", description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, help="steps of the long run (memory; default 100 000, --quick 20 000)")
     ap.add_argument("--case-steps", type=int, help="steps per backend and scenario (default 3000, --quick 1000)")
     ap.add_argument("--slow-case-steps", type=int, help="steps for backends slower than 1 ms a solve (600, --quick 300)")
@@ -215,6 +216,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--split-probe", action="store_true",
                     help="what per-axis QPs would give on the active case (how often exact, DAQP time)")
     args = ap.parse_args(argv)
+    try:  # every refusal before any timing: one line, exit 2
+        for key, value in (("--steps", args.steps), ("--case-steps", args.case_steps),
+                           ("--slow-case-steps", args.slow_case_steps)):
+            if value is not None:
+                check_number(key, value, 1, 10_000_000, "an integer")
+        check_number("--case-budget-s", args.case_budget_s, 0.01, 86_400.0, "seconds")
+        installed = [f"{b}/{s}" for b, s in backend_pairs(None)]
+        for name in args.backends or ():
+            if not backend_pairs([name]):
+                raise ConfigError("--backends", name, "an installed backend or backend/solver: " + ", ".join(installed))
+        if args.json:
+            check_output_file(args.json)
+    except ConfigError as exc:
+        print(f"mpc_step: {exc}", file=sys.stderr)
+        return 2
     if args.split_probe:
         print(split_probe(args.case_steps or 2000))
         return 0

@@ -24,16 +24,18 @@ Run: ``PYTHONPATH=$PWD python benchmarks/mujoco_speed.py [--quick] [--repeats N]
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
+import sys
 import time
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from fri_mpc.arguments import OneLineParser, check_number
 from fri_mpc.config.settings import MujocoSettings
+from fri_mpc.errors import ConfigError
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.model import LIPMParameters, discretise, ground_cop_from_torque
 from fri_mpc.plants.mujoco import MujocoPlant
@@ -308,22 +310,28 @@ def closed_loop_convergence(duration_s: float) -> None:
                     print(f"  {ctl:10s} {key:24s} {a:10.5g} {b:10.5g} {change:10.3g} {tol:10.3g}  {ok}")
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> int:
+    ap = OneLineParser(prog="mujoco_speed.py", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="2 s runs instead of 10 s")
     ap.add_argument("--repeats", type=int, default=5, help="speed runs per engine (medians are reported)")
     ap.add_argument("--speed-only", action="store_true", help="the speed figures, not the convergence tables")
     ap.add_argument("--with-05ms", action="store_true", help="also the 0.5 ms physics step (STEP_05MS)")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
+    try:
+        check_number("--repeats", args.repeats, 1, 100, "an integer")
+    except ConfigError as exc:
+        print(f"mujoco_speed: {exc}", file=sys.stderr)
+        return 2
     global WITH_05MS
     WITH_05MS = args.with_05ms
     duration = 2.0 if args.quick else 10.0
     speed(duration, args.repeats)
     if args.speed_only:
-        return
+        return 0
     convergence(duration)
     closed_loop_convergence(duration)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -268,6 +268,10 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     try:  # the grid is checked as the controller checks it (controller.horizon, controller.mpc_period_s)
         problem = MPCProblem(horizon=args.horizon, period_s=args.mpc_period_s)
+        if args.json:
+            from fri_mpc.arguments import check_output_file
+
+            check_output_file(args.json)
     except ValueError as exc:
         print(f"peers: {exc}", file=sys.stderr)
         return 2

@@ -104,6 +104,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sim_speed: --baseline = {args.baseline!r}: expected a checkout of fri-mpc (a folder with fri_mpc/)",
               file=sys.stderr)
         return 2
+    if args.json:
+        from fri_mpc.arguments import check_output_file
+        from fri_mpc.errors import ConfigError
+
+        try:
+            check_output_file(args.json)
+        except ConfigError as exc:
+            print(f"sim_speed: {exc}", file=sys.stderr)
+            return 2
     t0 = time.perf_counter()
     print(f"timing {len(CASES)} cases x {args.repeats} runs{' on both checkouts' if base else ''} ...", file=sys.stderr)
     # the repeats of the two checkouts alternate, so that a change of the machine's load hits both alike

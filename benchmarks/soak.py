@@ -24,7 +24,6 @@ run the OS gave to other processes.
 
 from __future__ import annotations
 
-import argparse
 import gc
 import json
 import math
@@ -138,7 +137,10 @@ def main(argv=None) -> int:
     from fri_mpc.config import load_config
     from fri_mpc.controllers.registry import controller_names
 
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    from fri_mpc.arguments import OneLineParser, check_number, check_output_file
+    from fri_mpc.errors import ConfigError
+
+    ap = OneLineParser(prog="soak.py", description=__doc__.splitlines()[0])
     default = "mpc_ude" if "mpc_ude" in controller_names() else "sfc_ude"  # the registry imports lazily
     ap.add_argument("--controller", default=default)
     ap.add_argument("--minutes", type=float, default=10.0)
@@ -161,7 +163,14 @@ def main(argv=None) -> int:
         "disturbance.random_push_duration_s=0.1",
         "disturbance.random_push_seed=2026",
     ]
-    run = build_run(load_config(ROOT / "configs" / "walk.toml", overrides))
+    try:  # every refusal before the loop: one line, exit 2
+        check_number("--minutes", args.minutes, 0.1, 60.0, "minutes")  # simulation.duration_s is at most 3600 s
+        if args.json is not None:
+            check_output_file(args.json)
+        run = build_run(load_config(ROOT / "configs" / "walk.toml", overrides))
+    except ConfigError as exc:
+        print(f"soak: {exc}", file=sys.stderr)
+        return 2
     diag = StepDiagnostics(run.controller, int(round(duration / 1e-3)) + 2)
     samples = []
     if args.gc == "off":

@@ -21,6 +21,7 @@ from typing import Sequence
 
 from . import __version__
 from .bench import add_parser as add_bench_parser
+from .arguments import OneLineParser
 from .errors import ConfigError, FriMpcError, UnknownNameError
 from .io import prepare_output_dir
 from .progress import fraction_callback
@@ -166,16 +167,6 @@ def cmd_controllers(args) -> int:
         note = "" if entry.in_benchmark else " (not in the bench matrix by default)"
         print(f"{name:<14} {'UDE ' if entry.uses_estimator else '    '} {entry.summary}{note}")
     return 0
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """argparse's parser whose refusals are one line (argparse prints the usage too), exit code 2.
-
-    Its sub-commands' parsers are of the same class (argparse makes them with ``type(self)``).
-    """
-
-    def error(self, message: str):
-        self.exit(EXIT_CONFIG, f"{self.prog}: option refused: {' '.join(message.split())} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -184,3 +184,29 @@ def test_a_fall_before_the_error_window_is_explained():
     assert "0.414 s" in note and "transient_s = 0.5 s" in note
     assert fall_note({"fell": True, "fall_time_s": 4.4, "window_s": [0.5, 4.4]}) is None
     assert fall_note({"fell": False, "fall_time_s": None, "window_s": [0.5, 10.0]}) is None
+
+
+@pytest.mark.parametrize("script, argv, words", [
+    ("soak.py", ["--controller", "nope"], ["controller.name", "'nope'", "one of"]),
+    ("soak.py", ["--minutes", "-1"], ["--minutes", "-1.0", "[0.1, 60]"]),
+    ("campaign_throughput.py", ["--rounds", "0"], ["--rounds", "0", "[1, 100]"]),
+    ("mpc_step.py", ["--backends", "nope"], ["--backends", "'nope'", "installed backend"]),
+    ("mpc_step.py", ["--case-steps", "-3"], ["--case-steps", "-3", "an integer"]),
+    ("mujoco_speed.py", ["--repeats", "0"], ["--repeats", "0", "[1, 100]"]),
+    ("sim_speed.py", ["--json", "{folder}"], ["--json", "a file name"]),
+    ("peers.py", ["--json", "{folder}/no/such/y.json", "--steps", "1"], ["--json", "y.json", "can be created"]),
+    ("soak.py", ["--minutes", "x"], ["--minutes", "'x'", "invalid float value"]),
+])
+def test_benchmark_scripts_refuse_bad_arguments_in_one_line(tmp_path, script, argv, words):
+    """Each repository script refuses a bad value, name or --json path at once: exit 2, one line, no traceback."""
+    import subprocess
+    import sys
+
+    bench = Path(__file__).resolve().parents[1] / "benchmarks"
+    blocker = tmp_path / "no"
+    blocker.write_text("a file where a folder would have to be")  # so {folder}/no/such/ cannot be created
+    args = [a.format(folder=tmp_path) for a in argv]
+    proc = subprocess.run([sys.executable, str(bench / script), *args], capture_output=True, text=True, timeout=120)
+    err = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(err) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert all(w in err[0] for w in words), err[0]
