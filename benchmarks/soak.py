@@ -24,7 +24,6 @@ run the OS gave to other processes.
 
 from __future__ import annotations
 
-import argparse
 import gc
 import json
 import math
@@ -134,11 +133,13 @@ def drift_line(drift, simulated_s: float) -> str:
 
 
 def main(argv=None) -> int:
+    from fri_mpc.arguments import OneLineParser, check_number, check_output_file
     from fri_mpc.build import build_run
     from fri_mpc.config import load_config
     from fri_mpc.controllers.registry import controller_names
+    from fri_mpc.errors import ConfigError
 
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="soak.py", description=__doc__.splitlines()[0])
     default = "mpc_ude" if "mpc_ude" in controller_names() else "sfc_ude"  # the registry imports lazily
     ap.add_argument("--controller", default=default)
     ap.add_argument("--minutes", type=float, default=10.0)
@@ -166,7 +167,14 @@ def main(argv=None) -> int:
         "disturbance.random_push_seed=2026",
         "controller.enforce_deadline=true",  # the robot's timing: a late solve is abandoned and counted as a miss
     ]
-    run = build_run(load_config(ROOT / "configs" / "walk.toml", overrides))
+    try:  # every refusal before the loop: one line, exit 2
+        check_number("--minutes", args.minutes, 0.1, 60.0, "minutes")  # simulation.duration_s is at most 3600 s
+        if args.json is not None:
+            check_output_file(args.json)
+        run = build_run(load_config(ROOT / "configs" / "walk.toml", overrides))
+    except ConfigError as exc:
+        print(f"soak: {exc}", file=sys.stderr)
+        return 2
     diag = StepDiagnostics(run.controller, int(round(duration / 1e-3)) + 2)
     samples = []
     if args.gc == "off":

@@ -14,11 +14,14 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 from pathlib import Path
 from typing import Sequence
 
 from . import __version__
+from .arguments import OneLineParser
 from .bench import add_parser as add_bench_parser
 from .errors import ConfigError, FriMpcError, UnknownNameError
 from .io import prepare_output_dir
@@ -187,7 +190,7 @@ def cmd_controllers(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="fri-mpc", description="Robust FRI tracking for humanoid balance on the LIPM.")
+    p = OneLineParser(prog="fri-mpc", description="Robust FRI tracking for humanoid balance on the LIPM.")
     p.add_argument("--version", action="version", version=f"fri-mpc {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
@@ -238,9 +241,27 @@ def refusal_line(exc: ValueError) -> str:
     return f"fri-mpc: {what} refused: {' '.join(str(exc).split())}"
 
 
+def _catch_sigint() -> object | None:
+    """Make SIGINT raise KeyboardInterrupt even when the command started with it ignored; the old handler.
+
+    A command started in the background of a script (``fri-mpc bench &``) inherits
+    SIGINT ignored, and Python then never raises KeyboardInterrupt: ``kill -INT``
+    (or Ctrl-C reaching the script's process group) left the bench running
+    until SIGTERM. Every command's interrupt path (records kept, one line, exit
+    130) needs the default handler; the pool workers ignore SIGINT themselves.
+    Returns the handler replaced (None when nothing was changed).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        return None
+    return signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     choose_matplotlib_backend()
+    replaced = _catch_sigint()
     try:
         return args.func(args)
     except ValueError as exc:
@@ -258,6 +279,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         except OSError:
             pass
         return 141
+    finally:
+        if replaced is not None:
+            signal.signal(signal.SIGINT, replaced)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -99,6 +99,34 @@ def test_an_output_path_that_is_a_file_is_refused_before_any_work(tmp_path, caps
     assert f.read_text() == "x"  # untouched
 
 
+def _exit_code(argv) -> int:
+    """main's exit code, whether returned or raised by argparse (SystemExit)."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+@pytest.mark.parametrize("argv, words", [
+    # an empty file: valid TOML, but no section to run (a failed write, most often); the defaults are `config` alone
+    (["run", "{empty}"], ["config", "empty.toml", "at least one [section]"]),
+    (["config", "{empty}"], ["config", "empty.toml", "at least one [section]"]),
+    # argparse's own refusals (a wrong type, an unknown argument): one line, not the usage block above the error
+    (["bench", "--jobs", "x"], ["--jobs", "'x'", "invalid int value"]),
+    (["ude-response", "--corner", "x"], ["--corner", "'x'", "invalid float value"]),
+    (["controllers", "extra"], ["unrecognized arguments", "extra"]),
+    (["no_such_command"], ["invalid choice", "no_such_command"]),
+])
+def test_bad_files_and_argument_types_are_refused_in_one_line(tmp_path, capsys, monkeypatch, argv, words):
+    """Exit 2 and one line naming the option or file, the value and what was expected; nothing ran."""
+    _no_work(monkeypatch)
+    (tmp_path / "empty.toml").write_text("")
+    assert _exit_code([a.format(empty=tmp_path / "empty.toml") for a in argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Traceback" not in err[0] and "usage:" not in err[0], err
+    assert all(w in err[0] for w in words), err[0]
+
+
 def test_config_set_without_a_file_is_validated_against_the_defaults(capsys):
     """`config --set` alone: a bad value or a misspelt key exits 2 naming it; a good one prints the full config."""
     assert "plant.mass_kg" in _refused(capsys, ["config", "--set", "plant.mass_kg=1e9"])
@@ -191,3 +219,29 @@ def test_realtime_enforces_the_deadline_and_the_default_does_not(tmp_path):
     realtime = json.loads((tmp_path / "b" / "metrics.json").read_text())["mpc"]
     assert plain["deadline_enforced"] is False and plain["deadline_misses"] == 0
     assert realtime["deadline_enforced"] is True and realtime["deadline_overruns"] == 0  # misses are counted instead
+
+
+@pytest.mark.parametrize("script, argv, words", [
+    ("soak.py", ["--controller", "nope"], ["controller.name", "'nope'", "one of"]),
+    ("soak.py", ["--minutes", "-1"], ["--minutes", "-1.0", "[0.1, 60]"]),
+    ("campaign_throughput.py", ["--rounds", "0"], ["--rounds", "0", "[1, 100]"]),
+    ("mpc_step.py", ["--backends", "nope"], ["--backends", "'nope'", "installed backend"]),
+    ("mpc_step.py", ["--case-steps", "-3"], ["--case-steps", "-3", "an integer"]),
+    ("mujoco_speed.py", ["--repeats", "0"], ["--repeats", "0", "[1, 100]"]),
+    ("sim_speed.py", ["--json", "{folder}"], ["--json", "a file name"]),
+    ("peers.py", ["--json", "{folder}/no/such/y.json", "--steps", "1"], ["--json", "y.json", "can be created"]),
+    ("soak.py", ["--minutes", "x"], ["--minutes", "'x'", "invalid float value"]),
+])
+def test_benchmark_scripts_refuse_bad_arguments_in_one_line(tmp_path, script, argv, words):
+    """Each repository script refuses a bad value, name or --json path at once: exit 2, one line, no traceback."""
+    import subprocess
+    import sys
+
+    bench = Path(__file__).resolve().parents[1] / "benchmarks"
+    blocker = tmp_path / "no"
+    blocker.write_text("a file where a folder would have to be")  # so {folder}/no/such/ cannot be created
+    args = [a.format(folder=tmp_path) for a in argv]
+    proc = subprocess.run([sys.executable, str(bench / script), *args], capture_output=True, text=True, timeout=120)
+    err = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(err) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert all(w in err[0] for w in words), err[0]
