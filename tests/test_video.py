@@ -225,3 +225,27 @@ def test_the_python_api_refuses_video_on_the_lipm_engine(monkeypatch):
         fri_mpc.simulate("paper", {"simulation.duration_s": 1.0}, video=True)
     with pytest.raises(ConfigError, match=r"^video = 'yes': expected True or False"):
         fri_mpc.simulate("paper", {"simulation.duration_s": 1.0}, video="yes")
+
+
+def test_the_humanoid_films_whole_with_the_pelvis_push_drawn(tmp_path):
+    """A 0.3 s G1 run pushed at the pelvis over [0.1, 0.2) s: one frame per 1/30 s, a picture, the arrow while pushed.
+
+    The frame count is that of the telescopic test's rule (k / fps within the run); the arrow's red only
+    while the push acts, as on the telescopic plant.
+    """
+    duration, push = 0.3, (0.1, 0.2)
+    sets = {"simulation.duration_s": duration, "simulation.transient_s": 0.0, "disturbance.push_force_N": 60.0,
+            "disturbance.push_start_s": push[0], "disturbance.push_duration_s": push[1] - push[0],
+            "disturbance.pulse_mps2": "[0.0, 0.0]"}
+    args = [a for k, v in sets.items() for a in ("--set", f"{k}={v}")]
+    out = tmp_path / "g1"
+    proc = _run_cli(["run", "g1_push", *args, "--out", str(out), "--video", "--quiet"])
+    assert proc.returncode == 0, proc.stderr
+    meta, frames = _frames(out / "run.mp4")
+    assert len(frames) == math.floor(duration * VIDEO.fps + 1e-9) + 1
+    first = frames[0][CAPTION_ROWS:]
+    assert first.std() > 20.0 and len(np.unique(first.reshape(-1, 3) // 16, axis=0)) > 50
+    times = np.arange(len(frames)) / VIDEO.fps
+    pushed = (times >= push[0]) & (times < push[1] - 1e-9)
+    reds = np.array([_red_pixels(f) for f in frames])
+    assert reds[pushed].min() > 100 and reds[~pushed].max() < 10, reds

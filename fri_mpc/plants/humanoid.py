@@ -50,6 +50,7 @@ from ..humanoid.robot import (
     locate_packaged_urdf,
 )
 from ..model import LIPMParameters
+from ..render.frames import FrameRecorder, VideoFrames
 from ..wbc.formulation import WholeBodyQP
 from .base import PlantState, PlantStep
 from .mujoco import install_warning_handler
@@ -172,6 +173,7 @@ class HumanoidPlant:
         self._mass_total = float(np.sum(self._body_mass))
         self._pelvis_height = float(self.posture.qpos[2])
         self._residuals: list[np.ndarray] = []
+        self._video: FrameRecorder | None = None
         self._place()
 
     def _place(self) -> None:
@@ -283,6 +285,8 @@ class HumanoidPlant:
         self._diverged = False
         self._residuals = []
         self.qp.failures = 0
+        if self._video is not None:
+            self._video.clear()
 
     def state(self) -> PlantState:
         c, v = self._measured_com()
@@ -301,6 +305,8 @@ class HumanoidPlant:
         for k in range(self._n_sub):
             t = time_s + k * h
             dist = self._apply_disturbance(t)
+            if k == 0 and self._video is not None and self._video.due(time_s):
+                self._record_frame(time_s)
             if clock is not None:
                 t0 = clock()
                 self._sync_nominal()
@@ -370,6 +376,43 @@ class HumanoidPlant:
         if tilt > TILT_FALL_RAD:
             return f"foot tilt {tilt:.3g} rad > {TILT_FALL_RAD} rad"
         return None
+
+    # -- the VideoSource protocol (fri_mpc.render) ---------------------------
+
+    #: the body the video's camera follows
+    video_body = "pelvis"
+
+    def record_video(self, fps: float) -> None:
+        """Keep ``qpos`` and the push on ``push_body`` ``fps`` times per simulated second, from the next reset on."""
+        self._video = FrameRecorder(fps)
+        self.video_body = self.robot.model.body(self.robot.root_body).name
+
+    def _record_frame(self, time_s: float) -> None:
+        """The frame of the period starting at ``time_s``: the pose, and the push force at the pushed body's CoM."""
+        force = np.zeros(3)
+        force[:2] = self._disturbance_at(time_s)[1] * self.params.mass_kg
+        self._video.add(time_s, self.data.qpos, force, self.data.xipos[self.push_body])
+
+    def video_frames(self) -> VideoFrames:
+        return (self._video or FrameRecorder(1.0)).frames()
+
+    def video_model(self) -> mujoco.MjModel:
+        """A copy of the plant's model, its floor given a visible size and a dark grey (the overlays are light).
+
+        The compiled model keeps no spec to add a sky or a chequer to, so
+        only what a compiled model can change is changed: the floor's drawn
+        size and colour, and a headlight a little brighter. ``qpos`` is laid
+        out as in the plant's model.
+        """
+        import copy
+
+        model = copy.deepcopy(self.robot.model)
+        floor = model.geom("floor").id
+        model.geom_size[floor] = [5.0, 5.0, 0.1]  # a plane collides everywhere; its size is only what is drawn
+        model.geom_rgba[floor] = [0.30, 0.32, 0.36, 1.0]
+        model.vis.headlight.diffuse[:] = [0.7, 0.7, 0.7]
+        model.vis.headlight.ambient[:] = [0.25, 0.25, 0.25]
+        return model
 
 
 #: why the humanoid cannot walk yet (the end of the refusal of a walking configuration)
