@@ -25,6 +25,9 @@ def add_parser(sub) -> None:
     b.add_argument("--scenario-dir", help="folder of scenario .toml files (default: the packaged ones)")
     b.add_argument("--jobs", type=int, default=default_jobs(), help="worker processes (default: up to 2)")
     b.add_argument("--no-capability", action="store_true", help="skip the disturbance capability sweep")
+    b.add_argument("--no-humanoid", action="store_true",
+                   help="skip the humanoid (G1) section: push capability, residual, payload, clips (run with the "
+                        "capability stage)")
     b.add_argument("--no-ude-sweep", action="store_true", help="skip the UDE frequency sweep")
     b.add_argument("--no-engines", action="store_true", help="skip the LIPM-vs-MuJoCo section")
     b.add_argument("--engine", choices=("local", "dask"), default="local",
@@ -52,6 +55,7 @@ def cmd_bench(args) -> int:
         capability=not args.no_capability,
         ude_sweep=not args.no_ude_sweep,
         engines=not args.no_engines,
+        humanoid=not args.no_humanoid,
         engine=args.engine,
         speed=not args.no_speed,
         progress=False if args.quiet else None,

@@ -389,3 +389,34 @@ def _plot_capability_sine(capability: dict, path: Path) -> None:
     ax.legend(loc="upper left")
     fig.tight_layout()
     save_figure(fig, path)
+
+
+def plot_humanoid_capability(capability: dict, path: Path) -> None:
+    """The G1's push capability: per direction, the largest 0.1 s pelvis push of each controller [N], beside the
+    hull's LIPM bound (dashed) and 0.85 of it (dotted)."""
+    recs = capability["records"]
+    dirs = list(dict.fromkeys(r["direction"] for r in recs))
+    ctrls = list(dict.fromkeys(r["controller"] for r in recs))
+    by = {(r["direction"], r["controller"]): r for r in recs}
+    width = 0.8 / max(1, len(ctrls))
+    fig, ax = pyplot().subplots(figsize=(max(7, 2.4 * len(dirs)), 4))
+    for j, c in enumerate(ctrls):
+        x = np.arange(len(dirs)) + (j - (len(ctrls) - 1) / 2) * width
+        vals = [by[(d, c)]["force_N"] if (d, c) in by else np.nan for d in dirs]
+        bars = ax.bar(x, vals, width, label=c, color=f"C{j}", edgecolor="k" if c == "mpc_ude" else "none", linewidth=0.8)
+        ax.bar_label(bars, fmt="%.0f", fontsize=7, padding=1)
+    for i, d in enumerate(dirs):
+        b = capability["bounds_N"][d]
+        ax.hlines(b, i - 0.45, i + 0.45, colors="k", linestyles="--", lw=1.2, label="LIPM bound" if i == 0 else None)
+        ax.hlines(0.85 * b, i - 0.45, i + 0.45, colors="0.4", linestyles=":", lw=1.0,
+                  label="0.85 of the bound" if i == 0 else None)
+    ax.set_xticks(range(len(dirs)), [f"{d}\nbound {capability['bounds_N'][d]:.0f} N" for d in dirs])
+    ax.set_ylabel("largest push survived flat-footed [N]")
+    ax.set_title(f"G1: {capability['push_duration_s']:g} s pelvis push from standing "
+                 f"(bisection to {capability['tolerance_N']:g} N)", fontsize=10)
+    ax.grid(alpha=0.3, axis="y")
+    top = max([r["force_N"] for r in recs if math.isfinite(r["force_N"])] + list(capability["bounds_N"].values()))
+    ax.set_ylim(0, 1.2 * top)
+    ax.legend(loc="upper left", fontsize=8, ncol=2)
+    fig.tight_layout()
+    save_figure(fig, path)

@@ -25,6 +25,8 @@ class BenchOptions:
     ude_sweep: bool = True
     speed: bool = True
     engines: bool = True
+    #: the humanoid (G1) section, run with the capability stage (fri_mpc/bench/humanoid.py)
+    humanoid: bool = True
     progress: bool | None = None
     #: where the scenario matrix runs: "local" (process pool) or "dask" (a loopback LocalCluster)
     engine: str = "local"

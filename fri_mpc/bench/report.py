@@ -211,6 +211,60 @@ def ude_sweep_section(ude_sweep: dict) -> list[str]:
     return out
 
 
+def _num(value, fmt: str) -> str:
+    return "-" if value is None or not math.isfinite(value) else format(value, fmt)
+
+
+def humanoid_section(humanoid: dict) -> list[str]:
+    """``## Humanoid (Unitree G1)``: push capability beside the hull's bound, residual and UDE error, payload, clips."""
+    cap = humanoid["capability"]
+    dirs = list(cap["bounds_N"])
+    ctrls = list(dict.fromkeys(r["controller"] for r in cap["records"]))
+    by = {(r["controller"], r["direction"]): r for r in cap["records"]}
+    out = ["", "## Humanoid (Unitree G1)", "",
+           f"Largest {cap['push_duration_s']:g} s pelvis push survived with both feet flat (no fall, no foot tilted "
+           f"beyond {math.degrees(cap['flat_tilt_rad']):g} deg), from standing, by bisection on the force to "
+           f"{cap['tolerance_N']:g} N on [0, 1.5 x bound] with {cap['run_s']:g} s runs. Bound: the LIPM of the "
+           f"G1 (m = {cap['mass_kg']:.2f} kg, z_c = {cap['com_height_m']:.4f} m) with the CoP at the hull's edge, "
+           "a distance e from the CoM along the push: F_max = m w2 e / (1 - e^(-w T)) "
+           "(fri_mpc/bench/humanoid.py). Each cell: force [N] (force / bound).", "",
+           "| controller | " + " | ".join(f"{d} (bound {cap['bounds_N'][d]:.0f} N)" for d in dirs) + " |",
+           "|---" * (len(dirs) + 1) + "|"]
+    for c in ctrls:
+        cells = []
+        for d in dirs:
+            r = by.get((c, d))
+            if r is None:
+                cells.append("not run")
+            elif r["saturated"]:
+                cells.append(f">= {r['force_N']:.0f} ({r['ratio_to_bound']:.2f})")
+            else:
+                cells.append(f"{r['force_N']:.0f} ({r['ratio_to_bound']:.2f})")
+        out.append(f"| {c} | " + " | ".join(cells) + " |")
+    out += ["", "![humanoid capability](humanoid_capability.png)", "",
+            "What the LIPM leaves out, and the UDE's error against it: the residual "
+            "xdd - w2 (x - p_measured) - d_applied and the UDE's error against the push plus that residual "
+            "(RMS and max over the error window, m/s^2, metrics.json's `lipm_residual`); on g1_payload the steady "
+            "errors are the norm of the mean CoM and FRI errors over the run's last 2 s."
+            + (f" (`--quick`: runs of {humanoid['residual_duration_s']:g} s.)" if humanoid.get("residual_duration_s")
+               else ""), "",
+            "| config | controller | residual RMS / max | UDE error RMS / max | steady CoM error [mm] | "
+            "steady FRI error [mm] | fell |", "|---|---|---|---|---|---|---|"]
+    for r in humanoid["residuals"]:
+        out.append(f"| {r['config']} | {r['controller']} | {_num(r['residual_rms_mps2'], '.3f')} / "
+                   f"{_num(r['residual_max_mps2'], '.3f')} | {_num(r['ude_error_rms_mps2'], '.3f')} / "
+                   f"{_num(r['ude_error_max_mps2'], '.3f')} | {_num(1e3 * r['com_error_m'], '.2f')} | "
+                   f"{_num(1e3 * r['fri_error_m'], '.2f')} | {'yes' if r['fell'] else 'no'} |")
+    pay = humanoid.get("payload")
+    if pay:
+        out += ["", f"g1_payload: the steady CoM error is {pay['com_ratio']:.1f}x and the FRI error "
+                    f"{pay['fri_ratio']:.1f}x smaller with the UDE ({pay['with']}) than without it ({pay['without']})."]
+    if humanoid.get("clips"):
+        out += ["", "Clips of the same forward pelvis push: " + ", ".join(f"[{c}]({c})" for c in humanoid["clips"])
+                + "."]
+    return out
+
+
 def speed_section(engines_md: str | None, speed_md: str | None, peers_md: str | None) -> list[str]:
     """``## Speed``: the closed-loop step times, then the engines, MPC step-time and peers sections when run."""
     out = ["", "## Speed", "", "Controller step wall time in closed loop (median and p95 over every scenario's run) "
@@ -237,6 +291,7 @@ def write_markdown(
     peers_md: str | None = None,
     engines_md: str | None = None,
     dominance: dict | None = None,
+    humanoid: dict | None = None,
 ) -> str:
     """Write results.md, its sections in order; returns its text."""
     from ..io import atomic_write_text
@@ -246,6 +301,8 @@ def write_markdown(
     out += scenario_sections(records, scenarios)
     if capability:
         out += capability_section(capability)
+    if humanoid:
+        out += humanoid_section(humanoid)
     if ude_sweep:
         out += ude_sweep_section(ude_sweep)
     out += speed_section(engines_md, speed_md, peers_md)

@@ -93,6 +93,38 @@ def _capability(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict:
     return cap
 
 
+def _humanoid(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict | None:
+    """The G1 section: push capability beside the hull's LIPM bound, residual and UDE error, payload, clips.
+
+    Left out with one printed line when the humanoid extra (example-robot-data) is missing.
+    """
+    import importlib.metadata
+
+    from . import humanoid as g1
+    from .figures import plot_humanoid_capability
+
+    try:
+        importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        print("bench: the humanoid section skipped (pip install 'fri-mpc[humanoid]' for the G1)", flush=True)
+        return None
+    wanted = g1.QUICK_CONTROLLERS if opts.quick else g1.HUMANOID_CONTROLLERS
+    names = [c for c in wanted if c in ctrls] or list(wanted)
+    tol = g1.QUICK_TOLERANCE_N if opts.quick else g1.TOLERANCE_N
+    progress = fraction_callback("humanoid: push capability", enabled=opts.progress)
+    cap = g1.push_capability(names, tol, jobs=opts.jobs, overrides=(REPRODUCIBLE,), progress=progress)
+    bar = progress_bar(1, "humanoid: residual and payload runs", enabled=opts.progress, unit="stage")
+    rows = g1.residual_table(names, opts.quick, jobs=opts.jobs, overrides=(REPRODUCIBLE,))
+    bar.update(1)
+    bar.close()
+    result = {"capability": cap, "residuals": rows, "payload": g1.payload_ratio(rows), "quick": opts.quick,
+              "residual_duration_s": g1.QUICK_RESIDUAL_S if opts.quick else None, "clips": []}
+    plot_humanoid_capability(cap, out / "humanoid_capability.png")
+    if not opts.quick:
+        result["clips"] = g1.write_clips(out, overrides=(REPRODUCIBLE,))
+    return result
+
+
 def _dominance(records: Sequence[dict]) -> dict:
     """Per scenario: does mpc_ude survive flat-footed everything another (non-oracle) controller survives?"""
     from .capability import dominance

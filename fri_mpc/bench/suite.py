@@ -29,13 +29,15 @@ from .stages import (
     _capability,
     _dominance,
     _engines,
+    _humanoid,
     _ude_sweep,
     package_speed_stage,
 )
 
 #: the files a bench writes under fixed names (the per-scenario figures follow :data:`SCENARIO_FIGURES`)
 BENCH_FILES = ("results.json", "results.md", "mpc_step.json", "peers.json", "step_time.png", "capability.png",
-               "ude_sweep.png", "engines_tilt.png")
+               "ude_sweep.png", "engines_tilt.png", "humanoid_capability.png", "humanoid_push_sfc_ude.mp4",
+               "humanoid_push_mpc_ude.mp4")
 
 #: the per-scenario figures, ``<scenario><suffix>``
 SCENARIO_FIGURES = ("_fri.png", "_cop.png", "_ude.png")
@@ -217,12 +219,14 @@ def run_bench(opts: BenchOptions) -> int:
     records = result.records
     header["interrupted"] = result.interrupted
 
-    capability = ude_sweep = engines = None
+    capability = ude_sweep = engines = humanoid = None
     speed_md = peers_md = None
     if not result.interrupted:
         try:
             if opts.capability:
                 capability = _capability(opts, ctrls, out)
+            if opts.capability and opts.humanoid:
+                humanoid = _humanoid(opts, ctrls, out)
             if opts.ude_sweep:
                 ude_sweep = _ude_sweep(opts, out)
             if opts.engines:
@@ -243,6 +247,8 @@ def run_bench(opts: BenchOptions) -> int:
     if capability:
         payload["capability"] = capability
     payload["dominance"] = _dominance(records)
+    if humanoid:
+        payload["humanoid"] = humanoid
     if ude_sweep:
         payload["ude_sweep"] = ude_sweep
     if engines:
@@ -263,7 +269,7 @@ def run_bench(opts: BenchOptions) -> int:
         figures.plot_step_times(records, ctrls, out / "step_time.png")
     text = report.write_markdown(out / "results.md", records, scenarios, ctrls, header, capability, ude_sweep, speed_md,
                                  peers_md, engines_md=engines["markdown"] if engines else None,
-                                 dominance=payload["dominance"])
+                                 dominance=payload["dominance"], humanoid=humanoid)
     summary_start = text.index("## Summary")
     summary_end = text.index("\n## ", summary_start + 5) if "\n## " in text[summary_start + 5:] else len(text)
     print(text[summary_start:summary_end].rstrip())
