@@ -27,6 +27,8 @@ class BenchOptions:
     engines: bool = True
     #: the stepping sweep (fri_mpc/bench/stepping.py); runs with the capability sweeps only
     stepping: bool = True
+    #: the humanoid (G1) section, run with the capability stage (fri_mpc/bench/humanoid.py)
+    humanoid: bool = True
     progress: bool | None = None
     #: where the scenario matrix runs: "local" (process pool) or "dask" (a loopback LocalCluster)
     engine: str = "local"

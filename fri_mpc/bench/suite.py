@@ -29,6 +29,7 @@ from .stages import (
     _capability,
     _dominance,
     _engines,
+    _humanoid,
     _stepping,
     _ude_sweep,
     package_speed_stage,
@@ -36,7 +37,8 @@ from .stages import (
 
 #: the files a bench writes under fixed names (the per-scenario figures follow :data:`SCENARIO_FIGURES`)
 BENCH_FILES = ("results.json", "results.md", "mpc_step.json", "peers.json", "step_time.png", "capability.png",
-               "ude_sweep.png", "engines_tilt.png", "stepping.png")
+               "ude_sweep.png", "engines_tilt.png", "stepping.png", "humanoid_capability.png",
+               "humanoid_push_sfc_ude.mp4", "humanoid_push_mpc_ude.mp4")
 
 #: the per-scenario figures, ``<scenario><suffix>``
 SCENARIO_FIGURES = ("_fri.png", "_cop.png", "_ude.png")
@@ -218,7 +220,7 @@ def run_bench(opts: BenchOptions) -> int:
     records = result.records
     header["interrupted"] = result.interrupted
 
-    capability = ude_sweep = engines = stepping = None
+    capability = ude_sweep = engines = stepping = humanoid = None
     speed_md = peers_md = None
     if not result.interrupted:
         try:
@@ -226,6 +228,8 @@ def run_bench(opts: BenchOptions) -> int:
                 capability = _capability(opts, ctrls, out)
                 if opts.stepping:
                     stepping = _stepping(opts, out)
+            if opts.capability and opts.humanoid:
+                humanoid = _humanoid(opts, ctrls, out)
             if opts.ude_sweep:
                 ude_sweep = _ude_sweep(opts, out)
             if opts.engines:
@@ -248,6 +252,8 @@ def run_bench(opts: BenchOptions) -> int:
     payload["dominance"] = _dominance(records)
     if stepping:
         payload["stepping"] = {k: v for k, v in stepping.items() if k != "markdown"}
+    if humanoid:
+        payload["humanoid"] = humanoid
     if ude_sweep:
         payload["ude_sweep"] = ude_sweep
     if engines:
@@ -269,7 +275,7 @@ def run_bench(opts: BenchOptions) -> int:
     text = report.write_markdown(out / "results.md", records, scenarios, ctrls, header, capability, ude_sweep, speed_md,
                                  peers_md, engines_md=engines["markdown"] if engines else None,
                                  dominance=payload["dominance"],
-                                 stepping_md=stepping["markdown"] if stepping else None)
+                                 stepping_md=stepping["markdown"] if stepping else None, humanoid=humanoid)
     summary_start = text.index("## Summary")
     summary_end = text.index("\n## ", summary_start + 5) if "\n## " in text[summary_start + 5:] else len(text)
     print(text[summary_start:summary_end].rstrip())
