@@ -42,17 +42,24 @@ class ContactState:
         self.touch_height_m = float(touch_height_m)
         self.touching = np.ones(2 * self.k, dtype=bool)
         self.held = np.ones(2, dtype=bool)
+        self._all_touching = True
+        self._touching_now = np.ones(2 * self.k, dtype=bool)
         #: control steps at which some foot was not held (a foot unloaded, lifted or tilted)
         self.unheld_steps = 0
         self.changes = 0
 
     def update(self, point_heights_m: np.ndarray) -> bool:
-        touching = point_heights_m < self.touch_height_m
+        touching = self._touching_now
+        np.less(point_heights_m, self.touch_height_m, out=touching)
+        all_touch = bool(touching.all())
+        if all_touch and self._all_touching:  # the common case, settled in two calls
+            return False
         held = touching.reshape(2, self.k).all(axis=1)
         changed = not (np.array_equal(touching, self.touching) and np.array_equal(held, self.held))
         if changed:
             self.touching[:] = touching
             self.held[:] = held
+            self._all_touching = all_touch
             self.changes += 1
         if not held.all():
             self.unheld_steps += 1

@@ -29,6 +29,7 @@ from __future__ import annotations
 import daqp
 import mujoco
 import numpy as np
+from scipy.linalg import lapack
 
 from ..humanoid.robot import RobotDescription
 from .contacts import ContactState, pyramid_edges
@@ -113,6 +114,9 @@ class WholeBodyQP:
         self._points_local = np.ascontiguousarray(robot.contact_points_m)  # (2, k, 3), foot frames
         self._lever = np.zeros((2, k, 3))
         self._W = np.zeros((2, 6, k, EDGES))
+        self._W[:, :3] = self.G[:, None, :]  # the force rows: constant
+        self._foot_rhs = np.zeros(12)
+        self._neg_effort = -robot.effort_limit_Nm
         self._Bf = np.zeros((2, nv, k * EDGES))
         self.com_m = np.zeros(3)
         self.com_vel_mps = np.zeros(3)
@@ -127,9 +131,14 @@ class WholeBodyQP:
         self.daqp_solves = 0
         #: an inequality this far violated sends the QP to DAQP (its own primal tolerance is 1e-6)
         self.feasibility_tol = 1e-7
-        ne_max = 18 + nb
-        self._K = np.zeros((n + ne_max, n + ne_max))
-        self._rhs = np.zeros(n + ne_max)
+        #: the KKT system's constant part for the current contact state (rebuilt when it changes)
+        self._K_template = None
+        self._tau_try = np.zeros(na)
+        self._abs_tau = np.zeros(na)
+        self._effort_tol = self.effort + self.feasibility_tol
+        self._tau_ready = False
+        #: DAQP's last answer had an active inequality: the next step skips the KKT attempt
+        self._binding = False
         self.iterations: list[int] = []
 
     # -- per step --------------------------------------------------------
@@ -146,51 +155,58 @@ class WholeBodyQP:
             mujoco.mj_jacBody(m, data, J[:3], J[3:], b)
         np.matmul(self._points_local, data.xmat[self._feet].reshape(2, 3, 3).transpose(0, 2, 1), out=self._lever)
         np.add(self._lever, data.xpos[self._feet][:, None, :], out=self.points_w.reshape(2, self.k, 3))
-        # B = sum_i J_i^T G: per foot J6^T W, W the foot's wrench [f; r x f] per unit beta (r: point - origin)
-        rx, ry, rz = (self._lever[..., j][..., None] for j in range(3))  # (2, k, 1)
+        # B = sum_i J_i^T G: per foot J6^T W, W the foot's wrench [f; r x f] per unit beta (r: point - origin);
+        # W's force rows are G's, constant (set in __init__); only the moment rows move
+        L = self._lever
+        rx, ry, rz = L[..., 0:1], L[..., 1:2], L[..., 2:3]  # (2, k, 1) views
         gx, gy, gz = self.G
         W = self._W  # (2, 6, k, edges)
-        W[:, 0], W[:, 1], W[:, 2] = gx, gy, gz
-        W[:, 3] = ry * gz - rz * gy
-        W[:, 4] = rz * gx - rx * gz
-        W[:, 5] = rx * gy - ry * gx
+        np.subtract(ry * gz, rz * gy, out=W[:, 3])
+        np.subtract(rz * gx, rx * gz, out=W[:, 4])
+        np.subtract(rx * gy, ry * gx, out=W[:, 5])
         np.matmul(self.Jfoot.transpose(0, 2, 1), W.reshape(2, 6, -1), out=self._Bf)  # (2, nv, k edges)
         self.B.reshape(nv, 2, -1)[...] = self._Bf.transpose(1, 0, 2)
         # contact state: which points touch, which feet are held
-        changed = self.contacts.update(self.points_w[:, 2])
-        if changed or self.solves == 0:
-            ub = np.where(np.repeat(self.contacts.touching, EDGES), DAQP_INF, 0.0)
-            self.bu[:nb] = ub
+        held = self.contacts.held
+        if self.contacts.update(self.points_w[:, 2]) or self.solves == 0:
+            self.bu[:nb] = np.where(np.repeat(self.contacts.touching, EDGES), DAQP_INF, 0.0)
             for i in range(2):
                 s = slice(nb + 6 + 6 * i, nb + 12 + 6 * i)
-                self.sense[s] = _EQ if self.contacts.held[i] else 0
-        # dynamics rows: M_b qdd - B_b beta = -h_b
+                self.sense[s] = _EQ if held[i] else 0
+                if not held[i]:
+                    self.bu[s] = DAQP_INF
+                    self.bl[s] = -DAQP_INF
+            self._K_template = None  # the KKT system's equality rows change with the state
         A = self.A
-        A[:6, :nb] = -self.B[:6]
+        # dynamics rows M_b qdd - B_b beta = -h_b, torque rows -effort <= M_a qdd + h_a - B_a beta <= effort
+        np.negative(self.B[:6], out=A[:6, :nb])
         A[:6, nb:] = self.M[:6]
-        self.bu[nb : nb + 6] = -h[:6]
-        self.bl[nb : nb + 6] = -h[:6]
-        # held feet: J qdd = -Kd v - Jdot qd
-        kd = self.settings.foot_damping_radps
-        for i, b in enumerate(r.foot_bodies):
-            J, Jd = self.Jfoot[i], self.Jfoot_dot[i]
-            mujoco.mj_jacDot(m, data, Jd[:3], Jd[3:], data.xpos[b], b)
-            rows = slice(6 + 6 * i, 12 + 6 * i)
-            A[rows, nb:] = J
-            rhs = -kd * (J @ qd) - Jd @ qd
-            s = slice(nb + 6 + 6 * i, nb + 12 + 6 * i)
-            if self.contacts.held[i]:
-                self.bu[s] = rhs
-                self.bl[s] = rhs
-            else:
-                self.bu[s] = DAQP_INF
-                self.bl[s] = -DAQP_INF
-        # torque rows: -effort <= M_a qdd + h_a - B_a beta <= effort
-        A[18:, :nb] = -self.B[6:]
+        np.negative(self.B[6:], out=A[18:, :nb])
         A[18:, nb:] = self.M[6:]
+        bu, bl = self.bu[nb:], self.bl[nb:]
+        np.negative(h[:6], out=bu[:6])
+        bl[:6] = bu[:6]
         self.h_a[:] = h[6:]
-        self.bu[nb + 18 :] = self.effort - h[6:]
-        self.bl[nb + 18 :] = -self.effort - h[6:]
+        np.subtract(self.effort, self.h_a, out=bu[18:])
+        np.subtract(self._neg_effort, self.h_a, out=bl[18:])
+        # held feet: J qdd = -Kd v - Jdot qd (both feet's 12 rows at once)
+        for i, b in enumerate(r.foot_bodies):
+            Jd = self.Jfoot_dot[i]
+            mujoco.mj_jacDot(m, data, Jd[:3], Jd[3:], data.xpos[b], b)
+        J12 = self.Jfoot.reshape(12, nv)
+        A[6:18, nb:] = J12
+        rhs = self._foot_rhs
+        np.matmul(J12, qd, out=rhs)
+        rhs *= -self.settings.foot_damping_radps
+        rhs -= self.Jfoot_dot.reshape(12, nv) @ qd
+        if held[0] and held[1]:
+            bu[6:18] = rhs
+            bl[6:18] = rhs
+        else:
+            for i in range(2):
+                if held[i]:
+                    bu[6 + 6 * i : 12 + 6 * i] = rhs[6 * i : 6 * i + 6]
+                    bl[6 + 6 * i : 12 + 6 * i] = rhs[6 * i : 6 * i + 6]
         # tasks
         mujoco.mj_subtreeVel(m, data)
         self.com_m[:] = data.subtree_com[r.root_body]
@@ -212,60 +228,79 @@ class WholeBodyQP:
         """Solve the QP filled by :meth:`update`; the hinge torques [N m] (the last ones if it fails).
 
         First the equality-constrained QP alone (its KKT system, one LAPACK
-        solve): if its answer satisfies every inequality (``beta >= 0``, the
-        torque limits) it is the optimum of the whole QP (the KKT conditions
-        hold with zero multipliers on the inequalities), which is the common
-        case while both feet are flat and the CoP is inside the soles. Else
-        DAQP solves the whole QP in its persistent workspace, warm-started
-        from its last active set.
+        ``dgesv``): if its answer satisfies every inequality (``beta >= 0``,
+        the torque limits) it is the optimum of the whole QP (the KKT
+        conditions hold with zero multipliers on the inequalities), which is
+        the common case while both feet are flat and the CoP is inside the
+        soles. Else DAQP solves the whole QP in its persistent workspace,
+        warm-started from its last active set. While DAQP's last answer had
+        an inequality active (its multiplier nonzero), the next step goes to
+        DAQP directly: a binding inequality rarely frees itself within 1 ms,
+        and the KKT attempt would be wasted.
         """
         self.solves += 1
-        if self._solve_kkt():
+        if not self._binding and self._solve_kkt():
             self.kkt_solves += 1
         elif not self._solve_daqp():
             self.failures += 1
             return self.tau
-        nb = self.n_beta
-        x = self.z
-        beta, qdd = x[:nb], x[nb:]
-        np.matmul(self.M[6:], qdd, out=self.tau)
-        self.tau += self.h_a
-        self.tau -= self.B[6:] @ beta
-        np.matmul(beta.reshape(self.n_points, EDGES), self.G.T, out=self.forces_N)
+        if not self._tau_ready:
+            np.matmul(self.A[18:], self.z, out=self.tau)
+            self.tau += self.h_a
+        np.matmul(self.z[: self.n_beta].reshape(self.n_points, EDGES), self.G.T, out=self.forces_N)
         return self.tau
 
-    def _solve_kkt(self) -> bool:
+    def _kkt_structure(self) -> None:
+        """The equality rows and the fixed-at-zero betas of the current contact state (on a change only)."""
         nb, n = self.n_beta, self.n
         rows = np.flatnonzero(self.sense[nb:] == _EQ)
         off = np.flatnonzero(self.bu[:nb] <= 0.0)  # beta of points that do not touch: fixed at 0
+        self._eq_rows = slice(0, 18) if len(rows) == 18 else rows
+        self._n_eq_rows = len(rows)
         ne = len(rows) + len(off)
-        K = self._K[: n + ne, : n + ne]
+        self._ne = ne
+        K = self._K_template = np.zeros((n + ne, n + ne))
+        K[n + len(rows) + np.arange(len(off)), off] = 1.0
+        K[off, n + len(rows) + np.arange(len(off))] = 1.0
+        self._Kw = np.zeros((n + ne, n + ne), order="F")
+        self._rhs_w = np.zeros(n + ne)
+
+    def _solve_kkt(self) -> bool:
+        nb, n = self.n_beta, self.n
+        if self._K_template is None:
+            self._kkt_structure()
+        nr = self._n_eq_rows
+        K = self._Kw  # Fortran order: dgesv factors it in place, no copy
+        K[...] = self._K_template
         K[:n, :n] = self.H
-        Ae = K[n:, :n]
-        Ae[: len(rows)] = self.A[rows]
-        Ae[len(rows) :] = 0.0
-        Ae[len(rows) + np.arange(len(off)), off] = 1.0
-        K[:n, n:] = Ae.T
-        K[n:, n:] = 0.0
-        rhs = self._rhs[: n + ne]
-        rhs[:n] = -self.f
-        rhs[n : n + len(rows)] = self.bu[nb + rows]
-        rhs[n + len(rows) :] = 0.0
-        try:
-            sol = np.linalg.solve(K, rhs)
-        except np.linalg.LinAlgError:
+        Ae = self.A[self._eq_rows]
+        K[n : n + nr, :n] = Ae
+        K[:n, n : n + nr] = Ae.T
+        rhs = self._rhs_w
+        np.negative(self.f, out=rhs[:n])
+        rhs[n : n + nr] = self.bu[nb:][self._eq_rows]
+        rhs[n + nr :] = 0.0
+        _, _, sol, info = lapack.dgesv(K, rhs, overwrite_a=1, overwrite_b=1)
+        if info != 0:
             return False
         z = sol[:n]
         tol = self.feasibility_tol
         if not (z[:nb].min() >= -tol):
             return False
-        Az = self.A[18:] @ z
-        if not (np.all(Az <= self.bu[nb + 18 :] + tol) and np.all(Az >= self.bl[nb + 18 :] - tol)):
+        # the torques are the actuated rows: tau = A_tau z + h_a, checked against +-effort
+        tau = self._tau_try
+        np.matmul(self.A[18:], z, out=tau)
+        tau += self.h_a
+        np.abs(tau, out=self._abs_tau)
+        if not (self._abs_tau <= self._effort_tol).all():
             return False
         self.z[:] = z
+        self.tau[:] = tau
+        self._tau_ready = True
         return True
 
     def _solve_daqp(self) -> bool:
+        self._tau_ready = False
         if self._model_daqp is None:
             self._model_daqp = daqp.Model()
             flag, _ = self._model_daqp.setup(self.H, self.f, self.A, self.bu, self.bl, self.sense)
@@ -274,13 +309,20 @@ class WholeBodyQP:
                                            sense=self.sense)
         if flag < 0:
             self._model_daqp = None
+            self._binding = False
             return False
         x, _, exitflag, info = self._model_daqp.solve()
         if exitflag < 1 or not np.all(np.isfinite(x)):
             self._model_daqp = None  # a fresh workspace next step (its active set may be the culprit)
+            self._binding = False
             return False
         self.daqp_solves += 1
         self.iterations.append(int(info.get("iterations", 0)))
+        lam = info.get("lam")
+        # an inequality is active when its multiplier is nonzero: beta bounds of touching points, torque rows
+        nb = self.n_beta
+        touching = self.bu[:nb] > 0.0
+        self._binding = lam is not None and bool(np.any(lam[:nb][touching]) or np.any(lam[nb + 18 :]))
         self.z[:] = x
         return True
 
