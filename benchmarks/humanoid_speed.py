@@ -7,8 +7,12 @@ medians and p99 of the QP build (``WholeBodyQP.update``: MuJoCo's Jacobians,
 mass matrix and the task rows), the solve (the KKT system, or DAQP when an
 inequality binds), the MuJoCo step (``mj_step2`` + ``mj_step1``) and the
 controller's step, in [us], the share of solves DAQP took, and the
-real-time factor (simulated time over wall time of the loop, building and
-settling excluded). Targets on a 2-core machine: ``sfc_ude`` >= 3x and
+real-time factor (simulated time over the loop's wall time, and over its
+CPU time, building and settling excluded). Each run prints two rows: wall
+time (``perf_counter_ns``) and CPU time (the thread's ``thread_time_ns``,
+the process's ``process_time`` for the real-time factor), since on a loaded
+machine the wall figures include the waits for a core; the load average is
+printed first. Targets on a 2-core machine: ``sfc_ude`` >= 3x and
 ``mpc_ude`` >= 2x real time. Timing the phases costs a few perf_counter
 calls per step; ``--untimed`` runs the same loops without them for the
 real-time factor alone.
@@ -19,6 +23,7 @@ Run: ``PYTHONPATH=$PWD python benchmarks/humanoid_speed.py [--duration S] [--unt
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from pathlib import Path
 
@@ -40,19 +45,20 @@ def measure(config: str, controller: str, duration_s: float, timed: bool = True)
     run = build_run(load_config(CONFIGS / config, [f"controller.name={controller}", f"simulation.duration_s={duration_s}"]))
     plant = run.plant
     # simulate() resets the plant, which settles it under the WBC before time 0: timed once alone, and
-    # taken off the loop's wall time
-    t0 = time.perf_counter()
+    # taken off the loop's wall and CPU time
+    t0, c0 = time.perf_counter(), time.process_time()
     plant.reset(np.asarray(run.initial_com_m), np.zeros(2))
-    reset_s = time.perf_counter() - t0
+    reset_s, reset_cpu_s = time.perf_counter() - t0, time.process_time() - c0
     plant.time_phases(timed)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     log, metrics = run.simulate()
     wall = time.perf_counter() - t0 - reset_s
+    cpu = time.process_time() - c0 - reset_cpu_s
     tim = np.array(plant.timings_ns[-round(metrics["simulated_time_s"] / run.config.humanoid.timestep_s):]
-                   if timed else np.zeros((1, 3)))
+                   if timed else np.zeros((1, 6)))
     qp = plant.qp
     return {"config": config, "controller": controller, "simulated_s": metrics["simulated_time_s"],
-            "wall_s": wall, "timings": tim, "controller_us": log.signals["controller_step_us"],
+            "wall_s": wall, "cpu_s": cpu, "timings": tim, "controller_us": log.signals["controller_step_us"],
             "daqp_share": qp.daqp_solves / max(qp.solves, 1), "fell": metrics["fell"]}
 
 
@@ -60,22 +66,29 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=3.0, help="simulated seconds per run")
     ap.add_argument("--untimed", action="store_true", help="no per-phase timing (real-time factor only)")
+    ap.add_argument("--configs", nargs="+", default=["g1_stand.toml", "g1_push.toml"], help="configs/ files")
+    ap.add_argument("--controllers", nargs="+", default=["sfc_ude", "mpc_ude"], help="controller names")
     args = ap.parse_args(argv)
-    print(f"{'run':26s} {'build med/p99':>17s} {'solve med/p99':>17s} {'mujoco med/p99':>17s} "
-          f"{'controller med/p99':>19s} {'daqp':>6s} {'RTF':>6s}")
-    for config in ("g1_stand.toml", "g1_push.toml"):
-        for controller in ("sfc_ude", "mpc_ude"):
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; phases in [us], median / p99")
+    print(f"{'run':26s} {'clock':5s} {'build':>17s} {'solve':>17s} {'mujoco':>17s} {'QP+MuJoCo':>9s} "
+          f"{'controller':>17s} {'daqp':>6s} {'RTF':>6s}")
+    for config in args.configs:
+        for controller in args.controllers:
             r = measure(config, controller, args.duration, timed=not args.untimed)
-            wall = r["wall_s"]
-            rtf = r["simulated_s"] / wall if wall > 0 else float("nan")
-            tim = r["timings"]
-            cols = [_pct(tim[:, i]) for i in range(3)] if not args.untimed else ["-"] * 3
             ctrl = np.asarray(r["controller_us"], dtype=float)
-            ctrl = ctrl[np.isfinite(ctrl)]
-            print(f"{config[:-5] + ' ' + controller:26s} {cols[0]:>17s} {cols[1]:>17s} {cols[2]:>17s} "
-                  f"{np.median(ctrl):8.1f} / {np.percentile(ctrl, 99):7.1f} {100 * r['daqp_share']:5.1f}% "
-                  f"{rtf:6.2f}{'  FELL' if r['fell'] else ''}")
-
+            ctrl = ctrl[np.isfinite(ctrl)] * 1e3
+            tim = r["timings"]
+            for clock, offset, total in (("wall", 0, r["wall_s"]), ("cpu", 3, r["cpu_s"])):
+                rtf = r["simulated_s"] / total if total > 0 else float("nan")
+                if args.untimed:
+                    cols, qp_mj = ["-"] * 3, "-"
+                else:
+                    cols = [_pct(tim[:, offset + i]) for i in range(3)]
+                    qp_mj = f"{np.median(tim[:, offset : offset + 3].sum(axis=1)) / 1e3:9.1f}"
+                name = config[:-5] + " " + controller if clock == "wall" else ""
+                ctl = _pct(ctrl) if clock == "wall" else "-"
+                print(f"{name:26s} {clock:5s} {cols[0]:>17s} {cols[1]:>17s} {cols[2]:>17s} {qp_mj:>9s} {ctl:>17s} "
+                      f"{100 * r['daqp_share']:5.1f}% {rtf:6.2f}{'  FELL' if r['fell'] else ''}")
 
 if __name__ == "__main__":
     main()

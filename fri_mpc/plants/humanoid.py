@@ -166,8 +166,9 @@ class HumanoidPlant:
         self._body_mass = m.body_mass.copy()
         self._edge_offsets = np.arange(4)  # condim 3, pyramidal: 4 edges per contact
         self._dist_t0, self._dist_chunk = -1e30, None
-        self._clock = None
-        #: with :meth:`time_phases` on: (QP build, QP solve, MuJoCo step) per WBC step, in [ns]
+        self._clock = self._cpu_clock = None
+        #: with :meth:`time_phases` on: (QP build, QP solve, MuJoCo step) per WBC step, in [ns], wall time
+        #: (``perf_counter_ns``) then the thread's CPU time (``thread_time_ns``)
         self.timings_ns: list[tuple[int, int, int]] = []
         self._mass_total = float(np.sum(self._body_mass))
         self._pelvis_height = float(self.posture.qpos[2])
@@ -297,32 +298,33 @@ class HumanoidPlant:
         acc = np.zeros(2)
         cop = np.full(2, np.nan)
         d_applied = np.zeros(2)
-        clock = self._clock
+        clock, cpu = self._clock, self._cpu_clock
         for k in range(self._n_sub):
             t = time_s + k * h
             dist = self._apply_disturbance(t)
             if clock is not None:
-                t0 = clock()
+                t0, c0 = clock(), cpu()
                 self._sync_nominal()
                 self.qp.update(self.data_nominal, cop_demand)
-                t1 = clock()
+                t1, c1 = clock(), cpu()
                 self.data.ctrl[:] = self.qp.solve()
-                t2 = clock()
+                t2, c2 = clock(), cpu()
             else:
                 self._wbc_step(cop_demand)
             mujoco.mj_step2(m, d)
             if k == 0:  # read at the start of the period: this step's contact forces
-                t3 = clock() if clock is not None else 0
+                t3, c3 = (clock(), cpu()) if clock is not None else (0, 0)
                 cop = self.measured_cop()
                 acc = (d.qfrc_constraint[:2] + d.xfrc_applied[:, :2].sum(axis=0)) / self._mass_total
                 d_applied = dist
                 tilt = self.foot_tilt_rad()
-                t4 = clock() if clock is not None else 0
+                t4, c4 = (clock(), cpu()) if clock is not None else (0, 0)
             if clock is not None:
                 mujoco.mj_step1(m, d)
-                t5 = clock()
+                t5, c5 = clock(), cpu()
                 mj = t5 - t2 - ((t4 - t3) if k == 0 else 0)
-                self.timings_ns.append((t1 - t0, t2 - t1, mj))
+                mj_cpu = c5 - c2 - ((c4 - c3) if k == 0 else 0)
+                self.timings_ns.append((t1 - t0, t2 - t1, mj, c1 - c0, c2 - c1, mj_cpu))
             else:
                 mujoco.mj_step1(m, d)
         self._steps += self._n_sub
@@ -340,6 +342,7 @@ class HumanoidPlant:
         import time
 
         self._clock = time.perf_counter_ns if on else None
+        self._cpu_clock = time.thread_time_ns
         self.timings_ns = []
 
     def report(self) -> dict:

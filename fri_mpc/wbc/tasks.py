@@ -49,8 +49,10 @@ class CoPTask:
 
     def fill(self, T: np.ndarray, t: np.ndarray, points_xy: np.ndarray, cop_demand_m: np.ndarray) -> None:
         """``points_xy``: the contact points' world x, y, shape (n_points, 2)."""
-        lever = (points_xy - cop_demand_m) * self.scale  # (n_points, 2)
-        T[:, : self.n_beta] = np.repeat(lever.T, self.edges, axis=1)
+        n_points = points_xy.shape[0]
+        rows = T[:, : self.n_beta].reshape(2, n_points, self.edges)  # a view: T's rows are contiguous
+        np.subtract(points_xy.T[:, :, None], cop_demand_m[:, None, None], out=rows)  # every edge alike
+        rows *= self.scale
         t[:] = 0.0
 
 
@@ -99,20 +101,28 @@ class OrientationTask:
     def fill(self, T: np.ndarray, t: np.ndarray, data: mujoco.MjData) -> None:
         m, b = self.model, self.body
         R = data.xmat[b].reshape(3, 3)
-        mujoco.mju_subQuat(self._err, self.ref, data.xquat[b])  # body frame: rotate by err to reach ref
-        err_world = R @ self._err
+        err = self._err
+        mujoco.mju_subQuat(err, self.ref, data.xquat[b])  # body frame: rotate by err to reach ref
         qd = data.qvel
         nb = self.n_beta
         if self.is_root:
-            omega = R @ qd[3:6]
+            # omega = R qd[3:6]: t = s R (kp err - kd qd[3:6]), all in the body frame first
+            err *= self.kp
+            err -= self.kd * qd[3:6]
+            err *= self.scale
+            np.matmul(R, err, out=t)
             np.multiply(R, self.scale, out=T[:, nb + 3 : nb + 6])  # the other columns stay zero
-            t[:] = self.scale * (self.kp * err_world - self.kd * omega)
             return
         mujoco.mj_jacBody(m, data, None, self.jacr, b)
         mujoco.mj_jacDot(m, data, None, self.jacr_dot, data.xpos[b], b)
-        omega = self.jacr @ qd
+        # t = s (kp R err - kd J qd - Jdot qd) = s (kp R err - (kd J + Jdot) qd)
+        jd = self.jacr_dot
+        jd += self.kd * self.jacr
+        np.matmul(R, err, out=t)
+        t *= self.kp
+        t -= jd @ qd
+        t *= self.scale
         np.multiply(self.jacr, self.scale, out=T[:, nb:])  # no beta part: T's zeros there stay
-        t[:] = self.scale * (self.kp * err_world - self.kd * omega - self.jacr_dot @ qd)
 
 
 class PostureTask:
