@@ -69,3 +69,22 @@ def test_root_orientation_rows_equal_mujoco_jacobians():
     T2, t2 = np.zeros((3, m.nv)), np.zeros(3)
     task.fill(T2, t2, d)
     np.testing.assert_allclose(t, t2, atol=1e-9)
+
+
+def test_hessian_is_the_tasks_gram_matrix_plus_the_diagonal():
+    """H, built from its moving blocks only, equals T^T T plus the regularisation and posture diagonal."""
+    s = HumanoidSettings(settle_s=0.0)
+    plant = HumanoidPlant(s, Disturbance(), 0.001)
+    qp, m, d = plant.qp, plant.robot.model, plant.data
+    rng = np.random.default_rng(3)
+    d.qpos[3:7] = np.array([1.0, 0.05, -0.03, 0.02]) / np.linalg.norm([1.0, 0.05, -0.03, 0.02])  # a tilted pelvis
+    d.qpos[7:] += rng.normal(0, 0.05, m.nq - 7)
+    d.qvel[:] = rng.normal(0, 0.5, m.nv)
+    mujoco.mj_forward(m, d)
+    qp.update(d, np.array([0.02, -0.01]))
+    nb = qp.n_beta
+    diag = np.full(qp.n, s.regularisation_qdd)
+    diag[:nb] = s.regularisation_force
+    legs = np.array([("hip" in n or "knee" in n or "ankle" in n) for n in plant.robot.hinge_names])
+    diag[nb + 6 :] += np.where(legs, s.posture_weight_legs, s.posture_weight_upper)
+    np.testing.assert_allclose(qp.H, qp.T.T @ qp.T + np.diag(diag), rtol=1e-12, atol=1e-9)
