@@ -231,8 +231,9 @@ class HumanoidPlant:
 
     def foot_tilt_rad(self) -> float:
         """The larger angle of the feet's soles from horizontal now, in [rad]."""
-        d = self.data
-        return max(math.acos(min(1.0, max(-1.0, float(d.xmat[b][8])))) for b in self.robot.foot_bodies)
+        xmat = self.data.xmat  # a sole's tilt is acos of its normal's z (R[2, 2]); acos falls: the larger tilt
+        zz = min(float(xmat[b, 8]) for b in self.robot.foot_bodies)
+        return math.acos(min(1.0, max(-1.0, zz)))
 
     def _disturbance_at(self, time_s: float) -> tuple[np.ndarray, np.ndarray]:
         """``(d at the CoM, push acceleration)`` at ``time_s``, evaluated 1024 MuJoCo steps at a time."""
