@@ -21,7 +21,7 @@ import numpy as np
 from .config import SCHEMA, Config
 from .controllers import ControllerContext, make_controller
 from .controllers.base import Controller
-from .controllers.registry import registry_entry
+from .controllers.registry import controller_names, registry_entry
 from .disturbance import Disturbance, Push, random_pushes
 from .errors import ConfigError, ParameterError
 from .metrics import compute_metrics
@@ -226,7 +226,8 @@ def build_plant(cfg: Config, entry: PlantEntry, params: LIPMParameters, disturba
 
 def _build(cfg: Config) -> Run:
     entry = check_plant(cfg)
-    check_stepping(cfg, registry_entry(cfg.controller.name).factory)
+    steppers = [n for n in controller_names() if registry_entry(n).factory.can_step]
+    check_stepping(cfg, registry_entry(cfg.controller.name).factory, steppers)
     p = cfg.plant
     params = LIPMParameters(p.mass_kg, p.com_height_m, p.gravity_mps2, p.ankle_height_m)
     sim = cfg.simulation

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Sequence
 
 from ..errors import ConfigError
 from ..support import SupportPolygon
@@ -13,15 +13,18 @@ from .support import SteppingSupport
 SINGLE_SOLES = {"nao_left": "left", "nao_right": "right", "polygon": None}
 
 
-def check_stepping(cfg: Any, controller_class: Any) -> None:
-    """Refuse a ``[stepping]`` section that cannot run: each refusal names one key (exit code 2 on the CLI)."""
+def check_stepping(cfg: Any, controller_class: Any, steppers: Sequence[str]) -> None:
+    """Refuse a ``[stepping]`` section that cannot run: each refusal names one key (exit code 2 on the CLI).
+
+    ``steppers``: the registered controllers that can step, named in the refusal of one that cannot.
+    """
     st = cfg.stepping
     if not st.enabled:
         return
     if not controller_class.can_step:
         raise ConfigError("stepping.enabled", True,
                           f"false with controller.name = '{cfg.controller.name}', which cannot step "
-                          "(oracle_step can)")
+                          f"({', '.join(steppers)} can)")
     if cfg.plant.engine != "lipm":
         raise ConfigError("plant.engine", cfg.plant.engine, "'lipm' when stepping.enabled = true (a massless swing leg)")
     if cfg.support.kind not in SINGLE_SOLES:

@@ -107,3 +107,9 @@ def test_bad_stepping_input_refused_before_anything_runs(override, key, capsys):
     assert main(["run", str(path), *[x for o in overrides for x in ("--set", o)], "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and key in err[0]
+
+
+def test_a_controller_that_cannot_step_is_told_which_can():
+    """The refusal lists the registered controllers whose class can step: the two MPCs and the oracle."""
+    with pytest.raises(ConfigError, match=r"\(mpc, mpc_ude, oracle_step can\)"):
+        build_run(load_config(SCENARIOS / "nao_stepping.toml", ["controller.name=sfc_ude"]))
