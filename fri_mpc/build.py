@@ -226,8 +226,8 @@ def build_plant(cfg: Config, entry: PlantEntry, params: LIPMParameters, disturba
 
 def _build(cfg: Config) -> Run:
     entry = check_plant(cfg)
-    steppers = [n for n in controller_names() if registry_entry(n).factory.can_step]
-    check_stepping(cfg, registry_entry(cfg.controller.name).factory, steppers)
+    check_stepping(cfg, registry_entry(cfg.controller.name).factory,
+                   lambda: [n for n in controller_names() if registry_entry(n).factory.can_step])
     p = cfg.plant
     params = LIPMParameters(p.mass_kg, p.com_height_m, p.gravity_mps2, p.ankle_height_m)
     sim = cfg.simulation

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from ..errors import ConfigError
 from ..support import SupportPolygon
@@ -13,10 +13,11 @@ from .support import SteppingSupport
 SINGLE_SOLES = {"nao_left": "left", "nao_right": "right", "polygon": None}
 
 
-def check_stepping(cfg: Any, controller_class: Any, steppers: Sequence[str]) -> None:
+def check_stepping(cfg: Any, controller_class: Any, steppers: Callable[[], Sequence[str]]) -> None:
     """Refuse a ``[stepping]`` section that cannot run: each refusal names one key (exit code 2 on the CLI).
 
-    ``steppers``: the registered controllers that can step, named in the refusal of one that cannot.
+    ``steppers()``: the registered controllers that can step, named in the refusal of one that cannot (asked
+    only then: it imports every controller's module, the MPC's solver stack among them).
     """
     st = cfg.stepping
     if not st.enabled:
@@ -24,7 +25,7 @@ def check_stepping(cfg: Any, controller_class: Any, steppers: Sequence[str]) -> 
     if not controller_class.can_step:
         raise ConfigError("stepping.enabled", True,
                           f"false with controller.name = '{cfg.controller.name}', which cannot step "
-                          f"({', '.join(steppers)} can)")
+                          f"({', '.join(steppers())} can)")
     if cfg.plant.engine != "lipm":
         raise ConfigError("plant.engine", cfg.plant.engine, "'lipm' when stepping.enabled = true (a massless swing leg)")
     if cfg.support.kind not in SINGLE_SOLES:
