@@ -13,29 +13,10 @@ is then extracted once as CasADi Functions of ``theta``: ``H`` (constant),
 ``g`` (affine), ``G`` (fixed sparsity; only its values depend on the polygon
 data), ``h``, the objective, the terminal capture point and the predicted DCM.
 
-Decision vector ``z`` (length ``2N + 1``), axis-blocked:
-``[px_0 .. px_{N-1}, py_0 .. py_{N-1}, s]``.
-
-Parameter vector ``theta``, in this order:
-
-==========  ============  ==========================================
-block       size          content
-==========  ============  ==========================================
-``x0``      4             ``[x, y, xdot, ydot]`` now, in [m], [m/s]
-``fri``     2 N           FRI reference ``fri_ref[k, axis]`` row-major, [m]
-``dcm``     2 N           DCM reference ``xi_ref[k, axis]`` (samples 1..N), [m]
-``dhat``    2 (N + 1)     disturbance forecast ``d[k, axis]``, samples 0..N-1, then the
-                          terminal equivalent ``d_term`` (:mod:`~fri_mpc.mpc.predictor`), [m/s^2]
-``cop``     2             CoP applied last, ``p_{-1}``, in [m]
-``A``       2 R (N + 1)   polygon normals ``A[k, row, axis]`` row-major
-``b``       R (N + 1)     polygon offsets ``b[k, row]`` as used (tightened), [m]
-==========  ============  ==========================================
-
-Constraint rows (``m = R (N + 1)``): ``R`` rows per sample ``k = 0..N-1``
-(``A_k p_k <= b_k``), then the ``R`` terminal rows
-(``A_N q_N - e^{w N T} s <= b_N``, ``q_N = xi_N + d_term / w2``). ``lb``/``ub``
-hold only ``s >= 0``. The offsets ``b_k`` of samples ``1..N-1`` are the
-polygon's tightened by the CoP reserve (:meth:`CondensedQP.set_polygons`).
+The decision vector ``z``, the parameter vector ``theta`` and the order of the
+constraint rows are laid out in :mod:`~fri_mpc.mpc.formulation`, the one place
+they are written. ``lb``/``ub`` hold only ``s >= 0``. The offsets ``b_k`` of
+samples ``1..N-1`` are the polygon's tightened by the CoP reserve (:meth:`CondensedQP.set_polygons`).
 
 Cheap per-step update: the cost is a sum over axes with identical blocks, so
 the gradient is ``g_axis = Q1 @ Theta[:, axis]`` with ``Theta`` the per-axis
