@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from fri_mpc.config import PlantSettings, SensorSettings, SimulationSettings
+from fri_mpc.controllers import Controller
 from fri_mpc.disturbance import Disturbance
+from fri_mpc.errors import ParameterError
 from fri_mpc.model import LIPMParameters
 from fri_mpc.plants.contact import make_contact
 from fri_mpc.plants.lipm import LIPMPlant
@@ -25,3 +29,23 @@ def simulate(ctrl, *, duration_s, support=None, disturbance=None, contact="ideal
                      SensorSettings(delay_steps=delay_steps), initial_com_m, (0.0, 0.0)).run()
 
 
+class ConstantTorque(Controller):
+    """Test controller: a fixed torque, optionally NaN every k-th step, or raising every k-th step."""
+
+    def __init__(self, ctx, torque, nan_every=0, raise_every=0):
+        super().__init__(ctx)
+        self.torque = np.asarray(torque, float)
+        self.nan_every = nan_every
+        self.raise_every = raise_every
+        self.k = 0
+
+    def _reset(self, m):
+        self.k = 0
+
+    def _control(self, m, dhat):
+        self.k += 1
+        if self.raise_every and self.k % self.raise_every == 0:
+            raise ParameterError("test", self.k, "a step that does not fail")
+        if self.nan_every and self.k % self.nan_every == 0:
+            return np.full(2, np.nan)
+        return self.torque

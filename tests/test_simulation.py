@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from sim_helpers import simulate
+from sim_helpers import ConstantTorque, simulate
 
 from fri_mpc.config import PlantSettings, SimulationSettings
-from fri_mpc.controllers import Controller, ControllerContext
+from fri_mpc.controllers import ControllerContext
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.errors import ParameterError
 from fri_mpc.model import LIPMParameters, continuous_matrices
@@ -17,28 +17,6 @@ from fri_mpc.reference import PaperReference
 from fri_mpc.support import SupportSchedule, nao_sole
 
 NAO = LIPMParameters.from_settings(PlantSettings())
-
-
-class ConstantTorque(Controller):
-    """Test controller: a fixed torque, optionally NaN every k-th step, or raising every k-th step."""
-
-    def __init__(self, ctx, torque, nan_every=0, raise_every=0):
-        super().__init__(ctx)
-        self.torque = np.asarray(torque, float)
-        self.nan_every = nan_every
-        self.raise_every = raise_every
-        self.k = 0
-
-    def _reset(self, m):
-        self.k = 0
-
-    def _control(self, m, dhat):
-        self.k += 1
-        if self.raise_every and self.k % self.raise_every == 0:
-            raise ParameterError("test", self.k, "a step that does not fail")
-        if self.nan_every and self.k % self.nan_every == 0:
-            return np.full(2, np.nan)
-        return self.torque
 
 
 def _ctx():

@@ -4,39 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from sim_helpers import simulate
+from sim_helpers import ConstantTorque, simulate
 
 from fri_mpc.config import EstimatorSettings, PlantSettings
-from fri_mpc.controllers import Controller, ControllerContext, Measurement
-from fri_mpc.errors import ParameterError
+from fri_mpc.controllers import ControllerContext, Measurement
 from fri_mpc.model import LIPMParameters, discretise
 from fri_mpc.reference import PaperReference
 from fri_mpc.support import SupportSchedule, nao_sole
 
 NAO = LIPMParameters.from_settings(PlantSettings())
 PERIOD_S = 1e-3
-
-
-class ConstantTorque(Controller):
-    """Test controller: a fixed torque, optionally NaN every k-th step, or raising every k-th step."""
-
-    def __init__(self, ctx, torque, nan_every=0, raise_every=0):
-        super().__init__(ctx)
-        self.torque = np.asarray(torque, float)
-        self.nan_every = nan_every
-        self.raise_every = raise_every
-        self.k = 0
-
-    def _reset(self, m):
-        self.k = 0
-
-    def _control(self, m, dhat):
-        self.k += 1
-        if self.raise_every and self.k % self.raise_every == 0:
-            raise ParameterError("test", self.k, "a step that does not fail")
-        if self.nan_every and self.k % self.nan_every == 0:
-            return np.full(2, np.nan)
-        return self.torque
 
 
 class ConstantTorqueWithUDE(ConstantTorque):
