@@ -125,9 +125,9 @@ def _bisect_job(job: tuple) -> dict:
     angle = DIRECTIONS[direction]
     lo, hi, runs = 0.0, BRACKET * bound, 1
     saturated = survives_push(controller, hi, angle, run_s, overrides)
-    if saturated:
+    if saturated:  # it survives the bracket's top: no failing force to bisect towards (as capability.bisect)
         lo, hi = hi, math.inf
-    while hi - lo > tol:
+    while not saturated and hi - lo > tol:
         mid = 0.5 * (lo + hi)
         runs += 1
         if survives_push(controller, mid, angle, run_s, overrides):
