@@ -19,20 +19,17 @@ README = (ROOT / "README.md").read_text()
 RESULTS = json.loads((ROOT / "docs" / "results.json").read_text())
 
 
-def test_the_readme_has_the_summary_block():
-    """The summary table sits between its markers (and no block of another name is there)."""
-    assert "summary" in readme.blocks_in(README)
-    assert set(readme.blocks_in(README)) <= set(readme.BLOCKS)
+def test_the_readme_has_every_block():
+    """The summary and the capability table each sit between their markers, and no block of another name is there."""
+    assert set(readme.blocks_in(README)) == set(readme.BLOCKS) == {"summary", "capability"}
 
 
 @pytest.mark.parametrize("name", sorted(readme.BLOCKS))
 def test_each_block_is_drawn_from_the_committed_run(name):
-    """Each marked block's text equals the table drawn from docs/results.json (a capability block only once
-    the committed run holds the capability stage)."""
+    """Each marked block's text equals the table drawn from docs/results.json (which holds the capability stage)."""
     blocks = readme.blocks_in(README)
-    if name not in blocks:
-        assert name == "capability" and "capability" not in RESULTS
-        return
+    if name == "capability":
+        assert RESULTS["capability"]["sweeps"]  # the committed run is a full bench, capability stage included
     assert blocks[name] == readme.BLOCKS[name](RESULTS)
 
 
