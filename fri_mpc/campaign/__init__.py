@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from ..errors import ConfigError
+from ..io import check_output_dir
 from .engines import DEFAULT_CONNECT_TIMEOUT_S, DaskEngine, LocalEngine, make_engine, map_tasks, tls_security
 from .sampling import draw_sample
 from .spec import CampaignSpec, TlsFiles, load_spec, read_campaign_toml, same_tasks
@@ -118,9 +119,8 @@ def run_campaign(
     from .report import summarize, write_report
 
     spec = load_spec(path, samples=samples, controllers=controllers)
-    if out is not None and str(out) == "":  # Path("") is the current folder
-        raise ConfigError("--out", "''", "a folder name (an empty --out would write into the current folder)")
-    out = Path(out) if out is not None else default_out(path)
+    # the folder rule is fri-mpc run's, applied to the name as given (Path("") would already be ".")
+    out = check_output_dir(out, "--out") if out is not None else default_out(path)
     check_out_dir(out, resume)
     if resume:
         check_same_campaign(out, spec)

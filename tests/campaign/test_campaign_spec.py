@@ -168,6 +168,17 @@ def test_output_folder_that_cannot_be_made_is_refused(out, tmp_path, capsys, wri
     assert rc == 2 and len(err.splitlines()) == 1 and "--out" in err, err
 
 
+def test_an_empty_out_is_refused_by_the_rule_fri_mpc_run_uses(tmp_path, capsys, write_campaign):
+    """One folder rule for run, bench and campaign (fri_mpc.io.check_output_dir): the same line for ``--out ''``."""
+    from fri_mpc.errors import ConfigError
+    from fri_mpc.io import check_output_dir
+
+    with pytest.raises(ConfigError) as exc:
+        check_output_dir("", "--out")
+    rc = main(["campaign", str(write_campaign(tmp_path)), "--out", "", "--quiet"])
+    assert rc == 2 and str(exc.value) in capsys.readouterr().err
+
+
 def test_a_packaged_campaign_is_found_by_name():
     """``fri-mpc campaign campaign_push``: the packaged file, the same spec as the path in configs/."""
     from pathlib import Path
