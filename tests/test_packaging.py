@@ -24,3 +24,11 @@ def test_the_type_marker_is_in_the_package_and_in_its_package_data():
     assert "py.typed" in PYPROJECT["tool"]["setuptools"]["package-data"]["fri_mpc"]
     assert (ROOT / "fri_mpc" / "py.typed").is_file()
     assert resources.files("fri_mpc").joinpath("py.typed").is_file()
+
+
+def test_the_main_commands_extra_holds_every_optional_section_of_the_bench():
+    """README's main command installs ``.[bench]``: it must bring the humanoid extra (the G1 section and its clips)
+    and the peers extra (the peer table), else the bench silently shrinks to the sections of a plain install."""
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    assert set(extras["humanoid"]) | set(extras["peers"]) <= set(extras["bench"])
+    assert "pip install -e '.[bench]' && fri-mpc bench" in (ROOT / "README.md").read_text()

@@ -47,6 +47,7 @@ def run_script_table(path: Path, out: Path, quick: bool, progress: StageProgress
     stdout = "".join(stdout_parts)
     if proc.returncode != 0:
         if optional and proc.returncode == 3:  # the optional extra is not installed
+            print(f"bench: {script} skipped (its extra is not installed: pip install 'fri-mpc[bench]')", flush=True)
             return None
         err = "\n".join(tail)[-2000:]
         return f"`{script}` failed (exit {proc.returncode}):\n\n```\n{err}\n```"
