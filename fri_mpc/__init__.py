@@ -41,6 +41,7 @@ from .config import (
     ControllerSettings,
     DisturbanceSettings,
     EstimatorSettings,
+    HumanoidSettings,
     ModelErrorSettings,
     MPCSettings,
     MujocoSettings,
@@ -50,6 +51,7 @@ from .config import (
     SensorSettings,
     SFCSettings,
     SimulationSettings,
+    SteppingSettings,
     SupportSettings,
     explain,
     load_config,
@@ -67,9 +69,9 @@ __version__ = package_version()
 
 __all__ = [
     "Config", "ConfigError", "Controller", "ControllerContext", "ControllerSettings", "DisturbanceSettings",
-    "EstimatorSettings", "FriMpcError", "LIPMParameters", "MPCSettings", "Measurement", "ModelErrorSettings",
+    "EstimatorSettings", "FriMpcError", "HumanoidSettings", "LIPMParameters", "MPCSettings", "Measurement", "ModelErrorSettings",
     "MujocoSettings", "ParameterError", "Plant", "PlantSettings", "PlantState", "PlantStep", "PreviewSettings",
     "ReferenceSettings", "SFCSettings", "SensorSettings", "SignalTable", "SimulationResult", "SimulationSettings",
-    "SupportSettings", "__version__", "config_names", "controller_names", "explain", "load_config", "make_controller",
+    "SteppingSettings", "SupportSettings", "__version__", "config_names", "controller_names", "explain", "load_config", "make_controller",
     "plant_names", "register", "register_plant", "simulate", "validate",
 ]

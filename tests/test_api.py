@@ -215,6 +215,15 @@ def test_the_exported_names_are_exactly_the_readmes_list():
         importlib.import_module(f"fri_mpc.{name}")  # otherwise a module path the README names (fri_mpc.plants ...)
 
 
+def test_every_configuration_sections_settings_type_is_exported():
+    """The README says the settings types are exported and can be built directly: one per section of the config,
+    so a section added to fri_mpc.config.SECTIONS without its type in fri_mpc.__all__ fails here."""
+    from fri_mpc.config import SECTIONS
+
+    for section, cls in SECTIONS.items():
+        assert cls.__name__ in fri_mpc.__all__ and getattr(fri_mpc, cls.__name__) is cls, section
+
+
 def test_the_docstring_examples_of_the_public_modules_run_as_doctests():
     """The >>> lines of fri_mpc, fri_mpc.api, fri_mpc.version and ude run and print what they show.
 

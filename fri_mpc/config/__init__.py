@@ -19,12 +19,14 @@ from .settings import (
     Settings,
     SFCSettings,
     SimulationSettings,
+    SteppingSettings,
     SupportSettings,
 )
 
 __all__ = [
-    "Config", "ControllerSettings", "DisturbanceSettings", "EstimatorSettings", "HorizonSettings", "Key",
-    "MPCSettings", "ModelErrorSettings", "MujocoSettings", "HumanoidSettings", "PlantSettings", "PreviewSettings", "ReferenceSettings", "SCHEMA",
-    "SECTIONS", "SFCSettings", "SensorSettings", "Settings", "SimulationSettings", "SupportSettings", "explain",
+    "Config", "ControllerSettings", "DisturbanceSettings", "EstimatorSettings", "HorizonSettings", "HumanoidSettings",
+    "Key", "MPCSettings", "ModelErrorSettings", "MujocoSettings", "PlantSettings", "PreviewSettings",
+    "ReferenceSettings", "SCHEMA", "SECTIONS", "SFCSettings", "SensorSettings", "Settings", "SimulationSettings",
+    "SteppingSettings", "SupportSettings", "explain",
     "load_config", "parse_override", "read_toml", "resolve_config", "to_toml", "validate",
 ]
