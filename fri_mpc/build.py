@@ -33,6 +33,7 @@ from .simulation import SimulationLog, Simulator
 from .stepping.setup import check_stepping, stepping_support
 from .support import SupportPolygon, SupportSchedule, nao_double_support, nao_sole
 from .walking import FootstepPlan, WalkingReference, WalkingSchedule
+from .walking.feet import walk_on_feet
 
 
 @dataclass
@@ -118,6 +119,11 @@ def build_walk(cfg: Config, model: LIPMParameters) -> WalkingReference:
         first_swing=r.first_swing,
     )
     turn = r.turn_per_step_rad if r.kind == "walk_turn" else 0.0  # a straight walk is a turn of 0
+    if r.feet == "humanoid":  # the [humanoid] robot's soles, foot spacing and reach, on whichever engine runs it
+        from .plants.humanoid import walking_feet  # MuJoCo is loaded only for a humanoid's feet
+
+        return WalkingReference(model, walk_on_feet(walking_feet(cfg["humanoid"]), turn_per_step_rad=turn,
+                                                    **plan_args))
     return WalkingReference(model, FootstepPlan.turning(turn_per_step_rad=turn, **plan_args))
 
 

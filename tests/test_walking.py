@@ -364,11 +364,12 @@ def test_the_plans_bounds_are_the_settings_ranges():
 
     spec = lambda name: field_spec(ReferenceSettings, name)  # noqa: E731
     assert walking.MAX_STEPS == spec("n_steps").high
-    assert (-walking.MAX_STEP_LENGTH_M, walking.MAX_STEP_LENGTH_M) == (spec("step_length_m").low, spec("step_length_m").high)
-    assert walking.STEP_WIDTH_RANGE_M == (spec("step_width_m").low, spec("step_width_m").high)
+    # the NAO's step length and width lie inside the [reference] ranges, which admit a larger robot's feet too
+    assert spec("step_length_m").low <= -walking.MAX_STEP_LENGTH_M < walking.MAX_STEP_LENGTH_M <= spec("step_length_m").high
+    assert spec("step_width_m").low <= walking.STEP_WIDTH_RANGE_M[0] < walking.STEP_WIDTH_RANGE_M[1] <= spec("step_width_m").high
     assert walking.MAX_TURN_PER_STEP_RAD == spec("turn_per_step_rad").high == -spec("turn_per_step_rad").low
     for name in ("single_support_s", "double_support_s", "initial_double_support_s", "final_double_support_s"):
         assert walking.MAX_PHASE_S == spec(name).high
-    FootstepPlan.straight(step_length_m=spec("step_length_m").high)
+    FootstepPlan.straight(step_length_m=walking.MAX_STEP_LENGTH_M)
     with pytest.raises(ParameterError, match="reference.step_length_m"):
-        FootstepPlan.straight(step_length_m=spec("step_length_m").high + 1e-3)
+        FootstepPlan.straight(step_length_m=walking.MAX_STEP_LENGTH_M + 1e-3)

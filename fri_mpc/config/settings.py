@@ -337,8 +337,12 @@ class ReferenceSettings(Settings):
     max_com_m: real(0.0, 100.0, low_open=True, unit="m") = Field(
         1.0, description="refuse a reference whose CoM leaves this distance within the run")
     n_steps: integer(1, 10000) = Field(10, description="walk: number of steps")
-    step_length_m: real(-0.08, 0.08, unit="m") = Field(0.04, description="walk: advance per step")
-    step_width_m: real(0.08, 0.20, unit="m") = Field(0.10, description="walk: lateral distance between the ankles")
+    feet: choice(("nao", "humanoid")) = Field(
+        "nao", description="walk: the soles of the plan: 'nao' (its limits), 'humanoid' (the [humanoid] robot's)")
+    step_length_m: real(-0.5, 0.5, unit="m") = Field(
+        0.04, description="walk: advance per step (NAO feet: at most 0.08 m; a humanoid's: its legs' reach)")
+    step_width_m: real(0.05, 0.5, unit="m") = Field(
+        0.10, description="walk: lateral distance between the ankles (NAO: 0.08-0.20 m; a humanoid's: its stance)")
     turn_per_step_rad: real(-0.5, 0.5, unit="rad") = Field(
         0.15, description="walk_turn: yaw change per step (+: to the left)")
     single_support_s: real(0.0, 10.0, low_open=True, unit="s") = Field(0.4, description="walk: single-support duration")
@@ -614,6 +618,12 @@ class HumanoidSettings(Settings):
     posture_gains: pair(0.0, 1e6, unit="1/s^2, 1/s", meaning="[kp, kd]") = Field((100.0, 20.0), description="posture PD")
     regularisation_qdd: real(0.0, 1e3, low_open=True) = Field(1e-4, description="weight on joint accelerations")
     regularisation_force: real(0.0, 1e3, low_open=True) = Field(1e-5, description="weight on the pyramid coefficients")
+    # walking (reference.kind = 'walk' / 'walk_turn' on reference.feet = 'humanoid'; docs/humanoid.md, "Walking")
+    step_height_m: real(0.0, 0.2, low_open=True, unit="m") = Field(
+        0.04, description="walk: the swing foot's highest lift above the floor (mid-swing)")
+    swing_weight: real(0.0, 1e9, unit="s^4/m^2") = Field(1e3, description="walk: swing-foot task weight")
+    swing_gains: pair(0.0, 1e6, unit="1/s^2, 1/s", meaning="[kp, kd]") = Field(
+        (400.0, 40.0), description="walk: swing-foot PD around its reference")
 
     @model_validator(mode="after")
     def _contact(self) -> "HumanoidSettings":

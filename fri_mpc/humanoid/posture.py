@@ -149,3 +149,76 @@ def check_stands(robot: RobotDescription, data: mujoco.MjData, posture: Posture)
         raise ConfigError("humanoid.joint_angles_rad", "posture",
                           f"a standing posture with the CoM at least {STAND_MARGIN_M} m inside the feet's hull "
                           f"(CoM ground point {np.round(posture.com_m[:2], 4).tolist()})")
+
+
+#: the least knee bend a step may ask of a leg (a straight knee is singular), in [rad]
+MIN_KNEE_BEND_RAD = 0.2
+#: peak speed of a minimum-jerk (quintic) profile over a distance D in a time T is this times D / T
+QUINTIC_PEAK_SPEED = 1.875
+
+
+def leg_geometry(robot: RobotDescription, posture: Posture) -> dict[str, float]:
+    """The left leg's thigh and shank lengths and its standing hip-to-ankle distance, in [m], and the
+    slowest leg joint's URDF velocity limit, in [rad/s] (the legs are mirror images)."""
+    from .robot import urdf_velocity_limits
+
+    m = robot.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = posture.qpos
+    mujoco.mj_kinematics(m, d)
+    names = []
+    for part in ("hip_pitch", "knee", "ankle_pitch"):
+        hits = [n for n in robot.hinge_names if "left" in n and part in n]
+        if len(hits) != 1:
+            raise ConfigError("reference.feet", "humanoid", f"a robot with one left '{part}' joint (to size its steps)")
+        names.append(hits[0])
+    hip, knee, ankle = (d.xanchor[m.joint(n).id].copy() for n in names)
+    limits = urdf_velocity_limits(robot.urdf_path)
+    leg = [v for n, v in limits.items() if "left" in n and any(p in n for p in ("hip", "knee", "ankle"))]
+    return {"thigh_m": float(np.linalg.norm(knee - hip)), "shank_m": float(np.linalg.norm(ankle - knee)),
+            "standing_m": float(np.linalg.norm(ankle - hip)), "joint_speed_radps": float(min(leg, default=np.inf))}
+
+
+def reach_limit_m(geometry: dict[str, float]) -> float:
+    """The longest step the legs reach with the hips at their standing height, in [m].
+
+    In the double support after a step of length ``s`` the hips are about
+    midway between the feet, ``s / 2`` from each ankle along the walk, at
+    the standing hip-to-ankle distance ``d`` below and beside them (the CoM
+    height task holds it). The leg then spans ``sqrt(d^2 + (s/2)^2)``, which
+    must not exceed its length with the knee still bent by
+    :data:`MIN_KNEE_BEND_RAD` (law of cosines on thigh ``a`` and shank
+    ``b``: ``L^2 = a^2 + b^2 + 2 a b cos(bend)``), so
+    ``s <= 2 sqrt(L^2 - d^2)``.
+    """
+    a, b, dist = geometry["thigh_m"], geometry["shank_m"], geometry["standing_m"]
+    L2 = a * a + b * b + 2.0 * a * b * np.cos(MIN_KNEE_BEND_RAD)
+    return float(2.0 * np.sqrt(max(L2 - dist * dist, 0.0)))
+
+
+def foot_speed_limit_mps(geometry: dict[str, float]) -> float:
+    """The swing foot's speed relative to the hip that the slowest leg joint allows, in [m/s].
+
+    The shank is the shorter lever the foot turns on; a joint at its URDF
+    velocity limit moves the foot at ``limit * shank`` (a conservative
+    bound: hip and knee together move it faster).
+    """
+    return float(geometry["joint_speed_radps"] * geometry["shank_m"])
+
+
+def walking_feet(robot: RobotDescription, posture: Posture):
+    """The :class:`~fri_mpc.walking.feet.RobotFeet` of ``robot`` standing in ``posture``: the ankles (foot frame
+    origins) on the ground, each sole the hull of its contact points in its foot frame, the reach and the swing
+    speed bound."""
+    from ..walking.feet import RobotFeet
+
+    m = robot.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = posture.qpos
+    mujoco.mj_kinematics(m, d)
+    left, right = (tuple(float(v) for v in d.xpos[b][:2]) for b in robot.foot_bodies)
+    soles = [SupportPolygon.from_vertices(_hull(robot.contact_points_m[i][:, :2]), name="humanoid.contact_points")
+             for i in range(2)]
+    geometry = leg_geometry(robot, posture)
+    return RobotFeet(left, right, soles[0], soles[1], reach_limit_m(geometry),
+                     QUINTIC_PEAK_SPEED / foot_speed_limit_mps(geometry))

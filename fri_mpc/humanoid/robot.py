@@ -193,3 +193,13 @@ def build_robot(urdf_path: str, foot_links: tuple[str, str], torso_link: str,
     return RobotDescription(model, path, model.body(root).id, model.body(torso_link).id, feet, np.array(points),
                             names, np.array([efforts.get(n, np.inf) for n in names]), total - payload_kg, payload,
                             float(payload_kg))
+
+
+def urdf_velocity_limits(path: Path) -> dict[str, float]:
+    """``{joint name: velocity limit}`` of the URDF's revolute joints, in [rad/s] (MuJoCo keeps no such limit)."""
+    out = {}
+    for j in ET.parse(path).getroot().findall("joint"):
+        lim = j.find("limit")
+        if j.get("type") in ("revolute", "continuous") and lim is not None and lim.get("velocity"):
+            out[j.get("name")] = float(lim.get("velocity"))
+    return out

@@ -51,7 +51,11 @@ from ..humanoid.robot import (
 )
 from ..model import LIPMParameters
 from ..render.frames import FrameRecorder, VideoFrames
+from ..walking.feet import SoleFootstep
+from ..walking.plan import FootstepPlan
+from ..walking.schedule import WalkingSchedule
 from ..wbc.formulation import WholeBodyQP
+from ..wbc.gait import Gait
 from .base import PlantState, PlantStep
 from .mujoco import install_warning_handler
 from .registry import register_plant
@@ -84,6 +88,15 @@ def robot_from_settings(settings, payload: bool = True) -> RobotDescription:
     return build_robot(path, tuple(feet), torso, contact, float(kg), tuple(float(v) for v in settings.payload_offset_m))
 
 
+def walking_feet(settings):
+    """The :class:`~fri_mpc.walking.feet.RobotFeet` of the ``[humanoid]`` robot standing (what ``reference.feet =
+    'humanoid'`` lays a plan on, on every engine)."""
+    from ..humanoid.posture import walking_feet as feet_of
+
+    robot = robot_from_settings(settings, payload=False)
+    return feet_of(robot, standing_posture(robot, settings.knee_angle_rad))
+
+
 class HumanoidPlant:
     """The humanoid behind the :class:`~fri_mpc.plants.base.Plant` protocol.
 
@@ -99,7 +112,7 @@ class HumanoidPlant:
 
     engine = "humanoid"
     contact_name = "humanoid_wbc"
-    can_walk = False
+    can_walk = True
     extra_signals = MappingProxyType({"cop_measured_m": 2, "foot_tilt_rad": 1, "lipm_residual_mps2": 2,
                                       "disturbance_seen_mps2": 2, "disturbance_applied_mps2": 2})
 
@@ -107,6 +120,8 @@ class HumanoidPlant:
     def from_context(cls, ctx) -> HumanoidPlant:
         """The registry's factory: refuses a ``[plant]`` or ``[support]`` that is not this robot's LIPM."""
         plant = cls(ctx.settings, ctx.disturbance, ctx.control_period_s)
+        if isinstance(ctx.support, WalkingSchedule):
+            plant.walk(ctx.support.plan)
         plant.check_lipm(ctx.params, ctx.support.polygon_at(0.0))
         start = np.asarray(ctx.plant.initial_com_m, dtype=float)
         if np.linalg.norm(start - plant.posture.com_m[:2]) > 0.01:
@@ -175,7 +190,27 @@ class HumanoidPlant:
         self._pelvis_height = float(self.posture.qpos[2])
         self._residuals: list[np.ndarray] = []
         self._video: FrameRecorder | None = None
+        #: the walk's gait (None: standing); the feet's measured normal forces of the last MuJoCo step [N]
+        self.gait: Gait | None = None
+        self._foot_force = np.zeros(2)
+        self._geom_foot = np.full(m.ngeom, -1, dtype=np.intp)
+        for i, b in enumerate(self.robot.foot_bodies):
+            self._geom_foot[(m.geom_bodyid == b) & (m.geom_contype > 0)] = i
         self._place()
+
+    def walk(self, plan: FootstepPlan) -> None:
+        """Walk ``plan`` from the next reset on: its soles must be this robot's (``reference.feet = 'humanoid'``),
+        its standing feet where the robot's stand (checked by :meth:`check_lipm` through the polygon at time 0)."""
+        if not all(isinstance(f, SoleFootstep) for f in plan.footsteps):
+            raise ConfigError("reference.feet", "nao", "'humanoid' on plant.engine = 'humanoid' (the plan's soles "
+                              "and foot spacing must be the robot's)")
+        from ..humanoid.posture import leg_geometry
+
+        top = 0.25 * leg_geometry(self.nominal, self.posture)["standing_m"]
+        if self.settings.step_height_m > top:
+            raise ConfigError("humanoid.step_height_m", self.settings.step_height_m,
+                              f"at most {top:.3f} m (a quarter of the standing hip-to-ankle distance)")
+        self.gait = Gait(plan, 0.0, self.settings.step_height_m)
 
     def _place(self) -> None:
         """The standing posture at rest, not settled, MjData after ``mj_step1`` (what :meth:`reset` starts from)."""
@@ -211,6 +246,28 @@ class HumanoidPlant:
         mujoco.mj_subtreeVel(self.nominal.model, dn)
         root = self.nominal.root_body
         return dn.subtree_com[root].copy(), dn.subtree_linvel[root].copy()
+
+    def _foot_forces(self) -> None:
+        """Each foot's normal contact force of the last ``mj_step2`` (the pyramid edges summed), in [N]."""
+        d = self.data
+        out = self._foot_force
+        out[:] = 0.0
+        con = d.contact
+        if len(con.efc_address) == 0:
+            return
+        fn = d.efc_force[con.efc_address[:, None] + self._edge_offsets].sum(axis=1)
+        foot = np.maximum(self._geom_foot[con.geom[:, 0]], self._geom_foot[con.geom[:, 1]])
+        mine = foot >= 0
+        np.add.at(out, foot[mine], fn[mine])
+
+    def _gait_update(self, time_s: float) -> None:
+        """The gait's modes at ``time_s``, from the feet's forces and the controller model's foot frames."""
+        dn = self.data_nominal
+        feet = self.nominal.foot_bodies
+        pos = dn.xpos[list(feet)]
+        xm = dn.xmat[list(feet)]
+        self.gait.update(time_s, self._foot_force, pos, np.arctan2(xm[:, 3], xm[:, 0]), self.qp.contacts.held)
+        self.qp.gait = self.gait
 
     def measured_cop(self) -> np.ndarray:
         """Ground CoP of MuJoCo's contact forces of the last step, in [m] (NaN without contact).
@@ -270,6 +327,7 @@ class HumanoidPlant:
         if np.any(np.asarray(com_velocity_mps, dtype=float) != 0.0):
             raise ParameterError("plant.initial_com_velocity_mps", list(com_velocity_mps), "[0, 0] on the humanoid")
         m, d = self.robot.model, self.data
+        self.qp.gait = None  # settling stands on both feet; the walk's gait takes over at time 0
         self._place()
         w = self.params.omega
         target = self.posture.com_m[:2]
@@ -283,6 +341,11 @@ class HumanoidPlant:
         d.time = 0.0
         mujoco.mj_step1(m, d)
         self._sync_nominal()
+        if self.gait is not None:
+            # the swing lands the foot frame at the height it settled at (the contact's own compression)
+            self.gait.foot_height_m = float(np.mean(self.data_nominal.xpos[list(self.nominal.foot_bodies), 2]))
+            self.gait.reset()
+            self._foot_forces()
         self._steps = 0
         self._diverged = False
         self._residuals = []
@@ -304,9 +367,12 @@ class HumanoidPlant:
         cop = np.full(2, np.nan)
         d_applied = np.zeros(2)
         clock, cpu = self._clock, self._cpu_clock
+        gait = self.gait
         for k in range(self._n_sub):
             t = time_s + k * h
             dist = self._apply_disturbance(t)
+            if gait is not None:
+                self._gait_update(t)
             if k == 0 and self._video is not None and self._video.due(time_s):
                 self._record_frame(time_s)
             if clock is not None:
@@ -319,6 +385,8 @@ class HumanoidPlant:
             else:
                 self._wbc_step(cop_demand)
             mujoco.mj_step2(m, d)
+            if gait is not None:
+                self._foot_forces()
             if k == 0:  # read at the start of the period: this step's contact forces
                 t3, c3 = (clock(), cpu()) if clock is not None else (0, 0)
                 cop = self.measured_cop()
@@ -360,6 +428,8 @@ class HumanoidPlant:
                "wbc": {"solves": int(qp.solves), "kkt_solves": int(qp.kkt_solves), "daqp_solves": int(qp.daqp_solves),
                        "daqp_iterations_max": int(max(qp.iterations, default=0)),
                        "contact_changes": int(qp.contacts.changes), "unheld_steps": int(qp.contacts.unheld_steps)}}
+        if self.gait is not None:
+            out["walking"] = self.gait.figures()
         return out
 
     def residual_figures(self) -> dict[str, float]:
@@ -419,9 +489,5 @@ class HumanoidPlant:
         return model
 
 
-#: why the humanoid cannot walk yet (the end of the refusal of a walking configuration)
-CANNOT_WALK = "the whole-body controller holds both feet and has no swing-foot task yet"
-
 register_plant("humanoid", HumanoidSettings, HumanoidPlant.from_context, can_walk=HumanoidPlant.can_walk,
-               cannot_walk_reason=CANNOT_WALK,
                summary="a humanoid (the Unitree G1) on MuJoCo under a whole-body QP ([humanoid])")

@@ -16,7 +16,10 @@ contact's drift accumulate). :class:`ContactState` decides, every step from
 the measured contact points, which points touch (within ``touch_height_m``
 of the floor) and whether the foot is held (every point touching): a foot
 that lifts or tilts onto an edge loses its equality, and its untouched
-points carry no force, so an unloading foot never pulls on the floor.
+points carry no force, so an unloading foot never pulls on the floor. On a
+walk the gait (:mod:`fri_mpc.wbc.gait`) also disables the swing foot: none
+of its points touch, whatever their height, so its forces are fixed at zero
+and the QP's structure (its variables and rows) stays the same.
 """
 
 from __future__ import annotations
@@ -48,9 +51,12 @@ class ContactState:
         self.unheld_steps = 0
         self.changes = 0
 
-    def update(self, point_heights_m: np.ndarray) -> bool:
+    def update(self, point_heights_m: np.ndarray, enabled: np.ndarray | None = None) -> bool:
+        """``enabled``: per foot, whether it may carry force (a walk's swing foot may not: its points never touch)."""
         touching = self._touching_now
         np.less(point_heights_m, self.touch_height_m, out=touching)
+        if enabled is not None and not enabled.all():
+            touching.reshape(2, self.k)[~enabled] = False
         all_touch = bool(touching.all())
         if all_touch and self._all_touching:  # the common case, settled in two calls
             return False

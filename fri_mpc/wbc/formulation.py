@@ -12,7 +12,13 @@ mass matrix and ``h`` MuJoCo's bias forces (Coriolis, gravity):
   -K_d v_foot``; a foot not held has the row relaxed to ``+-inf``;
 - **torque limits** (``na`` two-sided rows): ``|tau| <= effort``;
 - **contact forces**: DAQP simple bounds ``0 <= beta`` (``<= 0`` too for a
-  point that does not touch).
+  point that does not touch, and for every point of a walk's swing foot).
+
+On a walk (:attr:`WholeBodyQP.gait` set) the swing foot's 6 rows of
+:class:`~fri_mpc.wbc.tasks.SwingFootTask` join the cost (zero rows while
+both feet stand), and the pelvis and torso hold the gait's heading; the
+unknowns and the constraint rows are those of standing, only bounds and
+senses change with the contact state.
 
 The cost is that of :mod:`fri_mpc.wbc.tasks`. What never changes is built
 once (index maps, the constant diagonal of posture and regularisation, the
@@ -33,7 +39,7 @@ from scipy.linalg import lapack
 
 from ..humanoid.robot import RobotDescription
 from .contacts import ContactState, pyramid_edges
-from .tasks import CoMForceTask, CoPTask, OrientationTask, PostureTask
+from .tasks import CoMForceTask, CoPTask, OrientationTask, PostureTask, SwingFootTask
 
 DAQP_INF = 1e30
 #: DAQP's constraint sense bits: an equality is ACTIVE | IMMUTABLE
@@ -78,12 +84,16 @@ class WholeBodyQP:
         w_post = np.where(legs, settings.posture_weight_legs, settings.posture_weight_upper)
         self.posture = PostureTask(w_post, tuple(settings.posture_gains), posture_qpos[7:])
         self._hinge_qpos = np.arange(7, m.nq)
-        n_rows = CoPTask.rows + CoMForceTask.rows + OrientationTask.rows * len(self.orient)
+        self.swing = SwingFootTask(settings.swing_weight, tuple(settings.swing_gains), nb)
+        #: the walk's gait (fri_mpc.wbc.gait.Gait), None while standing: which feet may carry force, the swing task
+        self.gait = None
+        n_rows = CoPTask.rows + CoMForceTask.rows + OrientationTask.rows * len(self.orient) + SwingFootTask.rows
         self.T = np.zeros((n_rows, n))
         self.t = np.zeros(n_rows)
         self._slices = []
         r = 0
-        for rows in (CoPTask.rows, CoMForceTask.rows) + (OrientationTask.rows,) * len(self.orient):
+        for rows in (CoPTask.rows, CoMForceTask.rows) + (OrientationTask.rows,) * len(self.orient) + (
+                SwingFootTask.rows,):
             self._slices.append(slice(r, r + rows))
             r += rows
         self.H_const = np.zeros((n, n))
@@ -168,7 +178,8 @@ class WholeBodyQP:
         self.B.reshape(nv, 2, -1)[...] = self._Bf.transpose(1, 0, 2)
         # contact state: which points touch, which feet are held
         held = self.contacts.held
-        if self.contacts.update(self.points_w[:, 2]) or self.solves == 0:
+        gait = self.gait
+        if self.contacts.update(self.points_w[:, 2], None if gait is None else gait.enabled) or self.solves == 0:
             self.bu[:nb] = np.where(np.repeat(self.contacts.touching, EDGES), DAQP_INF, 0.0)
             for i in range(2):
                 s = slice(nb + 6 + 6 * i, nb + 12 + 6 * i)
@@ -215,8 +226,21 @@ class WholeBodyQP:
         self.cop.fill(self.T[sl[0]], self.t[sl[0]], self.points_w[:, :2], cop_demand_m)
         self.com.fill(self.T[sl[1]], self.t[sl[1]], self.omega2, self.com_m, self.com_vel_mps, cop_demand_m,
                       self.height_m)
-        for task, s in zip(self.orient, sl[2:]):
+        if gait is not None:
+            xm = data.xmat[self._feet]
+            heading = gait.heading_rad(np.arctan2(xm[:, 3], xm[:, 0]))
+            for task in self.orient:
+                task.ref[:] = (np.cos(0.5 * heading), 0.0, 0.0, np.sin(0.5 * heading))
+        for task, s in zip(self.orient, sl[2:-1]):
             task.fill(self.T[s], self.t[s], data)
+        s = sl[-1]
+        if gait is not None and gait.reference is not None:
+            i = gait.reference[0]
+            b = r.foot_bodies[i]
+            jdq = self.Jfoot_dot[i] @ qd
+            self.swing.fill(self.T[s], self.t[s], self.Jfoot[i], jdq, qd, data.xpos[b], data.xmat[b], gait.reference)
+        else:
+            self.swing.clear(self.T[s], self.t[s])
         np.matmul(self.T.T, self.T, out=self.H)
         self.H += self.H_const
         np.matmul(self.T.T, self.t, out=self.f)

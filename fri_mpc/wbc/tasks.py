@@ -135,3 +135,51 @@ class PostureTask:
 
     def target(self, hinge_q: np.ndarray, hinge_qd: np.ndarray) -> np.ndarray:
         return self.kp * (self.q_ref - hinge_q) - self.kd * hinge_qd
+
+
+class SwingFootTask:
+    """Spatial acceleration of the swing foot's frame minus a PD around its reference with feed-forward, [m/s^2]
+    and [rad/s^2] (6 rows: linear, then angular, world frame); zero rows while no foot swings.
+
+    ``a = a_ref + kp (p_ref - p) + kd (v_ref - v)`` for the frame's origin and
+    ``alpha = alpha_ref + kp e + kd (w_ref - w)`` for its orientation, ``e``
+    the rotation vector from the foot to the reference (roll and pitch zero:
+    a flat sole; the yaw of :class:`~fri_mpc.wbc.gait.SwingProfile`). The
+    foot's 6-D Jacobian ``J`` and ``Jdot qd`` are the formulation's own.
+    """
+
+    rows = 6
+
+    def __init__(self, weight: float, gains: tuple[float, float], n_beta: int) -> None:
+        self.scale = float(np.sqrt(weight))
+        self.kp, self.kd = gains
+        self.n_beta = n_beta
+        self._quat = np.zeros(4)
+        self._ref_quat = np.zeros(4)
+        self._err = np.zeros(3)
+        self._v = np.zeros(6)
+        self.active = False
+
+    def clear(self, T: np.ndarray, t: np.ndarray) -> None:
+        if self.active:
+            T[:] = 0.0
+            t[:] = 0.0
+            self.active = False
+
+    def fill(self, T: np.ndarray, t: np.ndarray, J6: np.ndarray, Jdot_qd: np.ndarray, qd: np.ndarray,
+             pos_m: np.ndarray, xmat: np.ndarray, reference) -> None:
+        """``reference``: ``(foot, position, velocity, acceleration, yaw, yaw rate, yaw acceleration)`` of the gait."""
+        _, p_ref, v_ref, a_ref, yaw, wz, az = reference
+        kp, kd, s = self.kp, self.kd, self.scale
+        np.matmul(J6, qd, out=self._v)
+        t[:3] = a_ref + kp * (p_ref - pos_m) + kd * (v_ref - self._v[:3])
+        self._ref_quat[:] = (np.cos(0.5 * yaw), 0.0, 0.0, np.sin(0.5 * yaw))
+        mujoco.mju_mat2Quat(self._quat, xmat)
+        mujoco.mju_subQuat(self._err, self._ref_quat, self._quat)  # in the foot frame
+        R = xmat.reshape(3, 3)
+        t[3:] = kp * (R @ self._err) + kd * (np.array([0.0, 0.0, wz]) - self._v[3:])
+        t[5] += az
+        t -= Jdot_qd
+        t *= s
+        np.multiply(J6, s, out=T[:, self.n_beta :])
+        self.active = True

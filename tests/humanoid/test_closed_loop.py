@@ -56,8 +56,8 @@ def test_bad_input_is_refused_before_running(override, key):
     assert err.value.name == key
 
 
-def test_walking_is_refused():
-    """Until walking lands, a footstep schedule on the humanoid is refused naming plant.engine."""
+def test_a_nao_walk_is_refused_on_the_humanoid():
+    """The humanoid walks plans on its own feet: a NAO plan (reference.feet = 'nao') is refused naming that key."""
     with pytest.raises(ConfigError) as err:
         build_run(load_config(CONFIGS / "walk.toml", ["plant.engine=\"humanoid\""]))
-    assert err.value.name == "plant.engine"
+    assert err.value.name == "reference.feet"

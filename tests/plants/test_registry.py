@@ -83,7 +83,7 @@ def test_a_walk_on_a_plant_that_cannot_walk_is_refused_before_it_is_built():
             fri_mpc.simulate("walk", {"plant.engine": "stiff"})
     finally:
         PLANTS.pop("stiff", None)
-    assert str(e.value).startswith("plant.engine = 'stiff': expected 'lipm' ")
+    assert str(e.value).startswith("plant.engine = 'stiff': expected 'humanoid' or 'lipm' ")
     assert str(e.value).endswith("it has no legs, so it cannot walk") and "\n" not in str(e.value)
     assert calls == []
 
@@ -91,7 +91,7 @@ def test_a_walk_on_a_plant_that_cannot_walk_is_refused_before_it_is_built():
 def test_mujoco_refuses_a_walk_with_its_reason():
     with pytest.raises(ConfigError) as e:
         fri_mpc.simulate("walk", {"plant.engine": "mujoco"})
-    assert str(e.value) == ("plant.engine = 'mujoco': expected 'lipm' for a moving support (support.kind = "
+    assert str(e.value) == ("plant.engine = 'mujoco': expected 'humanoid' or 'lipm' for a moving support (support.kind = "
                             "'footsteps'): the MuJoCo model has one foot body and no swing legs, so it cannot walk")
 
 

@@ -1,0 +1,257 @@
+"""The feet's gait on a footstep plan: which foot is in stance, the swing foot's reference, landings.
+
+A :class:`Gait` follows the single-support phases of a
+:class:`~fri_mpc.walking.plan.FootstepPlan` (phase ``SSP_k``: footstep
+``f_{k-1}`` swings to ``f_{k+1}``) and keeps, per foot, one of three modes:
+
+- ``STANCE``: its contact forces exist (the QP's pyramid coefficients are
+  free, bounded below by zero) and it is held while every contact point
+  touches (:class:`~fri_mpc.wbc.contacts.ContactState`);
+- ``SWING``: from the planned lift-off (the start of ``SSP_k``) its
+  coefficients are fixed at zero and the swing-foot task
+  (:class:`~fri_mpc.wbc.tasks.SwingFootTask`) tracks :meth:`SwingProfile.at`
+  from the measured lift-off pose to the planned landing pose;
+- ``LANDING``: at the planned touchdown (or earlier, when the foot already
+  carries a contact force: an **early** landing) its contact forces exist
+  again and the swing task holds it on the landing pose, lowered at
+  :data:`LOWER_SPEED_MPS` while it carries no force (a **late** landing when
+  that lasts beyond :data:`LATE_TOLERANCE_S`), until every contact point
+  touches: then it is in ``STANCE``.
+
+Lift-off and landing are detected from the foot's measured contact force
+(MuJoCo's, :meth:`Gait.update`): a swinging foot is *off* once its force is
+below :data:`CONTACT_FORCE_N`, *landed* once above it.
+
+Swing profile (:class:`SwingProfile`), with ``s = (t - t_lo) / T`` over
+the single support ``T``: the horizontal position and the yaw follow the
+minimum-jerk blend ``q(s) = 10 s^3 - 15 s^4 + 6 s^5`` (zero velocity and
+acceleration at both ends), the height adds the bump
+``h 64 s^3 (1 - s)^3`` (zero at both ends with its first two derivatives,
+``h`` at ``s = 1/2``): the foot leaves and touches down with zero velocity
+and acceleration.
+
+Also measured here: the slip of every stance (the largest horizontal
+displacement of the foot frame from where its stance began, while held) and the landing
+error of every step (the held foot's position against the plan's).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..walking.plan import FootstepPlan
+
+STANCE, SWING, LANDING = 0, 1, 2
+#: a foot carrying more normal force than this is in contact, in [N]
+CONTACT_FORCE_N = 1.0
+#: a contact force this long before the planned touchdown is an early landing, in [s]
+EARLY_TOLERANCE_S = 0.01
+#: no contact force this long after the planned touchdown is a late landing, in [s]
+LATE_TOLERANCE_S = 0.01
+#: a late foot's reference goes down at this speed until it touches, in [m/s]
+LOWER_SPEED_MPS = 0.05
+
+
+def _blend(s: float) -> tuple[float, float, float]:
+    """Minimum-jerk blend ``q(s)`` and its first two derivatives in ``s``."""
+    s2 = s * s
+    return (s2 * s * (10.0 - 15.0 * s + 6.0 * s2), 30.0 * s2 * (1.0 - s) ** 2, 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s))
+
+
+def _bump(s: float) -> tuple[float, float, float]:
+    """``64 s^3 (1 - s)^3`` and its first two derivatives in ``s``."""
+    u = s * (1.0 - s)
+    du = 1.0 - 2.0 * s
+    return 64.0 * u ** 3, 192.0 * u * u * du, 192.0 * (2.0 * u * du * du - 2.0 * u * u)
+
+
+@dataclass(frozen=True)
+class SwingProfile:
+    """One swing: ``start`` and ``end`` poses ``(x, y, z, yaw)`` of the foot frame, in [m] and [rad]."""
+
+    start_s: float
+    duration_s: float
+    start: tuple[float, float, float, float]
+    end: tuple[float, float, float, float]
+    height_m: float
+
+    def at(self, time_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float, float]:
+        """``(position, velocity, acceleration, yaw, yaw rate, yaw acceleration)`` at ``time_s`` (held at the ends)."""
+        T = self.duration_s
+        s = min(max((time_s - self.start_s) / T, 0.0), 1.0)
+        q, dq, ddq = _blend(s)
+        b, db, ddb = _bump(s)
+        p0, p1 = np.array(self.start[:3]), np.array(self.end[:3])
+        delta = p1 - p0
+        pos = p0 + q * delta
+        vel = dq / T * delta
+        acc = ddq / (T * T) * delta
+        pos[2] += self.height_m * b
+        vel[2] += self.height_m * db / T
+        acc[2] += self.height_m * ddb / (T * T)
+        dyaw = math.remainder(self.end[3] - self.start[3], 2.0 * math.pi)
+        return pos, vel, acc, self.start[3] + q * dyaw, dq / T * dyaw, ddq / (T * T) * dyaw
+
+
+@dataclass(frozen=True)
+class PlannedSwing:
+    """Step ``k`` of the plan: which foot swings when, and where it lands."""
+
+    step: int
+    foot: int
+    start_s: float
+    end_s: float
+    landing: tuple[float, float, float]  # x, y, yaw of the foot frame
+
+
+class Gait:
+    """Per-foot modes, the swing reference and the walking figures over one run (module docstring).
+
+    ``plan``: the footstep plan; ``foot_height_m``: the height of the foot
+    frames above the floor when the soles are flat on it; ``step_height_m``:
+    the swing's bump. Feet are indexed 0 (left), 1 (right).
+    """
+
+    def __init__(self, plan: FootstepPlan, foot_height_m: float, step_height_m: float) -> None:
+        self.plan = plan
+        self.foot_height_m = float(foot_height_m)
+        self.step_height_m = float(step_height_m)
+        f = plan.footsteps
+        swings = []
+        for ph in plan.phases:
+            if ph.kind == "single":
+                k = ph.index // 2 + 1  # SSP_k is phase 2k - 1
+                land = f[k + 1]
+                swings.append(PlannedSwing(k, 0 if land.side == "left" else 1, ph.start_s, ph.end_s,
+                                           (land.position_m[0], land.position_m[1], land.yaw_rad)))
+        self.swings = tuple(swings)
+        self.reset()
+
+    def reset(self) -> None:
+        self.mode = [STANCE, STANCE]
+        self.enabled = np.ones(2, dtype=bool)
+        self._next = 0
+        self._active: list[tuple[PlannedSwing, SwingProfile] | None] = [None, None]
+        self._landing_time = [0.0, 0.0]
+        self._late_counted = [False, False]
+        #: the swing reference of the foot that has one (else None): (foot, pos, vel, acc, yaw, yaw rate, yaw acc)
+        self.reference = None
+        self.early_landings = 0
+        self.late_landings = 0
+        self.liftoff_delays_s: list[float] = []
+        self._awaiting_liftoff = [None, None]
+        #: per step: (step, foot, planned x, y, yaw, landed x, y, yaw, contact time, planned touchdown)
+        self.landings: list[tuple] = []
+        self._contact_time = [None, None]
+        #: per stance: (foot, start time, largest horizontal displacement of the foot frame while held [m])
+        self.stances: list[list] = []
+        self._stance_origin: list[np.ndarray | None] = [None, None]
+        self._stance_row: list[list | None] = [None, None]
+
+    def heading_rad(self, foot_yaws: np.ndarray) -> float:
+        """The yaw the pelvis and torso hold: the circular mean of the feet's (reference) yaws."""
+        yaws = list(foot_yaws)
+        if self.reference is not None:
+            yaws[self.reference[0]] = self.reference[4]
+        return math.atan2(math.sin(yaws[0]) + math.sin(yaws[1]), math.cos(yaws[0]) + math.cos(yaws[1]))
+
+    def update(self, time_s: float, foot_force_N: np.ndarray, foot_pos_m: np.ndarray, foot_yaw_rad: np.ndarray,
+               held: np.ndarray) -> None:
+        """Advance the modes to ``time_s`` from the feet's measured normal forces, frame positions, yaws and
+        whether the QP held them at the last step; set :attr:`enabled` and :attr:`reference`."""
+        # a planned swing begins: lift-off from the measured pose
+        if self._next < len(self.swings) and time_s >= self.swings[self._next].start_s - 1e-9:
+            sw = self.swings[self._next]
+            self._next += 1
+            i = sw.foot
+            self._close_stance(i)
+            start = (*foot_pos_m[i], foot_yaw_rad[i])
+            end = (sw.landing[0], sw.landing[1], self.foot_height_m, sw.landing[2])
+            self._active[i] = (sw, SwingProfile(sw.start_s, sw.end_s - sw.start_s, start, end, self.step_height_m))
+            self.mode[i] = SWING
+            self._awaiting_liftoff[i] = sw.start_s
+            self._contact_time[i] = None
+            self._late_counted[i] = False
+        self.reference = None
+        for i in range(2):
+            mode = self.mode[i]
+            loaded = foot_force_N[i] > CONTACT_FORCE_N
+            if mode == SWING:
+                sw, prof = self._active[i]
+                if self._awaiting_liftoff[i] is not None and not loaded:
+                    self.liftoff_delays_s.append(time_s - self._awaiting_liftoff[i])
+                    self._awaiting_liftoff[i] = None
+                descending = time_s >= sw.start_s + 0.5 * (sw.end_s - sw.start_s)
+                if loaded and descending and self._awaiting_liftoff[i] is None:
+                    self._contact_time[i] = time_s
+                    if time_s < sw.end_s - EARLY_TOLERANCE_S:
+                        self.early_landings += 1
+                    self.mode[i] = mode = LANDING
+                elif time_s >= sw.end_s - 1e-9:
+                    self.mode[i] = mode = LANDING
+            if mode == LANDING:
+                sw, prof = self._active[i]
+                if loaded and self._contact_time[i] is None:
+                    self._contact_time[i] = time_s
+                if self._contact_time[i] is None and time_s > sw.end_s + LATE_TOLERANCE_S and not self._late_counted[i]:
+                    self.late_landings += 1
+                    self._late_counted[i] = True
+                if held[i] and loaded:
+                    self._land(i, time_s, foot_pos_m[i], foot_yaw_rad[i])
+                    mode = STANCE
+            if mode == SWING or mode == LANDING:
+                sw, prof = self._active[i]
+                pos, vel, acc, yaw, wz, az = prof.at(time_s)
+                if mode == LANDING and self._contact_time[i] is None and time_s > sw.end_s:
+                    pos = pos.copy()
+                    pos[2] -= LOWER_SPEED_MPS * (time_s - sw.end_s)
+                    vel = np.array([0.0, 0.0, -LOWER_SPEED_MPS])
+                self.reference = (i, pos, vel, acc, yaw, wz, az)
+            elif self._stance_row[i] is not None and held[i]:
+                row = self._stance_row[i]
+                if self._stance_origin[i] is None:
+                    self._stance_origin[i] = np.array(foot_pos_m[i], dtype=float)
+                row[2] = max(row[2], float(np.linalg.norm(foot_pos_m[i][:2] - self._stance_origin[i][:2])))
+            elif self._stance_row[i] is None and mode == STANCE:
+                self._open_stance(i, time_s)
+        self.enabled[:] = [m != SWING for m in self.mode]
+
+    def _open_stance(self, i: int, time_s: float) -> None:
+        row = [i, float(time_s), 0.0]
+        self.stances.append(row)
+        self._stance_row[i] = row
+        self._stance_origin[i] = None
+
+    def _close_stance(self, i: int) -> None:
+        self._stance_row[i] = None
+        self._stance_origin[i] = None
+
+    def _land(self, i: int, time_s: float, pos: np.ndarray, yaw: float) -> None:
+        sw, _ = self._active[i]
+        self.landings.append((sw.step, i, sw.landing[0], sw.landing[1], sw.landing[2], float(pos[0]), float(pos[1]),
+                              float(yaw), self._contact_time[i], sw.end_s))
+        self.mode[i] = STANCE
+        self._active[i] = None
+        self._open_stance(i, time_s)
+
+    def figures(self) -> dict:
+        """The ``walking`` record of ``metrics.json``: slip, landing errors, early and late landings."""
+        slips = [row[2] for row in self.stances]
+        errors = [math.hypot(r[5] - r[2], r[6] - r[3]) for r in self.landings]
+        yaw_errors = [abs(math.remainder(r[7] - r[4], 2 * math.pi)) for r in self.landings]
+        return {
+            "steps_planned": len(self.swings),
+            "steps_landed": len(self.landings),
+            "early_landings": int(self.early_landings),
+            "late_landings": int(self.late_landings),
+            "slip_max_m": float(max(slips, default=0.0)),
+            "slip_per_stance_m": [float(v) for v in slips],
+            "landing_error_max_m": float(max(errors, default=0.0)),
+            "landing_error_per_step_m": [float(v) for v in errors],
+            "landing_yaw_error_max_rad": float(max(yaw_errors, default=0.0)),
+            "touchdown_delay_per_step_s": [None if r[8] is None else float(r[8] - r[9]) for r in self.landings],
+            "liftoff_delay_max_s": float(max(self.liftoff_delays_s, default=0.0)),
+        }
