@@ -621,6 +621,8 @@ class HumanoidSettings(Settings):
     # walking (reference.kind = 'walk' / 'walk_turn' on reference.feet = 'humanoid'; docs/humanoid.md, "Walking")
     step_height_m: real(0.0, 0.2, low_open=True, unit="m") = Field(
         0.04, description="walk: the swing foot's highest lift above the floor (mid-swing)")
+    noslip_iterations: integer(0, 100) = Field(
+        0, description="MuJoCo's no-slip solver passes (0: off; soft friction then creeps ~1 mm per stance)")
     swing_weight: real(0.0, 1e9, unit="s^4/m^2") = Field(1e3, description="walk: swing-foot task weight")
     swing_gains: pair(0.0, 1e6, unit="1/s^2, 1/s", meaning="[kp, kd]") = Field(
         (400.0, 40.0), description="walk: swing-foot PD around its reference")

@@ -156,6 +156,8 @@ class HumanoidPlant:
         self.robot = robot_from_settings(settings)
         self.nominal = robot_from_settings(settings, payload=False) if settings.payload_kg > 0 else self.robot
         m = self.robot.model
+        # the compiled model is shared (build_robot caches it): every plant sets the option it runs with
+        m.opt.noslip_iterations = settings.noslip_iterations
         try:
             self.push_body = m.body(settings.push_body).id
         except KeyError:
@@ -193,6 +195,7 @@ class HumanoidPlant:
         #: the walk's gait (None: standing); the feet's measured normal forces of the last MuJoCo step [N]
         self.gait: Gait | None = None
         self._foot_force = np.zeros(2)
+        self._sole_local = self.nominal.contact_points_m.mean(axis=1)  # (2, 3): each foot's mean contact point
         self._geom_foot = np.full(m.ngeom, -1, dtype=np.intp)
         for i, b in enumerate(self.robot.foot_bodies):
             self._geom_foot[(m.geom_bodyid == b) & (m.geom_contype > 0)] = i
@@ -266,7 +269,9 @@ class HumanoidPlant:
         feet = self.nominal.foot_bodies
         pos = dn.xpos[list(feet)]
         xm = dn.xmat[list(feet)]
-        self.gait.update(time_s, self._foot_force, pos, np.arctan2(xm[:, 3], xm[:, 0]), self.qp.contacts.held)
+        # the soles: the mean contact point of each foot (in its frame, then the world), xy
+        soles = pos[:, :2] + np.einsum("fij,fj->fi", xm.reshape(2, 3, 3)[:, :2, :], self._sole_local)
+        self.gait.update(time_s, self._foot_force, pos, np.arctan2(xm[:, 3], xm[:, 0]), self.qp.contacts.held, soles)
         self.qp.gait = self.gait
 
     def measured_cop(self) -> np.ndarray:

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..support import SupportPolygon
-from .plan import SIDES, Footstep, FootstepPlan, polygon_centroid
+from .plan import SIDES, Footstep, FootstepPlan
 
 
 @dataclass(frozen=True)
@@ -41,9 +41,16 @@ class SoleFootstep(Footstep):
 
     @property
     def centre_m(self) -> np.ndarray:
-        """FRI/CoP reference point of the foot: the centroid of its sole, in [m]."""
+        """FRI/CoP reference point of the foot: the middle of its sole's extent (its bounding box), in [m].
+
+        A standing posture (:func:`fri_mpc.humanoid.posture.standing_posture`) puts the CoM above the middle
+        of the contact points' extent, so with this point the plan starts the CoM at rest exactly where the
+        robot stands; for a rectangular sole it is the centroid (the G1's, a trapezoid 5 cm wide at the heel
+        and 6 cm at the toe, has its centroid 2.6 mm ahead of it).
+        """
         c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
-        local = polygon_centroid(self.sole_local)
+        v = self.sole_local.vertices_m
+        local = 0.5 * (v.min(axis=0) + v.max(axis=0))
         return np.asarray(self.position_m) + np.array([[c, -s], [s, c]]) @ local
 
 

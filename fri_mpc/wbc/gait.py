@@ -31,7 +31,7 @@ acceleration at both ends), the height adds the bump
 and acceleration.
 
 Also measured here: the slip of every stance (the largest horizontal
-displacement of the foot frame from where its stance began, while held) and the landing
+displacement of the sole, the mean of its contact points, from where its stance began, while held) and the landing
 error of every step (the held foot's position against the plan's).
 """
 
@@ -47,10 +47,11 @@ from ..walking.plan import FootstepPlan
 STANCE, SWING, LANDING = 0, 1, 2
 #: a foot carrying more normal force than this is in contact, in [N]
 CONTACT_FORCE_N = 1.0
-#: a contact force this long before the planned touchdown is an early landing, in [s]
-EARLY_TOLERANCE_S = 0.01
+#: a contact force this long before the planned touchdown is an early landing, in [s]; the profile's last 20 ms
+#: descend ``64 (0.02 / T)^3 h``, 0.06 mm for the G1 walks' 0.7 s and 4 cm: a touch within them is on time
+EARLY_TOLERANCE_S = 0.02
 #: no contact force this long after the planned touchdown is a late landing, in [s]
-LATE_TOLERANCE_S = 0.01
+LATE_TOLERANCE_S = 0.02
 #: a late foot's reference goes down at this speed until it touches, in [m/s]
 LOWER_SPEED_MPS = 0.05
 
@@ -146,7 +147,7 @@ class Gait:
         #: per step: (step, foot, planned x, y, yaw, landed x, y, yaw, contact time, planned touchdown)
         self.landings: list[tuple] = []
         self._contact_time = [None, None]
-        #: per stance: (foot, start time, largest horizontal displacement of the foot frame while held [m])
+        #: per stance: (foot, start time, largest horizontal displacement of the sole while held [m])
         self.stances: list[list] = []
         self._stance_origin: list[np.ndarray | None] = [None, None]
         self._stance_row: list[list | None] = [None, None]
@@ -159,9 +160,10 @@ class Gait:
         return math.atan2(math.sin(yaws[0]) + math.sin(yaws[1]), math.cos(yaws[0]) + math.cos(yaws[1]))
 
     def update(self, time_s: float, foot_force_N: np.ndarray, foot_pos_m: np.ndarray, foot_yaw_rad: np.ndarray,
-               held: np.ndarray) -> None:
-        """Advance the modes to ``time_s`` from the feet's measured normal forces, frame positions, yaws and
-        whether the QP held them at the last step; set :attr:`enabled` and :attr:`reference`."""
+               held: np.ndarray, sole_xy_m: np.ndarray) -> None:
+        """Advance the modes to ``time_s`` from the feet's measured normal forces, frame positions, yaws,
+        whether the QP held them at the last step and where their soles are (the mean of each foot's contact
+        points, ``(2, 2)``); set :attr:`enabled` and :attr:`reference`."""
         # a planned swing begins: lift-off from the measured pose
         if self._next < len(self.swings) and time_s >= self.swings[self._next].start_s - 1e-9:
             sw = self.swings[self._next]
@@ -213,8 +215,8 @@ class Gait:
             elif self._stance_row[i] is not None and held[i]:
                 row = self._stance_row[i]
                 if self._stance_origin[i] is None:
-                    self._stance_origin[i] = np.array(foot_pos_m[i], dtype=float)
-                row[2] = max(row[2], float(np.linalg.norm(foot_pos_m[i][:2] - self._stance_origin[i][:2])))
+                    self._stance_origin[i] = np.array(sole_xy_m[i], dtype=float)
+                row[2] = max(row[2], float(np.linalg.norm(sole_xy_m[i] - self._stance_origin[i])))
             elif self._stance_row[i] is None and mode == STANCE:
                 self._open_stance(i, time_s)
         self.enabled[:] = [m != SWING for m in self.mode]
