@@ -113,7 +113,8 @@ class HumanoidPlant:
     engine = "humanoid"
     contact_name = "humanoid_wbc"
     can_walk = True
-    extra_signals = MappingProxyType({"cop_measured_m": 2, "foot_tilt_rad": 1, "lipm_residual_mps2": 2,
+    extra_signals = MappingProxyType({"cop_measured_m": 2, "foot_tilt_rad": 1, "foot_force_N": 2, "foot_held": 2,
+                                      "lipm_residual_mps2": 2,
                                       "disturbance_seen_mps2": 2, "disturbance_applied_mps2": 2})
 
     @classmethod
@@ -398,6 +399,9 @@ class HumanoidPlant:
                 acc = (d.qfrc_constraint[:2] + d.xfrc_applied[:, :2].sum(axis=0)) / self._mass_total
                 d_applied = dist
                 tilt = self.foot_tilt_rad()
+                if gait is None:
+                    self._foot_forces()
+                feet = (self._foot_force.copy(), self.qp.contacts.held.astype(float))
                 t4, c4 = (clock(), cpu()) if clock is not None else (0, 0)
             if clock is not None:
                 mujoco.mj_step1(m, d)
@@ -413,7 +417,8 @@ class HumanoidPlant:
         residual = acc - self.params.omega2 * (x[:2] - cop) - d_applied
         self._residuals.append(residual)
         u_applied = -self.params.weight_N * cop
-        extra = {"cop_measured_m": cop, "foot_tilt_rad": tilt, "lipm_residual_mps2": residual,
+        extra = {"cop_measured_m": cop, "foot_tilt_rad": tilt, "foot_force_N": feet[0], "foot_held": feet[1],
+                 "lipm_residual_mps2": residual,
                  "disturbance_seen_mps2": d_applied + residual, "disturbance_applied_mps2": d_applied}
         return PlantStep(u_applied, cop, acc, extra)
 
