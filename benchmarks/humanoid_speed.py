@@ -1,6 +1,6 @@
 """Speed of the humanoid plant: the whole-body QP's build and solve, MuJoCo's steps, the controller.
 
-For ``g1_stand`` and ``g1_push`` under ``sfc_ude`` and ``mpc_ude`` (1 kHz
+For ``g1_stand``, ``g1_push`` and ``g1_walk`` (its first 3 s: the initial double support and two steps) under ``sfc_ude`` and ``mpc_ude`` (1 kHz
 control, the WBC at MuJoCo's 1 ms step), each run ``--duration`` simulated
 seconds through the project's own build and simulator; printed per run:
 medians and p99 of the QP build (``WholeBodyQP.update``: MuJoCo's Jacobians,
@@ -66,7 +66,7 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=3.0, help="simulated seconds per run")
     ap.add_argument("--untimed", action="store_true", help="no per-phase timing (real-time factor only)")
-    ap.add_argument("--configs", nargs="+", default=["g1_stand.toml", "g1_push.toml"], help="configs/ files")
+    ap.add_argument("--configs", nargs="+", default=["g1_stand.toml", "g1_push.toml", "g1_walk.toml"], help="configs/ files")
     ap.add_argument("--controllers", nargs="+", default=["sfc_ude", "mpc_ude"], help="controller names")
     args = ap.parse_args(argv)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; phases in [us], median / p99")

@@ -107,6 +107,17 @@ def fall_note(m: dict) -> str | None:
     return None
 
 
+def walking_note(m: dict) -> str | None:
+    """One line of a walk on a legged plant: steps landed, the largest landing error and stance slip, early and
+    late landings (``metrics.json``'s ``walking``)."""
+    w = m.get("walking")
+    if not w:
+        return None
+    return (f"walking: {w['steps_landed']}/{w['steps_planned']} steps landed, landing error max "
+            f"{1e3 * w['landing_error_max_m']:.2f} mm, stance slip max {1e3 * w['slip_max_m']:.2f} mm, "
+            f"{w['early_landings']} early and {w['late_landings']} late landings")
+
+
 def cmd_run(args) -> int:
     from .build import build_run
     from .config import load_config
@@ -129,7 +140,7 @@ def cmd_run(args) -> int:
     write_run(out, cfg, run, log, metrics, video=args.video, quiet=args.quiet)
     print(f"{label}: {metrics['simulated_time_s']:.2f} s simulated")
     print(metrics_table(metrics))
-    for note in (deadline_note(metrics), fall_note(metrics)):
+    for note in (walking_note(metrics), deadline_note(metrics), fall_note(metrics)):
         if note:
             print(note)
     print(f"results in {out}/ ({', '.join(RUN_FILES + ((VIDEO_FILE,) if args.video else ()))})")
