@@ -1,6 +1,7 @@
 """Speed of the humanoid plant: the whole-body QP's build and solve, MuJoCo's steps, the controller.
 
-For ``g1_stand``, ``g1_push`` and ``g1_walk`` (its first 3 s: the initial double support and two steps) under ``sfc_ude`` and ``mpc_ude`` (1 kHz
+For ``g1_stand``, ``g1_push`` and ``g1_walk`` (with the default 3 s: its
+initial double support and two steps) under ``sfc_ude`` and ``mpc_ude`` (1 kHz
 control, the WBC at MuJoCo's 1 ms step), each run ``--duration`` simulated
 seconds through the project's own build and simulator; printed per run:
 medians and p99 of the QP build (``WholeBodyQP.update``: MuJoCo's Jacobians,
