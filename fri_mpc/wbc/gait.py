@@ -7,7 +7,8 @@ A :class:`Gait` follows the single-support phases of a
 - ``STANCE``: its contact forces exist (the QP's pyramid coefficients are
   free, bounded below by zero) and it is held while every contact point
   touches (:class:`~fri_mpc.wbc.contacts.ContactState`);
-- ``SWING``: from the planned lift-off (the start of ``SSP_k``) its
+- ``SWING``: from the planned lift-off (the start of ``SSP_k``; later if the
+  other foot has not landed yet, counted in ``delayed_liftoffs``) its
   coefficients are fixed at zero and the swing-foot task
   (:class:`~fri_mpc.wbc.tasks.SwingFootTask`) tracks :meth:`SwingProfile.at`
   from the measured lift-off pose to the planned landing pose;
@@ -142,6 +143,8 @@ class Gait:
         self.reference = None
         self.early_landings = 0
         self.late_landings = 0
+        #: lift-offs postponed because the other foot had not landed yet
+        self.delayed_liftoffs = 0
         self.liftoff_delays_s: list[float] = []
         self._awaiting_liftoff = [None, None]
         #: per step: (step, foot, planned x, y, yaw, landed x, y, yaw, contact time, planned touchdown)
@@ -164,15 +167,20 @@ class Gait:
         """Advance the modes to ``time_s`` from the feet's measured normal forces, frame positions, yaws,
         whether the QP held them at the last step and where their soles are (the mean of each foot's contact
         points, ``(2, 2)``); set :attr:`enabled` and :attr:`reference`."""
-        # a planned swing begins: lift-off from the measured pose
-        if self._next < len(self.swings) and time_s >= self.swings[self._next].start_s - 1e-9:
+        # a planned swing begins: lift-off from the measured pose, once the other foot stands (a late landing
+        # of the other foot postpones it; the swing then keeps its planned touchdown, or half its time if later)
+        if self._next < len(self.swings) and time_s >= self.swings[self._next].start_s - 1e-9 and (
+                self.mode[1 - self.swings[self._next].foot] == STANCE):
             sw = self.swings[self._next]
             self._next += 1
             i = sw.foot
+            if time_s > sw.start_s + 1e-6:
+                self.delayed_liftoffs += 1
             self._close_stance(i)
             start = (*foot_pos_m[i], foot_yaw_rad[i])
             end = (sw.landing[0], sw.landing[1], self.foot_height_m, sw.landing[2])
-            self._active[i] = (sw, SwingProfile(sw.start_s, sw.end_s - sw.start_s, start, end, self.step_height_m))
+            duration = max(sw.end_s - time_s, 0.5 * (sw.end_s - sw.start_s))
+            self._active[i] = (sw, SwingProfile(time_s, duration, start, end, self.step_height_m))
             self.mode[i] = SWING
             self._awaiting_liftoff[i] = sw.start_s
             self._contact_time[i] = None
@@ -183,22 +191,24 @@ class Gait:
             loaded = foot_force_N[i] > CONTACT_FORCE_N
             if mode == SWING:
                 sw, prof = self._active[i]
+                end_s = prof.start_s + prof.duration_s
                 if self._awaiting_liftoff[i] is not None and not loaded:
                     self.liftoff_delays_s.append(time_s - self._awaiting_liftoff[i])
                     self._awaiting_liftoff[i] = None
-                descending = time_s >= sw.start_s + 0.5 * (sw.end_s - sw.start_s)
+                descending = time_s >= prof.start_s + 0.5 * prof.duration_s
                 if loaded and descending and self._awaiting_liftoff[i] is None:
                     self._contact_time[i] = time_s
-                    if time_s < sw.end_s - EARLY_TOLERANCE_S:
+                    if time_s < end_s - EARLY_TOLERANCE_S:
                         self.early_landings += 1
                     self.mode[i] = mode = LANDING
-                elif time_s >= sw.end_s - 1e-9:
+                elif time_s >= end_s - 1e-9:
                     self.mode[i] = mode = LANDING
             if mode == LANDING:
                 sw, prof = self._active[i]
+                end_s = prof.start_s + prof.duration_s
                 if loaded and self._contact_time[i] is None:
                     self._contact_time[i] = time_s
-                if self._contact_time[i] is None and time_s > sw.end_s + LATE_TOLERANCE_S and not self._late_counted[i]:
+                if self._contact_time[i] is None and time_s > end_s + LATE_TOLERANCE_S and not self._late_counted[i]:
                     self.late_landings += 1
                     self._late_counted[i] = True
                 if held[i] and loaded:
@@ -206,10 +216,11 @@ class Gait:
                     mode = STANCE
             if mode == SWING or mode == LANDING:
                 sw, prof = self._active[i]
+                end_s = prof.start_s + prof.duration_s
                 pos, vel, acc, yaw, wz, az = prof.at(time_s)
-                if mode == LANDING and self._contact_time[i] is None and time_s > sw.end_s:
+                if mode == LANDING and self._contact_time[i] is None and time_s > end_s:
                     pos = pos.copy()
-                    pos[2] -= LOWER_SPEED_MPS * (time_s - sw.end_s)
+                    pos[2] -= LOWER_SPEED_MPS * (time_s - end_s)
                     vel = np.array([0.0, 0.0, -LOWER_SPEED_MPS])
                 self.reference = (i, pos, vel, acc, yaw, wz, az)
             elif self._stance_row[i] is not None and held[i]:
@@ -256,4 +267,5 @@ class Gait:
             "landing_yaw_error_max_rad": float(max(yaw_errors, default=0.0)),
             "touchdown_delay_per_step_s": [None if r[8] is None else float(r[8] - r[9]) for r in self.landings],
             "liftoff_delay_max_s": float(max(self.liftoff_delays_s, default=0.0)),
+            "delayed_liftoffs": int(self.delayed_liftoffs),
         }

@@ -71,8 +71,8 @@ def test_reach_limit_is_the_law_of_cosines():
 # -- the gait's landing logic on synthetic measurements ---------------------------------------------------------
 
 
-def _gait():
-    plan = _build("g1_walk.toml", "plant.engine=\"lipm\"", "reference.n_steps=1").reference.plan
+def _gait(n_steps: int = 1):
+    plan = _build("g1_walk.toml", "plant.engine=\"lipm\"", f"reference.n_steps={n_steps}").reference.plan
     return G.Gait(plan, 0.035, 0.04), plan
 
 
@@ -112,6 +112,27 @@ def test_an_early_contact_ends_the_swing_and_is_counted():
     _drive(gait, times, lambda t: (300.0, 0.0 if sw.start_s <= t < touch else 300.0))
     assert gait.early_landings == 1 and gait.late_landings == 0
     assert gait.enabled.all() and gait.mode[1] == G.STANCE
+
+
+def test_the_next_lift_off_waits_for_a_late_landing():
+    """The right foot lands 0.3 s late, beyond the 0.2 s double support: the left foot lifts off only once the
+    right one stands (never both feet in the air), the delay is counted, and its swing keeps the planned
+    touchdown."""
+    gait, plan = _gait(2)
+    first, second = gait.swings
+    touch = first.end_s + 0.3
+    times = np.arange(0.0, touch + 0.05, 0.001)
+
+    def forces(t):
+        right = 0.0 if first.start_s <= t < touch else 300.0
+        left = 0.0 if t >= touch + 0.002 else 300.0  # the left foot unloads once it may lift
+        return (left, right)
+
+    _drive(gait, times, forces)
+    assert gait.late_landings == 1 and gait.delayed_liftoffs == 1
+    assert gait.mode[0] == G.SWING and gait.mode[1] == G.STANCE
+    prof = gait._active[0][1]
+    assert prof.start_s > touch - 1e-9 and prof.start_s + prof.duration_s == pytest.approx(second.end_s)
 
 
 # -- the G1 walks two steps -------------------------------------------------------------------------------------
