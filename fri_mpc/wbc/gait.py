@@ -218,10 +218,15 @@ class Gait:
                 sw, prof = self._active[i]
                 end_s = prof.start_s + prof.duration_s
                 pos, vel, acc, yaw, wz, az = prof.at(time_s)
-                if mode == LANDING and self._contact_time[i] is None and time_s > end_s:
-                    pos = pos.copy()
-                    pos[2] -= LOWER_SPEED_MPS * (time_s - end_s)
-                    vel = np.array([0.0, 0.0, -LOWER_SPEED_MPS])
+                if mode == LANDING and time_s > end_s:
+                    # a late foot goes down until it touches, then its reference stays where it touched
+                    touched = self._contact_time[i]
+                    lowered = min(time_s, touched if touched is not None else time_s) - end_s
+                    if lowered > 0.0:
+                        pos = pos.copy()
+                        pos[2] -= LOWER_SPEED_MPS * lowered
+                    if touched is None:
+                        vel = np.array([0.0, 0.0, -LOWER_SPEED_MPS])
                 self.reference = (i, pos, vel, acc, yaw, wz, az)
             elif self._stance_row[i] is not None and held[i]:
                 row = self._stance_row[i]
