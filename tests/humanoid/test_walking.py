@@ -58,6 +58,16 @@ def test_swing_profile_derivatives_match_finite_differences():
         assert al1 == pytest.approx((y2 - 2 * y1 + y0) / h**2, rel=1e-4, abs=1e-4)
 
 
+def test_the_body_heading_is_the_circular_mean_of_the_feet_yaws():
+    """The pelvis and torso hold atan2(sum sin, sum cos) of the feet's yaws: across +-pi it is pi, not 0; the swing
+    foot counts with its reference yaw."""
+    gait, _ = _gait()
+    assert abs(abs(gait.heading_rad(np.array([math.pi - 0.1, -math.pi + 0.1]))) - math.pi) < 1e-12
+    assert gait.heading_rad(np.array([0.2, 0.4])) == pytest.approx(0.3)
+    gait.reference = (1, None, None, None, 0.6, 0.0, 0.0)
+    assert gait.heading_rad(np.array([0.2, 0.4])) == pytest.approx(0.4)
+
+
 def test_reach_limit_is_the_law_of_cosines():
     """Thigh a, shank b, standing hip-ankle distance d: s = 2 sqrt(a^2 + b^2 + 2 a b cos(bend) - d^2); a leg that
     stands with exactly the least bend reaches nothing."""
