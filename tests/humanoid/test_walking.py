@@ -217,8 +217,13 @@ def test_the_lipm_engine_walks_the_same_plan(two_steps):
     assert [(f.position_m, f.yaw_rad, f.side) for f in a] == [(f.position_m, f.yaw_rad, f.side) for f in b]
     _, m = run.simulate()
     assert m["engine"] == "lipm" and not m["fell"]
-    # the G1's FRI error beside the exact LIPM's on the same plan (recorded in docs/humanoid.md, "Walking")
-    assert two_steps[2]["axes"]["y"]["fri_error_rms_m"] < 10 * max(m["axes"]["y"]["fri_error_rms_m"], 1e-3)
+    # the G1's FRI error beside the exact LIPM's on the same plan: the full 12-step walks measure 2.1-2.4x
+    # (docs/humanoid.md, "Walking"; target 3x), these two steps 2.95x (measured); both axes' norm, as
+    # benchmarks/humanoid_walk.py reports
+    def fri(metrics):
+        return math.hypot(metrics["axes"]["x"]["fri_error_rms_m"], metrics["axes"]["y"]["fri_error_rms_m"])
+
+    assert 1.0 < fri(two_steps[2]) / fri(m) < 4.0
 
 
 # -- bad input --------------------------------------------------------------------------------------------------
