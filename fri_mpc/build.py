@@ -34,6 +34,7 @@ from .stepping.setup import check_stepping, stepping_support
 from .support import SupportPolygon, SupportSchedule, nao_double_support, nao_sole
 from .walking import FootstepPlan, WalkingReference, WalkingSchedule
 from .walking.feet import walk_on_feet
+from .walking.plan import walk_arguments
 
 
 @dataclass
@@ -108,23 +109,12 @@ def build_polygon(cfg: Config) -> SupportPolygon:
 
 def build_walk(cfg: Config, model: LIPMParameters) -> WalkingReference:
     r = cfg.reference
-    plan_args = dict(
-        n_steps=r.n_steps,
-        step_length_m=r.step_length_m,
-        step_width_m=r.step_width_m,
-        single_support_s=r.single_support_s,
-        double_support_s=r.double_support_s,
-        initial_double_support_s=r.initial_double_support_s,
-        final_double_support_s=r.final_double_support_s,
-        first_swing=r.first_swing,
-    )
-    turn = r.turn_per_step_rad if r.kind == "walk_turn" else 0.0  # a straight walk is a turn of 0
+    args = walk_arguments(r)
     if r.feet == "humanoid":  # the [humanoid] robot's soles, foot spacing and reach, on whichever engine runs it
         from .plants.humanoid import walking_feet  # MuJoCo is loaded only for a humanoid's feet
 
-        return WalkingReference(model, walk_on_feet(walking_feet(cfg["humanoid"]), turn_per_step_rad=turn,
-                                                    **plan_args))
-    return WalkingReference(model, FootstepPlan.turning(turn_per_step_rad=turn, **plan_args))
+        return WalkingReference(model, walk_on_feet(walking_feet(cfg["humanoid"]), **args))
+    return WalkingReference(model, FootstepPlan.from_settings(r))
 
 
 def build_reference(cfg: Config, model: LIPMParameters) -> Reference:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fri_mpc.config import PlantSettings, SensorSettings, SimulationSettings
+from fri_mpc.config import PlantSettings, ReferenceSettings, SensorSettings, SimulationSettings
 from fri_mpc.controllers import Controller
 from fri_mpc.disturbance import Disturbance
 from fri_mpc.errors import ParameterError
@@ -14,6 +14,8 @@ from fri_mpc.plants.lipm import LIPMPlant
 from fri_mpc.reference import PaperReference
 from fri_mpc.simulation import Simulator
 from fri_mpc.support import SupportSchedule, nao_sole
+from fri_mpc.walking import FootstepPlan
+from fri_mpc.walking.plan import walk_arguments
 
 NAO = LIPMParameters.from_settings(PlantSettings())
 
@@ -49,3 +51,9 @@ class ConstantTorque(Controller):
         if self.nan_every and self.k % self.nan_every == 0:
             return np.full(2, np.nan)
         return self.torque
+
+
+def nao_walk(kind: str = "walk", **overrides) -> FootstepPlan:
+    """The NAO walk of the [reference] defaults (``kind`` "walk" or "walk_turn"), with generator arguments
+    overridden (unvalidated by the settings, so the plan's own refusals are reached)."""
+    return FootstepPlan.turning(**{**walk_arguments(ReferenceSettings(kind=kind)), **overrides})

@@ -6,12 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from sim_helpers import nao_walk
 
 from fri_mpc.config import PlantSettings
 from fri_mpc.falls import DCMFallTest
 from fri_mpc.model import LIPMParameters
 from fri_mpc.support import SupportPolygon, SupportSchedule, nao_sole
-from fri_mpc.walking import FootstepPlan, WalkingSchedule
+from fri_mpc.walking import WalkingSchedule
 
 NAO = LIPMParameters.from_settings(PlantSettings())
 W = NAO.omega
@@ -70,7 +71,7 @@ def test_unbounded_support_measures_from_the_reference_dcm_of_the_sample():
 def test_a_changing_support_is_read_at_the_sample_time():
     """On a walk the polygon of the sample's phase holds: a point beyond the initial feet's hull but on the
     later stance sole's ground is a fall at t = 0 only if it is 0.1 m past the hull."""
-    plan = FootstepPlan.straight()
+    plan = nao_walk()
     schedule = WalkingSchedule(plan)
     fall = _test(schedule)
     start = schedule.polygon_at(0.0)

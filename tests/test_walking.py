@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from sim_helpers import nao_walk
 
 from fri_mpc.config import PlantSettings
 from fri_mpc.errors import ParameterError
@@ -15,8 +16,8 @@ from fri_mpc.walking import Footstep, FootstepPlan, WalkingReference, WalkingSch
 
 NAO = LIPMParameters.from_settings(PlantSettings())
 W, W2 = NAO.omega, NAO.omega2
-STRAIGHT = FootstepPlan.straight()
-TURNING = FootstepPlan.turning()
+STRAIGHT = nao_walk()
+TURNING = nao_walk("walk_turn")
 PLANS = {"straight": STRAIGHT, "turning": TURNING}
 REFS = {name: WalkingReference(NAO, plan) for name, plan in PLANS.items()}
 # NAO sole x in [-0.047, 0.110], y in [-0.038, 0.050] m: centroid (0.0315, 0.006), 0.044 m from both long edges
@@ -312,7 +313,7 @@ def test_full_lipm_backward_integration_is_not_a_route():
 def test_bad_plan_values_name_the_key(kwargs, key):
     """A bad walk parameter raises ParameterError (a ValueError) naming its reference.* key."""
     with pytest.raises(ParameterError) as exc:
-        FootstepPlan.turning(**kwargs)
+        nao_walk("walk_turn", **kwargs)
     assert exc.value.name == key
     assert isinstance(exc.value, ValueError)
 
@@ -331,14 +332,14 @@ def test_bad_footsteps_name_the_key():
     right, left = Footstep((0.0, -0.05), 0.0, "right"), Footstep((0.0, 0.05), 0.0, "left")
     for steps in ((right, left), (right, left, left), (right, left, Footstep((0.0, 0.04), 0.0, "right"))):
         with pytest.raises(ParameterError) as exc:
-            FootstepPlan(steps)
+            FootstepPlan(steps, 0.4, 0.1, 0.5, 0.5)
         assert exc.value.name == "reference.footsteps"
 
 
 def test_too_short_initial_double_support_is_refused():
     """0.05 s is too short to start the CoM from rest with the CoP on the feet; 0.5 s needs only 0.017 m of shift."""
     with pytest.raises(ParameterError) as exc:
-        WalkingReference(NAO, FootstepPlan.straight(initial_double_support_s=0.05))
+        WalkingReference(NAO, nao_walk(initial_double_support_s=0.05))
     assert exc.value.name == "reference.initial_double_support_s"
     shift = REFS["straight"].initiation_point_m - REFS["straight"].initial_com_m
     assert shift[1] == pytest.approx(-0.0174, abs=5e-4)  # towards the right (swing) foot
@@ -370,6 +371,6 @@ def test_the_plans_bounds_are_the_settings_ranges():
     assert walking.MAX_TURN_PER_STEP_RAD == spec("turn_per_step_rad").high == -spec("turn_per_step_rad").low
     for name in ("single_support_s", "double_support_s", "initial_double_support_s", "final_double_support_s"):
         assert walking.MAX_PHASE_S == spec(name).high
-    FootstepPlan.straight(step_length_m=walking.MAX_STEP_LENGTH_M)
+    nao_walk(step_length_m=walking.MAX_STEP_LENGTH_M)
     with pytest.raises(ParameterError, match="reference.step_length_m"):
-        FootstepPlan.straight(step_length_m=walking.MAX_STEP_LENGTH_M + 1e-3)
+        nao_walk(step_length_m=walking.MAX_STEP_LENGTH_M + 1e-3)

@@ -7,9 +7,9 @@ layout, and its two standing feet exactly where the plan starts, so that
 nothing jumps at ``t = 0``. :class:`SoleFootstep` is a footprint that carries
 its sole (in the ankle frame); :func:`walk_on_feet` lays such footprints
 along a straight or turning walk from the two standing ankles, with the
-same arc geometry as :meth:`FootstepPlan.turning` (chords of a circle,
-step ``k`` yawed by ``k`` turns, ``step_width_m / 2`` to the side of the
-midline), where ``step_width_m`` is the standing ankles' distance.
+one arc geometry of every generated walk
+(:func:`fri_mpc.walking.plan.arc_footprints`), where ``step_width_m`` is
+the standing ankles' distance.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..support import SupportPolygon
-from .plan import SIDES, Footstep, FootstepPlan
+from .plan import Footstep, FootstepPlan, arc_footprints, check_walk
 
 
 @dataclass(frozen=True)
@@ -85,69 +85,41 @@ class RobotFeet:
         return float(np.linalg.norm(np.subtract(self.left_ankle_m, self.right_ankle_m)))
 
 
-def walk_on_feet(feet: RobotFeet, n_steps: int, step_length_m: float, turn_per_step_rad: float,
-                 single_support_s: float, double_support_s: float, initial_double_support_s: float,
-                 final_double_support_s: float, first_swing: str = "right", *,
-                 step_width_m: float | None = None, max_turn_per_step_rad: float = 0.5,
-                 max_steps: int = 10000) -> FootstepPlan:
+def walk_on_feet(feet: RobotFeet, n_steps: int, step_length_m: float, step_width_m: float,
+                 turn_per_step_rad: float, single_support_s: float, double_support_s: float,
+                 initial_double_support_s: float, final_double_support_s: float, first_swing: str) -> FootstepPlan:
     """A straight (``turn_per_step_rad = 0``) or turning walk on ``feet``, from its standing ankles.
 
-    Refused with a :class:`ParameterError` naming the ``[reference]`` key:
-    a step longer than ``feet.max_step_length_m``, a single support shorter
-    than the joints' speed limits allow for the step, a ``step_width_m``
-    other than the standing feet's (within 1 mm: the plan starts where the
-    feet are), too many steps, too sharp a turn.
+    The arguments are the ``[reference]`` keys of the same names
+    (:func:`fri_mpc.walking.plan.walk_arguments`); the footprints are
+    :func:`fri_mpc.walking.plan.arc_footprints`'s, as on NAO soles. Refused
+    with a :class:`ParameterError` naming the ``[reference]`` key, beside
+    :func:`~fri_mpc.walking.plan.check_walk`'s refusals: a step longer than
+    ``feet.max_step_length_m``, a single support shorter than the joints'
+    speed limits allow for the step, a ``step_width_m`` other than the
+    standing feet's (within 1 mm: the plan starts where the feet are).
     """
-    if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or not 1 <= n_steps <= max_steps:
-        raise ParameterError("reference.n_steps", n_steps, f"an integer in [1, {max_steps}]")
-    if first_swing not in SIDES:
-        raise ParameterError("reference.first_swing", first_swing, "'left' or 'right'")
+    turn = check_walk(n_steps, turn_per_step_rad, first_swing)
     length = float(step_length_m)
     if not math.isfinite(length) or abs(length) > feet.max_step_length_m:
         raise ParameterError("reference.step_length_m", step_length_m,
                              f"a step within the legs' reach, |step| <= {feet.max_step_length_m:.3f} m")
     width = feet.width_m
-    if step_width_m is not None and abs(step_width_m - width) > 1e-3:
+    if abs(step_width_m - width) > 1e-3:
         raise ParameterError("reference.step_width_m", step_width_m,
                              f"the robot's standing foot spacing {width:.4f} m (within 1 mm: the walk starts "
                              "where its feet stand)")
-    turn = float(turn_per_step_rad)
-    if not math.isfinite(turn) or abs(turn) > max_turn_per_step_rad:
-        raise ParameterError("reference.turn_per_step_rad", turn_per_step_rad,
-                             f"an angle in [-{max_turn_per_step_rad}, {max_turn_per_step_rad}] rad")
     # the swing foot travels from f_{k-1} to f_{k+1}: twice the advance (and at least the yawing of the foot)
     travel = 2.0 * abs(length)
     shortest = feet.swing_time_per_m_s * travel
     if single_support_s < shortest:
         raise ParameterError("reference.single_support_s", single_support_s,
                              f"at least {shortest:.3g} s: the joints' speed limits for a swing of {travel:.3g} m")
-    ankles = {"left": np.asarray(feet.left_ankle_m, dtype=float), "right": np.asarray(feet.right_ankle_m, dtype=float)}
-    soles = {"left": feet.left_sole, "right": feet.right_sole}
-    mid = 0.5 * (ankles["left"] + ankles["right"])
-    lateral_axis = ankles["left"] - ankles["right"]
+    left, right = np.asarray(feet.left_ankle_m, dtype=float), np.asarray(feet.right_ankle_m, dtype=float)
+    lateral_axis = left - right
     heading = math.atan2(-lateral_axis[0], lateral_axis[1])  # the left foot is at +90 degrees from the heading
-    offset = {"left": 0.5 * width, "right": -0.5 * width}
-    other = {"left": "right", "right": "left"}
-
-    def foot(midline, yaw, side):
-        lateral = np.array([-math.sin(yaw), math.cos(yaw)]) * offset[side]
-        return SoleFootstep(tuple(midline + lateral), yaw, side, soles[side])
-
-    side = first_swing
-    steps = [SoleFootstep(tuple(ankles[side]), heading, side, soles[side]),
-             SoleFootstep(tuple(ankles[other[side]]), heading, other[side], soles[other[side]])]
-    yaw = heading
-    for _ in range(int(n_steps)):
-        chord = yaw + 0.5 * turn
-        mid = mid + length * np.array([math.cos(chord), math.sin(chord)])
-        yaw += turn
-        steps.append(foot(mid, yaw, side))
-        side = other[side]
-    try:
-        return FootstepPlan(tuple(steps), single_support_s, double_support_s, initial_double_support_s,
-                            final_double_support_s)
-    except ParameterError as exc:
-        if exc.name != "reference.footsteps":
-            raise
-        raise ParameterError("reference.turn_per_step_rad", turn_per_step_rad,
-                             f"a walk whose feet do not collide ({exc.expected})") from None
+    soles = {"left": feet.left_sole, "right": feet.right_sole}
+    prints = arc_footprints(0.5 * (left + right), heading, width, int(n_steps), length, turn, first_swing)
+    steps = tuple(SoleFootstep(position, yaw, side, soles[side]) for position, yaw, side in prints)
+    return FootstepPlan.assemble(steps, single_support_s, double_support_s, initial_double_support_s,
+                                 final_double_support_s, "reference.turn_per_step_rad", turn_per_step_rad)

@@ -59,6 +59,65 @@ def _pair(name: str, value) -> tuple[float, float]:
         raise ParameterError(name, value, "a pair [x, y] of finite numbers in m") from None
 
 
+#: the [reference] keys a generated walk reads (fri_mpc.config.settings.ReferenceSettings)
+WALK_KEYS = ("n_steps", "step_length_m", "step_width_m", "turn_per_step_rad", "single_support_s",
+             "double_support_s", "initial_double_support_s", "final_double_support_s", "first_swing")
+
+
+def walk_arguments(reference: ReferenceSettings) -> dict:
+    """The generator's arguments from ``[reference]``: a straight walk (``kind = "walk"``) is a turn of 0."""
+    args = {key: getattr(reference, key) for key in WALK_KEYS}
+    if reference.kind != "walk_turn":
+        args["turn_per_step_rad"] = 0.0
+    return args
+
+
+def check_walk(n_steps, turn_per_step_rad, first_swing) -> float:
+    """Refuse a step count, a turn or a first swing side no walk may have; return the turn in [rad]."""
+    if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or not 1 <= n_steps <= MAX_STEPS:
+        raise ParameterError("reference.n_steps", n_steps, f"an integer in [1, {MAX_STEPS}]")
+    turn = _real("reference.turn_per_step_rad", turn_per_step_rad)
+    if abs(turn) > MAX_TURN_PER_STEP_RAD:
+        raise ParameterError("reference.turn_per_step_rad", turn_per_step_rad,
+                             f"an angle in [-{MAX_TURN_PER_STEP_RAD}, {MAX_TURN_PER_STEP_RAD}] rad")
+    if first_swing not in SIDES:
+        raise ParameterError("reference.first_swing", first_swing, "'left' or 'right'")
+    return turn
+
+
+def arc_footprints(mid_m, heading_rad: float, width_m: float, n_steps: int, step_length_m: float,
+                   turn_per_step_rad: float, first_swing: str) -> list[tuple[tuple[float, float], float, str]]:
+    """``(position, yaw, side)`` of the two standing feet and of every step of a walk along a circular arc.
+
+    The walk's midline starts at ``mid_m`` (the standing ankles' midpoint)
+    heading ``heading_rad`` and advances ``step_length_m`` per step along
+    chords of a circle of radius ``step_length_m / (2 sin(turn / 2))``,
+    turning by ``turn_per_step_rad`` per step; each foot sits ``width_m / 2``
+    to its side of the midline, yawed with it; ``first_swing`` stands first
+    in the list and steps first. The one geometry of every generated walk
+    (NAO soles: :meth:`FootstepPlan.turning`; a robot's own:
+    :func:`fri_mpc.walking.feet.walk_on_feet`).
+    """
+    other = {"left": "right", "right": "left"}
+    offset = {"left": 0.5 * width_m, "right": -0.5 * width_m}
+
+    def foot(midline, yaw, side):
+        lateral = np.array([-math.sin(yaw), math.cos(yaw)]) * offset[side]
+        return tuple(midline + lateral), yaw, side
+
+    mid = np.asarray(mid_m, dtype=float)
+    side = first_swing
+    prints = [foot(mid, heading_rad, side), foot(mid, heading_rad, other[side])]
+    yaw = heading_rad
+    for _ in range(n_steps):
+        chord = yaw + 0.5 * turn_per_step_rad  # direction of the chord of the arc
+        mid = mid + step_length_m * np.array([math.cos(chord), math.sin(chord)])
+        yaw += turn_per_step_rad
+        prints.append(foot(mid, yaw, side))
+        side = other[side]
+    return prints
+
+
 def _rotation(yaw_rad: float) -> np.ndarray:
     c, s = math.cos(yaw_rad), math.sin(yaw_rad)
     return np.array([[c, -s], [s, c]])
@@ -187,10 +246,10 @@ class FootstepPlan:
     """
 
     footsteps: tuple[Footstep, ...]
-    single_support_s: float = 0.4
-    double_support_s: float = 0.1
-    initial_double_support_s: float = 0.5
-    final_double_support_s: float = 0.5
+    single_support_s: float
+    double_support_s: float
+    initial_double_support_s: float
+    final_double_support_s: float
 
     def __post_init__(self) -> None:
         try:
@@ -221,17 +280,22 @@ class FootstepPlan:
     # -- constructors -------------------------------------------------------
 
     @classmethod
+    def from_settings(cls, reference: ReferenceSettings) -> "FootstepPlan":
+        """The walk of a ``[reference]`` section on NAO soles: ``kind = "walk_turn"`` turns, any other is straight."""
+        return cls.turning(**walk_arguments(reference))
+
+    @classmethod
     def straight(
         cls,
-        n_steps: int = 10,
-        step_length_m: float = 0.04,
-        step_width_m: float = 0.10,
-        single_support_s: float = 0.4,
-        double_support_s: float = 0.1,
+        n_steps: int,
+        step_length_m: float,
+        step_width_m: float,
+        single_support_s: float,
+        double_support_s: float,
+        initial_double_support_s: float,
+        final_double_support_s: float,
+        first_swing: str,
         *,
-        initial_double_support_s: float = 0.5,
-        final_double_support_s: float = 0.5,
-        first_swing: str = "right",
         start_m=(0.0, 0.0),
         heading_rad: float = 0.0,
     ) -> "FootstepPlan":
@@ -240,49 +304,37 @@ class FootstepPlan:
         ``start_m`` is where the CoM starts at rest: the midpoint of the two
         initial sole centroids, in [m] (the ankles are 0.0315 m behind it).
         ``first_swing`` is the side of the first step. The last two feet are
-        ``step_length_m`` apart along the walk.
+        ``step_length_m`` apart along the walk. The durations are those of
+        the ``[reference]`` keys of the same names.
         """
         return cls.turning(
-            n_steps,
-            step_length_m,
-            step_width_m,
-            0.0,
-            single_support_s,
-            double_support_s,
-            initial_double_support_s=initial_double_support_s,
-            final_double_support_s=final_double_support_s,
-            first_swing=first_swing,
-            start_m=start_m,
-            heading_rad=heading_rad,
+            n_steps, step_length_m, step_width_m, 0.0, single_support_s, double_support_s,
+            initial_double_support_s, final_double_support_s, first_swing, start_m=start_m, heading_rad=heading_rad,
         )
 
     @classmethod
     def turning(
         cls,
-        n_steps: int = 10,
-        step_length_m: float = 0.04,
-        step_width_m: float = 0.10,
-        turn_per_step_rad: float = 0.15,
-        single_support_s: float = 0.4,
-        double_support_s: float = 0.1,
+        n_steps: int,
+        step_length_m: float,
+        step_width_m: float,
+        turn_per_step_rad: float,
+        single_support_s: float,
+        double_support_s: float,
+        initial_double_support_s: float,
+        final_double_support_s: float,
+        first_swing: str,
         *,
-        initial_double_support_s: float = 0.5,
-        final_double_support_s: float = 0.5,
-        first_swing: str = "right",
         start_m=(0.0, 0.0),
         heading_rad: float = 0.0,
     ) -> "FootstepPlan":
-        """A walk along a circular arc (positive turn: to the left).
+        """A walk on NAO soles along a circular arc (positive turn: to the left); :func:`arc_footprints`.
 
-        The walk's midline advances ``step_length_m`` per step along chords
-        of a circle of radius ``step_length_m / (2 sin(turn / 2))``, turning
-        by ``turn_per_step_rad`` per step; step ``k`` is yawed by
-        ``heading_rad + k * turn_per_step_rad`` and placed
-        ``step_width_m / 2`` to its side of the midline. Other arguments as
-        in :meth:`straight`.
+        Step ``k`` is yawed by ``heading_rad + k * turn_per_step_rad`` and
+        placed ``step_width_m / 2`` to its side of the midline. Other
+        arguments as in :meth:`straight`.
         """
-        if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or not 1 <= n_steps <= MAX_STEPS:
-            raise ParameterError("reference.n_steps", n_steps, f"an integer in [1, {MAX_STEPS}]")
+        turn = check_walk(n_steps, turn_per_step_rad, first_swing)
         length = _real("reference.step_length_m", step_length_m)
         if abs(length) > MAX_STEP_LENGTH_M:
             raise ParameterError(
@@ -294,48 +346,28 @@ class FootstepPlan:
             raise ParameterError(
                 "reference.step_width_m", step_width_m, f"a width in [{lo}, {hi}] m (NAO soles must not overlap)"
             )
-        turn = _real("reference.turn_per_step_rad", turn_per_step_rad)
-        if abs(turn) > MAX_TURN_PER_STEP_RAD:
-            raise ParameterError(
-                "reference.turn_per_step_rad",
-                turn_per_step_rad,
-                f"an angle in [-{MAX_TURN_PER_STEP_RAD}, {MAX_TURN_PER_STEP_RAD}] rad",
-            )
-        if first_swing not in SIDES:
-            raise ParameterError("reference.first_swing", first_swing, "'left' or 'right'")
         start = np.asarray(_pair("reference.start_m", start_m))
         heading = _real("reference.heading_rad", heading_rad)
-
-        other = {"left": "right", "right": "left"}
-        offset = {"left": 0.5 * width, "right": -0.5 * width}
         # initial ankle midpoint: the sole centroids are 0.0315 m ahead of the ankles
         ahead = polygon_centroid(nao_sole("left"))[0]
         mid = start - ahead * np.array([math.cos(heading), math.sin(heading)])
+        prints = arc_footprints(mid, heading, width, int(n_steps), length, turn, first_swing)
+        steps = tuple(Footstep(position, yaw, side) for position, yaw, side in prints)
+        key, value = ("reference.turn_per_step_rad", turn_per_step_rad) if turn else ("reference.step_width_m", step_width_m)
+        return cls.assemble(steps, single_support_s, double_support_s, initial_double_support_s,
+                            final_double_support_s, key, value)
 
-        def foot(midline, yaw, side):
-            lateral = np.array([-math.sin(yaw), math.cos(yaw)]) * offset[side]
-            return Footstep(tuple(midline + lateral), yaw, side)
-
-        side = first_swing
-        steps = [foot(mid, heading, side), foot(mid, heading, other[side])]
-        yaw = heading
-        for _ in range(int(n_steps)):
-            chord = yaw + 0.5 * turn  # direction of the chord of the arc
-            mid = mid + length * np.array([math.cos(chord), math.sin(chord)])
-            yaw += turn
-            steps.append(foot(mid, yaw, side))
-            side = other[side]
+    @classmethod
+    def assemble(cls, steps, single_support_s, double_support_s, initial_double_support_s, final_double_support_s,
+                 key: str, value) -> "FootstepPlan":
+        """The plan of generated ``steps``; feet that collide are refused as ``key = value``, the parameter that
+        placed them."""
         try:
-            return cls(
-                tuple(steps), single_support_s, double_support_s, initial_double_support_s, final_double_support_s
-            )
+            return cls(tuple(steps), single_support_s, double_support_s, initial_double_support_s,
+                       final_double_support_s)
         except ParameterError as exc:
             if exc.name != "reference.footsteps":
                 raise
-            if turn:
-                key, value = "reference.turn_per_step_rad", turn_per_step_rad
-            else:
-                key, value = "reference.step_width_m", step_width_m
             raise ParameterError(key, value, f"a walk whose feet do not collide ({exc.expected})") from None
 
     # -- phases -------------------------------------------------------------

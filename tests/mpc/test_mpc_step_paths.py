@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 from mpc_helpers import ESTIMATOR, MODEL, controller
+from sim_helpers import nao_walk
 
 from fri_mpc.config import validate
 from fri_mpc.controllers import ControllerContext, Measurement, make_controller
@@ -21,11 +22,11 @@ from fri_mpc.errors import ParameterError
 from fri_mpc.mpc.qp import build_qp
 from fri_mpc.mpc.timing import LatencyHistogram
 from fri_mpc.support import nao_double_support
-from fri_mpc.walking import FootstepPlan, WalkingReference, WalkingSchedule
+from fri_mpc.walking import WalkingReference, WalkingSchedule
 
 
 def _walking_controller(horizon: int = 40):
-    plan = FootstepPlan.straight(6)
+    plan = nao_walk(n_steps=6)
     cfg = validate({"controller": {"name": "mpc_ude", "horizon": horizon, "deadline_s": 1.0}, "estimator": ESTIMATOR})
     ctx = ControllerContext(MODEL, WalkingReference(MODEL, plan), WalkingSchedule(plan), 1e-3, cfg.controller,
                             cfg.estimator)

@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from mpc_helpers import MODEL
+from sim_helpers import nao_walk
 
 from fri_mpc.mpc.polygons import inradius
 from fri_mpc.mpc.window import HorizonWindow
 from fri_mpc.reference import PaperReference
 from fri_mpc.support import SupportSchedule, nao_double_support, nao_sole
-from fri_mpc.walking import FootstepPlan, WalkingReference, WalkingSchedule
+from fri_mpc.walking import WalkingReference, WalkingSchedule
 
 
 def _windows(reference, schedule, t):
@@ -23,7 +24,7 @@ def _windows(reference, schedule, t):
 @pytest.mark.parametrize("t", [0.0, 0.537, 1.999, 3.2])
 def test_lattice_cache_equals_direct_sampling(t):
     """On the control lattice the cached window equals sampling the walking reference and schedule afresh."""
-    plan = FootstepPlan.straight(6)
+    plan = nao_walk(n_steps=6)
     ref, sch = WalkingReference(MODEL, plan), WalkingSchedule(plan)
     a, b = _windows(ref, sch, t)
     np.testing.assert_allclose(a.fri_ref_m, b.fri_ref_m, rtol=0, atol=1e-12)
@@ -45,7 +46,7 @@ def test_window_samples_the_reference_at_the_mpc_grid():
 
 def test_polygon_window_changes_at_phase_boundaries_only():
     """The token changes when a phase boundary enters the horizon and stays equal otherwise."""
-    plan = FootstepPlan.straight(6)
+    plan = nao_walk(n_steps=6)
     win = HorizonWindow(WalkingReference(MODEL, plan), WalkingSchedule(plan), MODEL.omega, 50, 0.01, 0.001, 8, 0.0)
     tokens = [win.at(k * 0.001).poly_token for k in range(2000)]
     changes = sum(a != b for a, b in zip(tokens, tokens[1:]))
@@ -62,7 +63,7 @@ def test_inradius_of_a_box_is_half_its_short_side():
 
 def test_short_first_sample_shifts_every_later_sample():
     """With T_0 = 1 ms the window samples t, t + T_0, t + T_0 + T, ...; cached (lattice) and direct sampling agree."""
-    plan = FootstepPlan.straight(4)
+    plan = nao_walk(n_steps=4)
     ref, sched = WalkingReference(MODEL, plan), WalkingSchedule(plan)
     cached = HorizonWindow(ref, sched, MODEL.omega, 50, 0.01, 0.001, 8, reserve_m=0.015, first_period_s=0.001)
     t = 0.537
@@ -81,7 +82,7 @@ def test_a_window_marched_across_block_refills_equals_a_fresh_fill_bit_for_bit()
     equals, exactly, the window of a new cache filled whole at that time (the kept samples were computed at
     (j + k) dt with the same integer j + k), and direct sampling to rounding; a window handed out before a
     refill keeps its numbers (it views the old block, which is not reused)."""
-    plan = FootstepPlan.straight(6)
+    plan = nao_walk(n_steps=6)
     ref, sch = WalkingReference(MODEL, plan), WalkingSchedule(plan)
 
     def window(**kw):
