@@ -149,6 +149,12 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path)
     ap.add_argument("--stepping", action="store_true",
                     help="push recovery by stepping instead of walking: see stepping_soak()")
+    ap.add_argument("--rebuild", action="store_true",
+                    help="with --stepping: build a new controller for every push (default: one controller for the "
+                         "whole soak, reset before each push, as a robot keeps its controller)")
+    ap.add_argument("--no-deadline", action="store_true",
+                    help="with --stepping: let every solve finish (controller.enforce_deadline = false); late "
+                         "steps are then counted as deadline overruns instead of misses")
     args = ap.parse_args(argv)
     if args.stepping:
         return stepping_soak(args)
@@ -268,16 +274,24 @@ def stepping_soak(args) -> int:
     with one 0.1 s push 0.2 s in, forward or sideways at random, of a size drawn
     between 1.1 x the 0-step bound (the ankle alone cannot take it) and 0.85 x
     the 1-step bound (the stepping MPC reaches 0.93-0.97 of it), restarting after
-    each recovery. Every controller step is timed in wall time and in the
-    thread's CPU time; the steps that solved a stepping QP, and the touchdown
+    each recovery. One controller serves the whole soak (reset before each
+    push, as a robot keeps its controller; ``--rebuild``: a new one per push,
+    whose first solves then set up its workspaces inside the loop). The
+    deadline is enforced as in the walking soak (``controller.enforce_deadline
+    = true``: a late solve is abandoned, the last plan applied, the step
+    counted as a miss; ``--no-deadline``: every solve finishes, a late one is
+    an overrun). Every controller step is timed in wall time and in the
+    thread's CPU time (what the OS gave this thread: the fair figure on a
+    shared machine); the steps that solved a stepping QP, and the touchdown
     steps (the ankle-only MPC's first on the new double support: a new polygon
-    window), are reported apart.
-    ``--minutes`` is simulated time over all runs.
+    window), are reported apart. ``--minutes`` is simulated time over all runs.
     """
+    import dataclasses
+
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from stepping_capability import DIRECTIONS, ROBOTS, bounds_mps2
 
-    from fri_mpc.build import build_run
+    from fri_mpc.build import build_disturbance, build_plant, build_run, check_plant
     from fri_mpc.config import load_config
 
     run_s, push_start_s, push_s = 1.5, 0.2, 0.1
@@ -286,45 +300,71 @@ def stepping_soak(args) -> int:
     bounds = {d: bounds_mps2(ROBOTS["g1"], u) for d, u in DIRECTIONS.items()}
     wall, cpu, stepped, landed = [], [], [], []
     falls = steps_taken = qp_failures = 0
+    counts = dict.fromkeys(("deadline_misses", "deadline_overruns", "fallback_steps"), 0)
+    qp_counts = dict.fromkeys(("deadline_misses", "deadline_overruns"), 0)
+    enforce = not args.no_deadline
     print(f"soak --stepping: {args.controller}, {n_runs} runs of {run_s} s (G1 on one sole, one step each), "
-          "pushes 1.1 x the 0-step to 0.85 x the 1-step bound")
+          f"pushes 1.1 x the 0-step to 0.85 x the 1-step bound; deadline {'enforced' if enforce else 'not enforced'}, "
+          f"{'a new controller per push' if args.rebuild else 'one controller for the soak'}")
     if args.gc == "off":
         gc.disable()
     t_start = time.perf_counter()
+    base = timed = None
     for i in range(n_runs):
         dname = "forward" if rng.random() < 0.5 else "sideways"
         b = bounds[dname]
         A = rng.uniform(1.1 * b[0], 0.85 * b[1])
         u = DIRECTIONS[dname]
-        run = build_run(load_config(ROBOTS["g1"], [
+        cfg = load_config(ROBOTS["g1"], [
             f"controller.name={args.controller}", f"simulation.duration_s={run_s}",
+            f"controller.enforce_deadline={'true' if enforce else 'false'}",
             f"disturbance.pulse_mps2=[{A * u[0]!r}, {A * u[1]!r}]", f"disturbance.pulse_start_s={push_start_s}",
-            f"disturbance.pulse_duration_s={push_s}"]))
+            f"disturbance.pulse_duration_s={push_s}"])
+        if base is None or args.rebuild:
+            run = base = build_run(cfg)
+            timed = None
+        else:  # the same support and controller; this push's disturbance, and a plant that feels it
+            dist = build_disturbance(cfg, base.params)
+            plant = build_plant(cfg, check_plant(cfg), base.params, dist, base.support)
+            run = dataclasses.replace(base, config=cfg, disturbance=dist, plant=plant)
         ctrl = run.controller
-        inner = ctrl.step
+        if timed is None:
+            inner = ctrl.step
 
-        def timed(meas, inner=inner, ctrl=ctrl):
-            solves, swinging = ctrl.step_qp_solves, ctrl._touchdown_s is not None
-            c0, t0 = time.thread_time_ns(), time.perf_counter_ns()
-            out = inner(meas)
-            wall.append((time.perf_counter_ns() - t0) / 1e3)
-            cpu.append((time.thread_time_ns() - c0) / 1e3)
-            stepped.append(ctrl.step_qp_solves != solves)
-            landed.append(swinging and ctrl._touchdown_s is None)  # the ankle-only MPC's first step on the new support
-            return out
+            def timed(meas, inner=inner, ctrl=ctrl):
+                solves, swinging = ctrl.step_qp_solves, ctrl._touchdown_s is not None
+                c0, t0 = time.thread_time_ns(), time.perf_counter_ns()
+                out = inner(meas)
+                wall.append((time.perf_counter_ns() - t0) / 1e3)
+                cpu.append((time.thread_time_ns() - c0) / 1e3)
+                stepped.append(ctrl.step_qp_solves != solves or (swinging and ctrl._touchdown_s is not None))
+                landed.append(swinging and ctrl._touchdown_s is None)  # the ankle-only MPC's first on the new support
+                return out
 
-        ctrl.step = timed
+            ctrl.step = timed
         _, metrics = run.simulate()
         falls += bool(metrics["fell"])
         steps_taken += len(metrics["steps"]["taken"])
-        qp_failures += metrics["mpc"]["stepping_qp"]["failures"]
+        mp = metrics["mpc"]
+        qp_failures += mp["stepping_qp"]["failures"]
+        for key in counts:
+            counts[key] += mp[key]
+        for key in qp_counts:
+            qp_counts[key] += mp["stepping_qp"][key]
         if (i + 1) % 10 == 0 or i + 1 == n_runs:
             print(f"  {i + 1}/{n_runs} runs, wall {time.perf_counter() - t_start:.0f} s", flush=True)
     gc.enable()
     wall_a, cpu_a, on = np.array(wall), np.array(cpu), np.array(stepped)
+    n_steps = len(wall_a)
     out = {"controller": args.controller, "runs": n_runs, "falls": falls, "steps_taken": steps_taken,
-           "stepping_qp_failures": qp_failures, "load_average_1min": os.getloadavg()[0]}
+           "stepping_qp_failures": qp_failures, "deadline_enforced": enforce, "rebuild": bool(args.rebuild),
+           "controller_steps": n_steps, **counts, "stepping_qp": qp_counts,
+           "load_average_1min": os.getloadavg()[0]}
     print(f"{n_runs} runs: {falls} falls, {steps_taken} steps taken, {qp_failures} stepping-QP failures")
+    print(f"deadline (1 ms, {'enforced' if enforce else 'not enforced'}): misses {counts['deadline_misses']} "
+          f"({qp_counts['deadline_misses']} of them stepping QPs), overruns {counts['deadline_overruns']} "
+          f"({qp_counts['deadline_overruns']} stepping QPs), solver-failure fallbacks {counts['fallback_steps']}; "
+          f"of {n_steps} controller steps ({100 * (counts['deadline_misses'] + counts['deadline_overruns']) / n_steps:.4f} %)")
     touch = np.array(landed)
     for label, sel in (("steps with a stepping QP", on), ("touchdown steps", touch),
                        ("all other steps", ~on & ~touch), ("all controller steps", np.ones_like(on))):
@@ -334,7 +374,7 @@ def stepping_soak(args) -> int:
                    "over_1ms": int(np.count_nonzero(v > 1000.0))}
             out[f"{label}, {clock}"] = row
             print(f"  {label:25s} {clock:4s} us: median {row['median_us']:6.1f}, p99 {row['p99_us']:7.1f}, "
-                  f"p99.9 {row['p99_9_us']:7.1f}, max {row['max_us']:7.0f}; over the 1 ms deadline "
+                  f"p99.9 {row['p99_9_us']:7.1f}, max {row['max_us']:7.0f}; over 1 ms "
                   f"{row['over_1ms']} of {row['steps']} ({100 * row['over_1ms'] / row['steps']:.3f} %)")
     print(f"  load average during the run: {os.getloadavg()[0]:.2f} (1 min), {os.cpu_count()} CPUs")
     if args.json:

@@ -155,6 +155,9 @@ class _MPCController(Controller):
         self.step_qp_solves = 0
         self.step_qp_slack_max_m = 0.0
         self.step_qp_failures = 0
+        self.step_qp_deadline_misses = 0
+        self.step_qp_deadline_overruns = 0
+        self._step_plan = None
 
     def _reset(self, measurement: Measurement) -> None:
         self._reset_counters()
@@ -172,7 +175,7 @@ class _MPCController(Controller):
         t0 = time.perf_counter_ns()
         t = measurement.time_s
         if self._stepping is not None:
-            cop = self._step_control(measurement, dhat)
+            cop = self._step_control(measurement, dhat, t0)
             if cop is not None:
                 self.timer.add((time.perf_counter_ns() - t0) * 1e-3)
                 self._cop_prev = cop
@@ -216,14 +219,23 @@ class _MPCController(Controller):
         self._cop_prev = cop = np.array(cop, dtype=float)
         return self._torque_from_cop(cop)  # the ground CoP at the measured CoM (ankle height aware)
 
-    def _step_control(self, measurement: Measurement, dhat: np.ndarray) -> np.ndarray | None:
+    def _step_control(self, measurement: Measurement, dhat: np.ndarray, t0_ns: int) -> np.ndarray | None:
         """The CoP of a step (and its footstep command), or None when the ankle-only MPC acts this period.
 
         A step starts when the capture point ``q = xi + dhat / w2`` leaves the
         polygon in force (what the ankle can absorb with the estimate held) and
         a step is left; until its touchdown the stepping QP plans the CoP and
         moves the landing. At touchdown the ankle-only MPC takes over on the
-        new support (its window is sampled afresh: the schedule changed).
+        new support (its window reads the schedule again: it changed).
+
+        The deadline acts on the stepping QP as on the ankle-only one: with
+        ``enforce_deadline`` DAQP gets the time left (or
+        ``solver_time_limit_s`` if shorter) and a plan that is not ready at
+        the deadline is abandoned; the step then applies the last plan of
+        this swing, shifted to now (its CoP at ``t``, its landing), and is
+        counted in ``deadline_misses`` (and ``stepping_qp.deadline_misses``).
+        Without it every solve finishes and a late one is counted in
+        ``deadline_overruns``.
         """
         t = measurement.time_s
         st = self._stepping
@@ -246,19 +258,46 @@ class _MPCController(Controller):
                     return None
                 return _inside(polygon, self._hold_m + HOLD_GAIN * (q - self._hold_m))
             self._touchdown_s = t + self._swing_s
+            self._step_plan = None  # (time, plan) of the last stepping QP solved in this swing
         ankle, sole_rel, swing, _ = st.stance(t)
         region_rel = self._regions[swing]
-        try:
-            plan = self._step_qp.solve(self._touchdown_s - t, q, self._cop_prev, ankle, sole_rel, mirrored(sole_rel),
-                                       region_rel)
-        except FriMpcError:
-            plan = None
-        self.step_qp_solves += 1
-        if plan is None or plan.status != "optimal":
+        deadline_ns = t0_ns + self._deadline_ns
+        limit_s = self.solver.time_limit_s  # the [controller] solver_time_limit_s (0: none)
+        plan, missed = None, False
+        if self.enforce_deadline:  # the time left, as the ankle-only solves get it (MPCSolver.solve_step)
+            left_s = (deadline_ns - time.perf_counter_ns()) * 1e-9
+            missed = left_s <= 0.0
+            limit_s = left_s if limit_s <= 0.0 else min(left_s, limit_s)
+        if not missed:
+            try:
+                plan = self._step_qp.solve(self._touchdown_s - t, q, self._cop_prev, ankle, sole_rel,
+                                           mirrored(sole_rel), region_rel, limit_s)
+            except FriMpcError:
+                plan = None
+            self.step_qp_solves += 1
+            now = time.perf_counter_ns()
+            if now > deadline_ns and not self.enforce_deadline:
+                self.deadline_overruns += 1  # would have been abandoned on a robot
+                self.step_qp_deadline_overruns += 1
+            elif self.enforce_deadline:
+                # a late answer, or DAQP stopped by the time left (10 us: the solver's own clock)
+                missed = now > deadline_ns or (plan is not None and plan.status == "time_limit"
+                                               and now >= deadline_ns - 10_000)
+        if missed:
+            self.deadline_misses += 1
+            self.step_qp_deadline_misses += 1
+            if self._step_plan is not None:  # the last plan of this swing, shifted to now
+                t_plan, last = self._step_plan
+                landing, cop = last.landing_m, ankle + _inside(sole_rel, last.cop_after(t - t_plan) - ankle)
+            else:  # none yet: the capture point's nearest landing, the CoP nearest to it
+                landing = ankle + region_rel.project(q - ankle)
+                cop = ankle + sole_rel.project(q - ankle)
+        elif plan is None or plan.status != "optimal":
             self.step_qp_failures += 1
             landing = ankle + region_rel.project(q - ankle)
             cop = ankle + sole_rel.project(q - ankle)
         else:
+            self._step_plan = (t, plan)
             self.step_qp_slack_max_m = max(self.step_qp_slack_max_m, plan.slack_m)
             # the QP's CoP is in the stance sole to DAQP's tolerance: projected only when it is outside
             landing, cop = plan.landing_m, ankle + _inside(sole_rel, plan.cop_m - ankle)
@@ -292,7 +331,9 @@ class _MPCController(Controller):
         }
         if self._stepping is not None:
             out["mpc"]["stepping_qp"] = {"solves": int(self.step_qp_solves), "failures": int(self.step_qp_failures),
-                                         "slack_max_m": float(self.step_qp_slack_max_m)}
+                                         "slack_max_m": float(self.step_qp_slack_max_m),
+                                         "deadline_misses": int(self.step_qp_deadline_misses),
+                                         "deadline_overruns": int(self.step_qp_deadline_overruns)}
         return out
 
 

@@ -18,6 +18,8 @@ sample of a window built by hand) both call it.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.optimize import linprog
 
@@ -73,6 +75,25 @@ def halfplane_inradius(A: np.ndarray, b: np.ndarray) -> float:
     return float(res.x[2]) if res.success else 0.0
 
 
+def inradius_floor(A: np.ndarray, b: np.ndarray) -> float:
+    """A lower bound of the inradius of ``{p : A p <= b}`` (unit normals, no padding rows), in [m], without an LP.
+
+    Any point ``c`` gives one: the disc of radius ``min(b - A c)`` about it is
+    inside every half-plane. ``c`` is the least-squares solution of ``A c = b``
+    (for a box its centre, for a polygon a point near its middle), from the
+    2 x 2 normal equations. The bound is negative when ``c`` is outside (it
+    says nothing then) and never above the inradius. A few microseconds,
+    against about 1.5 ms for :func:`halfplane_inradius`'s LP.
+    """
+    AtA = A.T @ A
+    det = AtA[0, 0] * AtA[1, 1] - AtA[0, 1] * AtA[1, 0]
+    if not det > 1e-12:  # all normals (anti)parallel: an unbounded strip, no useful point
+        return -math.inf
+    Atb = A.T @ b
+    c = np.array([AtA[1, 1] * Atb[0] - AtA[0, 1] * Atb[1], AtA[0, 0] * Atb[1] - AtA[1, 0] * Atb[0]]) / det
+    return float(np.min(b - A @ c))
+
+
 def inradius(polygon: SupportPolygon) -> float:
     """Radius of the largest disc inside ``polygon`` (Chebyshev radius), in [m]; inf when unbounded."""
     if not polygon.is_bounded:
@@ -97,7 +118,9 @@ def polygon_table(A, b, reserve_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         ``(P,)`` reserve of each polygon, ``min(reserve_m, inradius / 2)``
         (0 when none is asked for); ``(P, R)`` offsets ``b - reserve`` on the
         real rows, ``b`` on the padding; ``(P, R)`` padding mask. Equal
-        polygons cost one inradius (one LP) per call.
+        polygons cost one inradius per call; it is an LP only where the
+        reserve asked for exceeds half of :func:`inradius_floor` (a new
+        polygon at a touchdown, the double-support hull, costs no LP then).
     """
     A = np.asarray(A, dtype=float)
     b = np.asarray(b, dtype=float)
@@ -111,7 +134,11 @@ def polygon_table(A, b, reserve_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             continue
         key = (A[k].tobytes(), b[k].tobytes(), r)
         if key not in seen:
-            seen[key] = min(r, RESERVE_INRADIUS_FRACTION * halfplane_inradius(A[k], b[k]))
+            real = np.any(A[k] != 0.0, axis=-1)
+            if r <= RESERVE_INRADIUS_FRACTION * inradius_floor(A[k][real], b[k][real]):
+                seen[key] = r  # the cap cannot bind: the inradius is at least the floor (no LP)
+            else:
+                seen[key] = min(r, RESERVE_INRADIUS_FRACTION * halfplane_inradius(A[k], b[k]))
         reserve[k] = seen[key]
     padded = ~np.any(A != 0.0, axis=-1)
     tightened = b - np.where(~padded, reserve[:, None], 0.0)

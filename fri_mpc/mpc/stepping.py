@@ -68,12 +68,27 @@ class SteppingWeights:
 
 @dataclass(frozen=True)
 class StepPlan:
-    """The answer of one stepping QP: the CoP to apply now and the landing, in [m]; the slack in [m]."""
+    """The answer of one stepping QP: the CoP to apply now and the landing, in [m]; the slack in [m].
+
+    ``cops_m`` (``(N, 2)``, when the QP was solved): the planned CoP of every
+    sample, the first ``first_period_s`` long and the others
+    ``STEP_QP_PERIOD_S``; :meth:`cop_after` reads it, for a later control
+    period that has no plan of its own (a missed deadline).
+    """
 
     cop_m: np.ndarray
     landing_m: np.ndarray
     slack_m: float
     status: str
+    cops_m: np.ndarray | None = None
+    first_period_s: float = 0.0
+
+    def cop_after(self, elapsed_s: float) -> np.ndarray:
+        """The planned CoP ``elapsed_s`` after the plan was made, in [m] (the last sample's beyond the horizon)."""
+        if self.cops_m is None or elapsed_s < self.first_period_s - 1e-9:
+            return self.cop_m
+        k = 1 + int(math.floor((elapsed_s - self.first_period_s) / STEP_QP_PERIOD_S + 1e-9))
+        return self.cops_m[min(k, len(self.cops_m) - 1)]
 
 
 def capture_matrices(omega: float, durations_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -159,4 +174,5 @@ def solve_step(omega: float, first_period_s: float, time_to_touchdown_s: float, 
         raise SolverError(f"stepping QP ({name}): {exc}") from None
     if z is None:
         return StepPlan(stance.project(q0), f_nom, float("inf"), "infeasible")
-    return StepPlan(np.array([z[0], z[N]]), np.array(z[ix_f:ix_f + 2]), float(z[ix_s]), "optimal")
+    return StepPlan(np.array([z[0], z[N]]), np.array(z[ix_f:ix_f + 2]), float(z[ix_s]), "optimal",
+                    np.column_stack([z[:N], z[N:2 * N]]), float(first_period_s))

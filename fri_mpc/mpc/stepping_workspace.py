@@ -48,6 +48,10 @@ except ImportError:  # pragma: no cover - daqp is a core dependency
 DAQP_INF = 1e30
 #: touchdown times within this of a sample start are on it, in [s] (as in fri_mpc/mpc/stepping.py)
 TIME_TOL_S = 1e-9
+#: DAQP's exit flag for a solve stopped by its time limit
+DAQP_TIME_LIMIT = -7
+#: granularity of the time limit handed to DAQP, in [s] (as fri_mpc/mpc/backends/daqp_.py's)
+TIME_LIMIT_STEP_S = 50e-6
 #: shapes kept at most (a run's swings use a handful; a bound in case a caller varies the polygons)
 MAX_SHAPES = 64
 
@@ -68,6 +72,7 @@ class _Shape:
     h0: np.ndarray
     bu: np.ndarray  # DAQP's upper bounds: nz variable bounds, then the m rows
     model: object
+    time_limit_s: float = 0.0  # the time limit in DAQP's settings now, in [s] (0: none)
 
 
 def _shape(omega: float, first_period_s: float, n_before: int, stance_rel: SupportPolygon,
@@ -199,14 +204,24 @@ class SteppingQP:
         return shape
 
     def solve(self, time_to_touchdown_s: float, capture_point_m, cop_prev_m, stance_ankle_m,
-              stance_rel: SupportPolygon, landed_rel: SupportPolygon, region_rel: SupportPolygon) -> StepPlan:
+              stance_rel: SupportPolygon, landed_rel: SupportPolygon, region_rel: SupportPolygon,
+              time_limit_s: float = 0.0) -> StepPlan:
         """One stepping QP from the capture point ``q_0`` now; the polygons relative to the stance ankle ``a_0``.
 
         The answer is that of :func:`~fri_mpc.mpc.stepping.solve_step` with
         the stance sole and the region moved to ``a_0`` (world frame).
+        ``time_limit_s``: DAQP's time limit for this solve, in [s] (0: none),
+        rounded down to 50 us as the ankle-only backend's
+        (:meth:`~fri_mpc.mpc.backends.daqp_.DAQPBackend.set_time_limit`); a
+        solve it stops comes back with status ``"time_limit"``.
         """
         shape = self._get(samples_before_touchdown(self.first_period_s, time_to_touchdown_s), stance_rel, landed_rel,
                           region_rel)
+        if time_limit_s > 0:
+            time_limit_s = max(math.floor(time_limit_s / TIME_LIMIT_STEP_S) * TIME_LIMIT_STEP_S, TIME_LIMIT_STEP_S)
+        if time_limit_s != shape.time_limit_s:  # settings are rewritten only when the rounded limit changes
+            shape.time_limit_s = float(time_limit_s)
+            shape.model.settings = {"time_limit": shape.time_limit_s}
         x = self._x
         x[0], x[1] = capture_point_m[0], capture_point_m[1]
         x[2], x[3] = stance_ankle_m[0], stance_ankle_m[1]
@@ -222,6 +237,8 @@ class SteppingQP:
         if exitflag <= 0:
             f_nom = np.asarray(stance_ankle_m, float) + region_rel.project(np.zeros(2))
             stance = stance_rel.transformed(np.asarray(stance_ankle_m, float))
-            return StepPlan(stance.project(np.asarray(capture_point_m, float)), f_nom, float("inf"),
-                            "infeasible" if exitflag == -1 else "error")
-        return StepPlan(np.array([z[0], z[N]]), np.array([z[2 * N], z[2 * N + 1]]), float(z[2 * N + 2]), "optimal")
+            status = {-1: "infeasible", DAQP_TIME_LIMIT: "time_limit"}.get(int(exitflag), "error")
+            return StepPlan(stance.project(np.asarray(capture_point_m, float)), f_nom, float("inf"), status)
+        cops = np.column_stack([z[:N], z[N:2 * N]])
+        return StepPlan(cops[0].copy(), np.array([z[2 * N], z[2 * N + 1]]), float(z[2 * N + 2]), "optimal", cops,
+                        self.first_period_s)

@@ -178,6 +178,18 @@ class SteppingSupport(SupportSchedule):
     def polygon_at(self, time_s: float) -> SupportPolygon:
         return self._phases[bisect.bisect_right(self._starts, time_s + TIME_TOL_S) - 1][0]
 
+    def polygons_over(self, times_s) -> list[SupportPolygon]:
+        """:meth:`polygon_at` at each of ``times_s``: one sorted search for all of them.
+
+        The same phases as :meth:`polygon_at` (``searchsorted(side="right")``
+        is ``bisect_right``); the controller's horizon window reads a whole
+        block (a thousand times) at a touchdown, where one ``bisect`` per time
+        took about 0.5 ms.
+        """
+        idx = np.searchsorted(self._starts, np.asarray(times_s, dtype=float) + TIME_TOL_S, side="right") - 1
+        phases = self._phases
+        return [phases[i][0] for i in idx.tolist()]
+
     def reach_at(self, time_s: float) -> SupportPolygon:
         """Hull of the polygon in force and every sole the steps left at ``time_s`` can land."""
         return self._phases[bisect.bisect_right(self._starts, time_s + TIME_TOL_S) - 1][1]
