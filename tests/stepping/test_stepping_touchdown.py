@@ -23,8 +23,13 @@ from scipy.spatial import ConvexHull
 
 from fri_mpc.build import build_run
 from fri_mpc.config import load_config
-from fri_mpc.mpc.polygons import (RESERVE_INRADIUS_FRACTION, halfplane_inradius, inradius_floor, padded_halfplanes,
-                                  polygon_table)
+from fri_mpc.mpc.polygons import (
+    RESERVE_INRADIUS_FRACTION,
+    halfplane_inradius,
+    inradius_floor,
+    padded_halfplanes,
+    polygon_table,
+)
 from fri_mpc.mpc.stepping import solve_step
 from fri_mpc.mpc.window import HorizonWindow
 from fri_mpc.stepping.bounds import koolen_distance_m, pulse_bound_mps2
