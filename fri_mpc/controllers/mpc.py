@@ -71,6 +71,12 @@ SLACK_TOL_M = 1e-6
 ROUNDING_M = 1e-12
 #: a projection of the first CoP that moves it farther than this is counted, in [m]
 PROJECTION_TOL_M = 1e-9
+#: the landing is fixed this long before touchdown, in [s]: the swing's last periods prepare the ankle-only MPC's
+#: first step on the new support (_MPCController._prepare_touchdown)
+LANDING_COMMIT_S = 0.008
+#: what a warm-up solve at the end of a swing leaves of its period, in [s] (a DAQP round that starts before it ends
+#: after it: up to about 0.3 ms on the G1)
+WARMUP_MARGIN_S = 300e-6
 #: after a step that leaves the reference out of reach: CoP = c + k (q - c), the capture-point error decaying at
 #: rate (k - 1) w (as in fri_mpc/controllers/oracle.py)
 HOLD_GAIN = 2.0
@@ -151,6 +157,9 @@ class _MPCController(Controller):
         self.solver.reset()
         self.predictor.reset()
         self._touchdown_s = None  # a swing in progress: its touchdown time
+        self._landing_m = None  # the landing commanded last in this swing
+        self._window_ready = False  # the window reads the schedule of the coming touchdown already
+        self._warm_done = False  # an ankle-only solve on the touchdown window has ended in this swing
         self._hold_m = None  # after a step that left the reference behind: the capture point held
         self.step_qp_solves = 0
         self.step_qp_slack_max_m = 0.0
@@ -163,6 +172,10 @@ class _MPCController(Controller):
         self._reset_counters()
         # at rest the CoP under the CoM is the equilibrium: start the rate term there
         self._cop_prev = np.array(measurement.com_m, dtype=float)
+        # the first step's window (a block of the reference and the schedule, about 0.5 ms) is read now, before the
+        # loop, and not inside the first step; the schedule may have been reset since the last run
+        self.window.invalidate()
+        self.window.at(measurement.time_s)
 
     @property
     def plan(self) -> Plan | None:
@@ -243,7 +256,9 @@ class _MPCController(Controller):
         q = measurement.com_m + measurement.com_velocity_mps / w + dhat / self.model.omega2
         if self._touchdown_s is not None and t >= self._touchdown_s - 1e-9:
             self._touchdown_s = None
-            self.window.invalidate()
+            if not self._window_ready:  # else read in the last period of the swing, on the final schedule
+                self.window.invalidate()
+            self._window_ready = False
             ref = self.context.reference.sample(t)  # a grid time: the sampled reference's table, not a new sample
             ref_dcm = ref.com_m + ref.com_velocity_mps / w
             polygon = st.polygon_at(t)
@@ -259,6 +274,8 @@ class _MPCController(Controller):
                 return _inside(polygon, self._hold_m + HOLD_GAIN * (q - self._hold_m))
             self._touchdown_s = t + self._swing_s
             self._step_plan = None  # (time, plan) of the last stepping QP solved in this swing
+            self._landing_m = None
+            self._warm_done = False
         ankle, sole_rel, swing, _ = st.stance(t)
         region_rel = self._regions[swing]
         deadline_ns = t0_ns + self._deadline_ns
@@ -301,8 +318,53 @@ class _MPCController(Controller):
             self.step_qp_slack_max_m = max(self.step_qp_slack_max_m, plan.slack_m)
             # the QP's CoP is in the stance sole to DAQP's tolerance: projected only when it is outside
             landing, cop = plan.landing_m, ankle + _inside(sole_rel, plan.cop_m - ankle)
+        cop = np.array(cop, dtype=float)
+        if self._landing_m is not None and self._touchdown_s - t <= LANDING_COMMIT_S + 1e-9:
+            # the end of the swing: the landing commanded last stays (the schedule is final), and the ankle-only
+            # MPC's first window on the new support is read, and its QP solved, now
+            landing = self._landing_m
+            self._prepare_touchdown(measurement, dhat, cop, t0_ns)
+        self._landing_m = landing
         self._footstep = Footstep((float(landing[0]), float(landing[1])), self._touchdown_s)
-        return np.array(cop, dtype=float)
+        return cop
+
+    def _prepare_touchdown(self, measurement: Measurement, dhat: np.ndarray, cop: np.ndarray, t0_ns: int) -> None:
+        """In the last ``LANDING_COMMIT_S`` of a swing: the window at touchdown, and ankle-only solves on it, dropped.
+
+        At touchdown the ankle-only MPC meets a new polygon, the double-support
+        hull, on every sample: a new window (about 0.3 ms) and a QP whose DAQP
+        workspace must find the hull's active diagonal rows (several rounds,
+        1-3 ms on the G1 after a forward step). Once the landing is fixed
+        (``LANDING_COMMIT_S`` before touchdown; the foot is not moved after)
+        the schedule is final, so that work is done in the swing's last
+        periods: the first reads the window at touchdown, the next ones solve
+        the QP on it from the state now (the estimate held) until one solve
+        ends; the plans are not used. The touchdown step then finds its window cached and
+        DAQP warm (the same rows, their working set found). With
+        ``enforce_deadline`` a warm-up gets the time left in its period less
+        ``WARMUP_MARGIN_S``; a cut one keeps the rows it found and the next
+        period goes on from them. Without it the first warm-up runs to its
+        end, so results stay a function of the configuration alone. (The
+        warm-ups count in the solver's ``backend_solves`` and
+        ``fast_path_steps``.)
+        """
+        if self._warm_done:
+            return
+        td = self._touchdown_s
+        if not self._window_ready:  # this period reads the window; the next ones solve
+            self.window.invalidate()
+            self.window.at(td)
+            self._window_ready = True
+            return
+        window = self.window.at(td)
+        deadline_ns = None
+        if self.enforce_deadline:
+            deadline_ns = t0_ns + self._deadline_ns - int(WARMUP_MARGIN_S * 1e9)
+            if time.perf_counter_ns() >= deadline_ns:
+                return
+        plan = self.solver.solve_step(td, measurement.com_m, measurement.com_velocity_mps, dhat, cop, window,
+                                      deadline_ns)
+        self._warm_done = plan.ok
 
     def report(self) -> dict[str, Any]:
         out = super().report()

@@ -147,9 +147,10 @@ def test_the_window_after_a_touchdown_is_a_fresh_window():
 
 
 def test_a_stepping_solve_that_misses_the_deadline_applies_the_last_plan():
-    """Deadline enforced; one swing step gets no time at all (its deadline already passed): it solves nothing,
-    applies the last plan's CoP at its time and keeps the landing, and is counted once in both miss counters."""
-    run = _pushed_run("forward", 0.85, "controller.enforce_deadline=true")
+    """Deadline enforced (0.5 s long, so that the machine's load makes no other miss); one swing step gets no time
+    at all (its deadline already passed): it solves nothing, applies the last plan's CoP at its time and keeps the
+    landing, and is the one miss of the run in both counters."""
+    run = _pushed_run("forward", 0.85, "controller.enforce_deadline=true", "controller.deadline_s=0.5")
     ctrl = run.controller
     inner, seen = ctrl.step, {}
 
@@ -177,7 +178,7 @@ def test_a_stepping_solve_that_misses_the_deadline_applies_the_last_plan():
     ankle = run.support.stance(0.1)[0]
     np.testing.assert_allclose(seen["cop"], ankle + sole.project(seen["expected"] - ankle), rtol=0, atol=1e-15)
     np.testing.assert_array_equal(seen["footstep"].landing_m, seen["landing"])
-    assert m["mpc"]["stepping_qp"]["deadline_misses"] >= 1 and m["mpc"]["deadline_misses"] >= 1
+    assert m["mpc"]["stepping_qp"]["deadline_misses"] == 1 and m["mpc"]["deadline_misses"] == 1
     assert not m["fell"]
 
 
@@ -190,3 +191,49 @@ def test_a_microsecond_deadline_makes_every_swing_step_a_counted_miss():
     assert len(m["steps"]["taken"]) == 1
     assert qp["deadline_misses"] == 300 and qp["failures"] == 0 and qp["deadline_overruns"] == 0
     assert m["mpc"]["deadline_misses"] >= 300
+
+
+@pytest.mark.parametrize("direction", ["forward", "sideways"])
+def test_the_touchdown_step_is_prepared_in_the_swing_and_solves_the_same_qp(direction):
+    """The landing stays fixed over the swing's last LANDING_COMMIT_S; the touchdown step then meets no new polygon
+    window (the QP's G version is the one the warm-ups left) and its plan is the optimum a cold solver finds for the
+    same inputs: one strictly convex QP, both DAQP answers at its primal tolerance (1e-6 m on rows in metres), so the
+    CoPs agree to 1e-5 m (the observed gap is below 1e-12 m)."""
+    from fri_mpc.controllers.mpc import LANDING_COMMIT_S
+    from fri_mpc.mpc.solver import MPCSolver
+
+    run = _pushed_run(direction)
+    ctrl = run.controller
+    inner_step, inner_solve = ctrl.step, ctrl.solver.solve_step
+    seen, landings = {}, []
+
+    def solve_step(*args):
+        seen["args"] = args
+        return inner_solve(*args)
+
+    def step(meas):
+        td = ctrl._touchdown_s
+        if td is not None and meas.time_s >= td - 1e-9:
+            version = ctrl.solver.qp.G_version
+            out = inner_step(meas)
+            seen.update(version=(version, ctrl.solver.qp.G_version), plan=ctrl.plan, t=meas.time_s,
+                        td_args=seen["args"])
+            return out
+        out = inner_step(meas)
+        if td is not None and td - meas.time_s <= LANDING_COMMIT_S + 1e-9 + 0.01:
+            landings.append((td - meas.time_s, out.footstep.landing_m))
+        return out
+
+    ctrl.step, ctrl.solver.solve_step = step, solve_step
+    _, m = run.simulate()
+    assert not m["fell"]
+    committed = [f for dt, f in landings if dt <= LANDING_COMMIT_S + 1e-9]
+    assert len(committed) == round(LANDING_COMMIT_S / 1e-3) and len({tuple(f) for f in committed}) == 1
+    before, after = seen["version"]
+    assert before == after  # the window (and DAQP's rows) of the touchdown step were set up in the swing
+    cold = MPCSolver(ctrl.problem, "daqp", "auto", 0.0, False)
+    t, com, vel, dhat, cop_prev, window = seen["td_args"][:6]
+    assert t == seen["t"]
+    ref = cold.solve_step(t, com, vel, dhat, cop_prev, window)
+    assert ref.ok and seen["plan"].ok
+    np.testing.assert_allclose(seen["plan"].cops_m, ref.cops_m, atol=1e-5, rtol=0)
