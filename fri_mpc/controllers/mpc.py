@@ -75,8 +75,8 @@ PROJECTION_TOL_M = 1e-9
 #: first step on the new support (_MPCController._prepare_touchdown)
 LANDING_COMMIT_S = 0.008
 #: what a warm-up solve at the end of a swing leaves of its period, in [s] (a DAQP round that starts before it ends
-#: after it: up to about 0.3 ms on the G1)
-WARMUP_MARGIN_S = 300e-6
+#: after it: 0.3-0.5 ms on the G1 on a loaded machine; seven warm-up periods hold the 1-3 ms a forward step needs)
+WARMUP_MARGIN_S = 500e-6
 #: after a step that leaves the reference out of reach: CoP = c + k (q - c), the capture-point error decaying at
 #: rate (k - 1) w (as in fri_mpc/controllers/oracle.py)
 HOLD_GAIN = 2.0

@@ -249,8 +249,8 @@ class DAQPBackend(Backend):
     def solve(self, update: QPUpdate, warm_start=None) -> BackendResult:
         n = self.structure.n
         iters = 0
-        # the time limit bounds the whole call, not each round: past it no new round starts (the working set found
-        # is kept, so the next call goes on from it)
+        # the time limit bounds the whole call, not each round: past it no new round starts (the rows loaded so far
+        # stay, so the next call goes on from them)
         stop_ns = time.perf_counter_ns() + int(self._time_limit * 1e9) if self._time_limit > 0 else None
         cut = False
         try:
@@ -275,10 +275,10 @@ class DAQPBackend(Backend):
                 resid = np.einsum("ij,ij->i", self._cand_a, p) - update.h[self._cand]
                 if not np.any(resid > self._tol):
                     break
-                self._work = np.union1d(self._work, self._cand[resid > -NEAR_M])
                 if stop_ns is not None and time.perf_counter_ns() >= stop_ns:
-                    st, cut = "time_limit", True  # the grown set is loaded by the next call (its check finds it)
+                    st, cut = "time_limit", True  # the next call's first (warm) solve finds these rows again
                     break
+                self._work = np.union1d(self._work, self._cand[resid > -NEAR_M])
                 self._load(update)
         except SolverError:
             raise
@@ -286,7 +286,8 @@ class DAQPBackend(Backend):
             raise SolverError(f"daqp failed: {exc}") from exc
         lam = info.get("lam")
         active = None
-        if lam is not None and not cut:  # (after a cut the multipliers are those of the rows before the last load)  # simple bounds first (the slack's own bound does not count), then rows
+        if lam is not None and not cut:  # simple bounds first (the slack's own bound does not count), then rows;
+            # not after a cut: those multipliers belong to a relaxation
             row_lam = lam[n : n + self._need]
             active = int(np.count_nonzero(lam[: 2 * self.structure.horizon]) + np.count_nonzero(row_lam))
             on = row_lam[len(self._terminal) :] != 0
