@@ -237,3 +237,40 @@ def test_the_touchdown_step_is_prepared_in_the_swing_and_solves_the_same_qp(dire
     ref = cold.solve_step(t, com, vel, dhat, cop_prev, window)
     assert ref.ok and seen["plan"].ok
     np.testing.assert_allclose(seen["plan"].cops_m, ref.cops_m, atol=1e-5, rtol=0)
+
+
+def test_a_time_limited_cold_start_on_the_hull_goes_on_from_call_to_call():
+    """The touchdown QP after a forward step (the hull's 80 diagonal candidate rows), solved cold with a 50 us time
+    limit (DAQP's smallest) call after call, as the swing's warm-ups do: every call adds rows or iterates from where
+    the last stopped, so it ends within a few dozen calls, at the optimum of an unlimited cold solve (1e-5 m, as
+    above)."""
+    from fri_mpc.mpc.solver import MPCSolver
+
+    run = _pushed_run("forward")
+    ctrl = run.controller
+    inner_step, inner_solve, seen = ctrl.step, ctrl.solver.solve_step, {}
+
+    def solve_step(*args):
+        seen["args"] = args
+        return inner_solve(*args)
+
+    def step(meas):
+        td = ctrl._touchdown_s
+        out = inner_step(meas)
+        if td is not None and meas.time_s >= td - 1e-9:
+            seen["td_args"] = seen["args"]
+        return out
+
+    ctrl.step, ctrl.solver.solve_step = step, solve_step
+    run.simulate()
+    args = seen["td_args"][:6]
+    ref = MPCSolver(ctrl.problem, "daqp", "auto", 0.0, False).solve_step(*args)
+    limited = MPCSolver(ctrl.problem, "daqp", "auto", 1e-6, False)
+    assert limited.backend.general_polygon_rows == 0
+    for calls in range(1, 101):
+        plan = limited.solve_step(*args)
+        if plan.ok:
+            break
+        assert plan.status == "time_limit"
+    assert plan.ok and limited.backend.general_polygon_rows == 80 and calls <= 100
+    np.testing.assert_allclose(plan.cops_m, ref.cops_m, atol=1e-5, rtol=0)

@@ -249,8 +249,8 @@ class DAQPBackend(Backend):
     def solve(self, update: QPUpdate, warm_start=None) -> BackendResult:
         n = self.structure.n
         iters = 0
-        # the time limit bounds the whole call, not each round: past it no new round starts (the rows loaded so far
-        # stay, so the next call goes on from them)
+        # the time limit bounds the whole call, not each round: past it no new round starts after the first added
+        # rows (so every call makes progress; the rows loaded stay, and the next call goes on from them)
         stop_ns = time.perf_counter_ns() + int(self._time_limit * 1e9) if self._time_limit > 0 else None
         cut = False
         try:
@@ -275,7 +275,7 @@ class DAQPBackend(Backend):
                 resid = np.einsum("ij,ij->i", self._cand_a, p) - update.h[self._cand]
                 if not np.any(resid > self._tol):
                     break
-                if stop_ns is not None and time.perf_counter_ns() >= stop_ns:
+                if stop_ns is not None and self.rounds > 1 and time.perf_counter_ns() >= stop_ns:
                     st, cut = "time_limit", True  # the next call's first (warm) solve finds these rows again
                     break
                 self._work = np.union1d(self._work, self._cand[resid > -NEAR_M])
