@@ -32,7 +32,10 @@ must send a torque every period, so a plan that is not ready
 time left as its time limit (DAQP stops there), an answer that comes later
 is dropped, and the step applies the fallback above; such steps are counted
 in ``deadline_misses`` (``fallback_steps`` counts the solver failures only,
-so that it does not depend on the machine's load). As a last guard, a first CoP
+so that it does not depend on the machine's load). The stepping QP of a
+swing obeys the same deadline (``_step_control``): a miss applies the last
+stepping plan of the swing at ``t`` and counts in ``deadline_misses`` and
+``stepping_qp.deadline_misses``. As a last guard, a first CoP
 that a solver returns outside the polygon by more than rounding (1e-12 m; ADMM
 tolerances) is projected onto it; projections larger than 1e-9 m are counted
 in ``cop_projected_steps`` and the largest is ``cop_projected_max_m``.
@@ -76,7 +79,7 @@ PROJECTION_TOL_M = 1e-9
 LANDING_COMMIT_S = 0.008
 #: what a warm-up solve at the end of a swing leaves of its period, in [s] (a DAQP round that starts before it ends
 #: after it: 0.3-0.5 ms on the G1 on a loaded machine; seven warm-up periods hold the 1-3 ms a forward step needs)
-WARMUP_MARGIN_S = 500e-6
+WARMUP_MARGIN_S = 600e-6
 #: after a step that leaves the reference out of reach: CoP = c + k (q - c), the capture-point error decaying at
 #: rate (k - 1) w (as in fri_mpc/controllers/oracle.py)
 HOLD_GAIN = 2.0
@@ -278,6 +281,26 @@ class _MPCController(Controller):
             self._warm_done = False
         ankle, sole_rel, swing, _ = st.stance(t)
         region_rel = self._regions[swing]
+        committed = self._landing_m is not None and self._touchdown_s - t <= LANDING_COMMIT_S + 1e-9
+        if committed and not self._window_ready and self._step_plan is not None:
+            # the period that reads the touchdown window (_prepare_touchdown) applies the last stepping plan at t
+            # instead of solving a new one: the window alone takes about half the period
+            t_plan, last = self._step_plan
+            landing, cop = self._landing_m, ankle + _inside(sole_rel, last.cop_after(t - t_plan) - ankle)
+        else:
+            landing, cop = self._step_qp_answer(t, t0_ns, q, ankle, sole_rel, region_rel)
+        cop = np.array(cop, dtype=float)
+        if committed:
+            # the end of the swing: the landing commanded last stays (the schedule is final), and the ankle-only
+            # MPC's first window on the new support is read, and its QP solved, now
+            landing = self._landing_m
+            self._prepare_touchdown(measurement, dhat, cop, t0_ns)
+        self._landing_m = landing
+        self._footstep = Footstep((float(landing[0]), float(landing[1])), self._touchdown_s)
+        return cop
+
+    def _step_qp_answer(self, t: float, t0_ns: int, q: np.ndarray, ankle: np.ndarray, sole_rel, region_rel):
+        """``(landing, cop)`` of this period's stepping QP, in [m] (world), with the deadline applied."""
         deadline_ns = t0_ns + self._deadline_ns
         limit_s = self.solver.time_limit_s  # the [controller] solver_time_limit_s (0: none)
         plan, missed = None, False
@@ -305,28 +328,16 @@ class _MPCController(Controller):
             self.step_qp_deadline_misses += 1
             if self._step_plan is not None:  # the last plan of this swing, shifted to now
                 t_plan, last = self._step_plan
-                landing, cop = last.landing_m, ankle + _inside(sole_rel, last.cop_after(t - t_plan) - ankle)
-            else:  # none yet: the capture point's nearest landing, the CoP nearest to it
-                landing = ankle + region_rel.project(q - ankle)
-                cop = ankle + sole_rel.project(q - ankle)
-        elif plan is None or plan.status != "optimal":
+                return last.landing_m, ankle + _inside(sole_rel, last.cop_after(t - t_plan) - ankle)
+            # none yet: the capture point's nearest landing, the CoP nearest to it
+            return ankle + region_rel.project(q - ankle), ankle + sole_rel.project(q - ankle)
+        if plan is None or plan.status != "optimal":
             self.step_qp_failures += 1
-            landing = ankle + region_rel.project(q - ankle)
-            cop = ankle + sole_rel.project(q - ankle)
-        else:
-            self._step_plan = (t, plan)
-            self.step_qp_slack_max_m = max(self.step_qp_slack_max_m, plan.slack_m)
-            # the QP's CoP is in the stance sole to DAQP's tolerance: projected only when it is outside
-            landing, cop = plan.landing_m, ankle + _inside(sole_rel, plan.cop_m - ankle)
-        cop = np.array(cop, dtype=float)
-        if self._landing_m is not None and self._touchdown_s - t <= LANDING_COMMIT_S + 1e-9:
-            # the end of the swing: the landing commanded last stays (the schedule is final), and the ankle-only
-            # MPC's first window on the new support is read, and its QP solved, now
-            landing = self._landing_m
-            self._prepare_touchdown(measurement, dhat, cop, t0_ns)
-        self._landing_m = landing
-        self._footstep = Footstep((float(landing[0]), float(landing[1])), self._touchdown_s)
-        return cop
+            return ankle + region_rel.project(q - ankle), ankle + sole_rel.project(q - ankle)
+        self._step_plan = (t, plan)
+        self.step_qp_slack_max_m = max(self.step_qp_slack_max_m, plan.slack_m)
+        # the QP's CoP is in the stance sole to DAQP's tolerance: projected only when it is outside
+        return plan.landing_m, ankle + _inside(sole_rel, plan.cop_m - ankle)
 
     def _prepare_touchdown(self, measurement: Measurement, dhat: np.ndarray, cop: np.ndarray, t0_ns: int) -> None:
         """In the last ``LANDING_COMMIT_S`` of a swing: the window at touchdown, and ankle-only solves on it, dropped.
@@ -337,9 +348,10 @@ class _MPCController(Controller):
         1-3 ms on the G1 after a forward step). Once the landing is fixed
         (``LANDING_COMMIT_S`` before touchdown; the foot is not moved after)
         the schedule is final, so that work is done in the swing's last
-        periods: the first reads the window at touchdown, the next ones solve
-        the QP on it from the state now (the estimate held) until one solve
-        ends; the plans are not used. The touchdown step then finds its window cached and
+        periods: the first reads the window at touchdown (and applies the last
+        stepping plan instead of solving one), the next ones solve the QP on
+        it from the state now (the estimate held) until one solve ends; the
+        plans are not used. The touchdown step then finds its window cached and
         DAQP warm (the same rows, their working set found). With
         ``enforce_deadline`` a warm-up gets the time left in its period less
         ``WARMUP_MARGIN_S``; a cut one keeps the rows it found and the next

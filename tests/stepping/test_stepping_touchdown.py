@@ -71,7 +71,9 @@ def test_workspace_plans_equal_the_old_route_on_a_pushed_run(direction):
     qp.solve = solve
     _, m = run.simulate()
     assert not m["fell"] and len(m["steps"]["taken"]) == 1
-    assert len(calls) == 300  # the 0.3 s swing at 1 kHz, one QP per period
+    # the 0.3 s swing at 1 kHz, one QP per period but the one that reads the touchdown window (it applies the last
+    # plan: fri_mpc/controllers/mpc.py, _prepare_touchdown)
+    assert len(calls) == 299
     for (ttd, q0, cop_prev, ankle, sole_rel, landed_rel, region_rel, _), plan in calls[::10]:
         ref = solve_step(qp.omega, qp.first_period_s, ttd, q0, cop_prev, ankle, sole_rel.transformed(ankle),
                          landed_rel, region_rel.transformed(ankle))
