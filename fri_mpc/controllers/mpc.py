@@ -32,7 +32,10 @@ must send a torque every period, so a plan that is not ready
 time left as its time limit (DAQP stops there), an answer that comes later
 is dropped, and the step applies the fallback above; such steps are counted
 in ``deadline_misses`` (``fallback_steps`` counts the solver failures only,
-so that it does not depend on the machine's load). As a last guard, a first CoP
+so that it does not depend on the machine's load). The stepping QP of a
+swing obeys the same deadline (``_step_control``): a miss applies the last
+stepping plan of the swing at ``t`` and counts in ``deadline_misses`` and
+``stepping_qp.deadline_misses``. As a last guard, a first CoP
 that a solver returns outside the polygon by more than rounding (1e-12 m; ADMM
 tolerances) is projected onto it; projections larger than 1e-9 m are counted
 in ``cop_projected_steps`` and the largest is ``cop_projected_max_m``.
@@ -71,6 +74,12 @@ SLACK_TOL_M = 1e-6
 ROUNDING_M = 1e-12
 #: a projection of the first CoP that moves it farther than this is counted, in [m]
 PROJECTION_TOL_M = 1e-9
+#: the landing is fixed this long before touchdown, in [s]: the swing's last periods prepare the ankle-only MPC's
+#: first step on the new support (_MPCController._prepare_touchdown)
+LANDING_COMMIT_S = 0.008
+#: what a warm-up solve at the end of a swing leaves of its period, in [s] (a DAQP round that starts before it ends
+#: after it: 0.3-0.5 ms on the G1 on a loaded machine; seven warm-up periods hold the 1-3 ms a forward step needs)
+WARMUP_MARGIN_S = 600e-6
 #: after a step that leaves the reference out of reach: CoP = c + k (q - c), the capture-point error decaying at
 #: rate (k - 1) w (as in fri_mpc/controllers/oracle.py)
 HOLD_GAIN = 2.0
@@ -151,15 +160,25 @@ class _MPCController(Controller):
         self.solver.reset()
         self.predictor.reset()
         self._touchdown_s = None  # a swing in progress: its touchdown time
+        self._landing_m = None  # the landing commanded last in this swing
+        self._window_ready = False  # the window reads the schedule of the coming touchdown already
+        self._warm_done = False  # an ankle-only solve on the touchdown window has ended in this swing
         self._hold_m = None  # after a step that left the reference behind: the capture point held
         self.step_qp_solves = 0
         self.step_qp_slack_max_m = 0.0
         self.step_qp_failures = 0
+        self.step_qp_deadline_misses = 0
+        self.step_qp_deadline_overruns = 0
+        self._step_plan = None
 
     def _reset(self, measurement: Measurement) -> None:
         self._reset_counters()
         # at rest the CoP under the CoM is the equilibrium: start the rate term there
         self._cop_prev = np.array(measurement.com_m, dtype=float)
+        # the first step's window (a block of the reference and the schedule, about 0.5 ms) is read now, before the
+        # loop, and not inside the first step; the schedule may have been reset since the last run
+        self.window.invalidate()
+        self.window.at(measurement.time_s)
 
     @property
     def plan(self) -> Plan | None:
@@ -172,7 +191,7 @@ class _MPCController(Controller):
         t0 = time.perf_counter_ns()
         t = measurement.time_s
         if self._stepping is not None:
-            cop = self._step_control(measurement, dhat)
+            cop = self._step_control(measurement, dhat, t0)
             if cop is not None:
                 self.timer.add((time.perf_counter_ns() - t0) * 1e-3)
                 self._cop_prev = cop
@@ -216,14 +235,23 @@ class _MPCController(Controller):
         self._cop_prev = cop = np.array(cop, dtype=float)
         return self._torque_from_cop(cop)  # the ground CoP at the measured CoM (ankle height aware)
 
-    def _step_control(self, measurement: Measurement, dhat: np.ndarray) -> np.ndarray | None:
+    def _step_control(self, measurement: Measurement, dhat: np.ndarray, t0_ns: int) -> np.ndarray | None:
         """The CoP of a step (and its footstep command), or None when the ankle-only MPC acts this period.
 
         A step starts when the capture point ``q = xi + dhat / w2`` leaves the
         polygon in force (what the ankle can absorb with the estimate held) and
         a step is left; until its touchdown the stepping QP plans the CoP and
         moves the landing. At touchdown the ankle-only MPC takes over on the
-        new support (its window is sampled afresh: the schedule changed).
+        new support (its window reads the schedule again: it changed).
+
+        The deadline acts on the stepping QP as on the ankle-only one: with
+        ``enforce_deadline`` DAQP gets the time left (or
+        ``solver_time_limit_s`` if shorter) and a plan that is not ready at
+        the deadline is abandoned; the step then applies the last plan of
+        this swing, shifted to now (its CoP at ``t``, its landing), and is
+        counted in ``deadline_misses`` (and ``stepping_qp.deadline_misses``).
+        Without it every solve finishes and a late one is counted in
+        ``deadline_overruns``.
         """
         t = measurement.time_s
         st = self._stepping
@@ -231,7 +259,9 @@ class _MPCController(Controller):
         q = measurement.com_m + measurement.com_velocity_mps / w + dhat / self.model.omega2
         if self._touchdown_s is not None and t >= self._touchdown_s - 1e-9:
             self._touchdown_s = None
-            self.window.invalidate()
+            if not self._window_ready:  # else read in the last period of the swing, on the final schedule
+                self.window.invalidate()
+            self._window_ready = False
             ref = self.context.reference.sample(t)  # a grid time: the sampled reference's table, not a new sample
             ref_dcm = ref.com_m + ref.com_velocity_mps / w
             polygon = st.polygon_at(t)
@@ -246,24 +276,107 @@ class _MPCController(Controller):
                     return None
                 return _inside(polygon, self._hold_m + HOLD_GAIN * (q - self._hold_m))
             self._touchdown_s = t + self._swing_s
+            self._step_plan = None  # (time, plan) of the last stepping QP solved in this swing
+            self._landing_m = None
+            self._warm_done = False
         ankle, sole_rel, swing, _ = st.stance(t)
         region_rel = self._regions[swing]
-        try:
-            plan = self._step_qp.solve(self._touchdown_s - t, q, self._cop_prev, ankle, sole_rel, mirrored(sole_rel),
-                                       region_rel)
-        except FriMpcError:
-            plan = None
-        self.step_qp_solves += 1
+        committed = self._landing_m is not None and self._touchdown_s - t <= LANDING_COMMIT_S + 1e-9
+        if committed and not self._window_ready and self._step_plan is not None:
+            # the period that reads the touchdown window (_prepare_touchdown) applies the last stepping plan at t
+            # instead of solving a new one: the window alone takes about half the period
+            t_plan, last = self._step_plan
+            landing, cop = self._landing_m, ankle + _inside(sole_rel, last.cop_after(t - t_plan) - ankle)
+        else:
+            landing, cop = self._step_qp_answer(t, t0_ns, q, ankle, sole_rel, region_rel)
+        cop = np.array(cop, dtype=float)
+        if committed:
+            # the end of the swing: the landing commanded last stays (the schedule is final), and the ankle-only
+            # MPC's first window on the new support is read, and its QP solved, now
+            landing = self._landing_m
+            self._prepare_touchdown(measurement, dhat, cop, t0_ns)
+        self._landing_m = landing
+        self._footstep = Footstep((float(landing[0]), float(landing[1])), self._touchdown_s)
+        return cop
+
+    def _step_qp_answer(self, t: float, t0_ns: int, q: np.ndarray, ankle: np.ndarray, sole_rel, region_rel):
+        """``(landing, cop)`` of this period's stepping QP, in [m] (world), with the deadline applied."""
+        deadline_ns = t0_ns + self._deadline_ns
+        limit_s = self.solver.time_limit_s  # the [controller] solver_time_limit_s (0: none)
+        plan, missed = None, False
+        if self.enforce_deadline:  # the time left, as the ankle-only solves get it (MPCSolver.solve_step)
+            left_s = (deadline_ns - time.perf_counter_ns()) * 1e-9
+            missed = left_s <= 0.0
+            limit_s = left_s if limit_s <= 0.0 else min(left_s, limit_s)
+        if not missed:
+            try:
+                plan = self._step_qp.solve(self._touchdown_s - t, q, self._cop_prev, ankle, sole_rel,
+                                           mirrored(sole_rel), region_rel, limit_s)
+            except FriMpcError:
+                plan = None
+            self.step_qp_solves += 1
+            now = time.perf_counter_ns()
+            if now > deadline_ns and not self.enforce_deadline:
+                self.deadline_overruns += 1  # would have been abandoned on a robot
+                self.step_qp_deadline_overruns += 1
+            elif self.enforce_deadline:
+                # a late answer, or DAQP stopped by the time left (10 us: the solver's own clock)
+                missed = now > deadline_ns or (plan is not None and plan.status == "time_limit"
+                                               and now >= deadline_ns - 10_000)
+        if missed:
+            self.deadline_misses += 1
+            self.step_qp_deadline_misses += 1
+            if self._step_plan is not None:  # the last plan of this swing, shifted to now
+                t_plan, last = self._step_plan
+                return last.landing_m, ankle + _inside(sole_rel, last.cop_after(t - t_plan) - ankle)
+            # none yet: the capture point's nearest landing, the CoP nearest to it
+            return ankle + region_rel.project(q - ankle), ankle + sole_rel.project(q - ankle)
         if plan is None or plan.status != "optimal":
             self.step_qp_failures += 1
-            landing = ankle + region_rel.project(q - ankle)
-            cop = ankle + sole_rel.project(q - ankle)
-        else:
-            self.step_qp_slack_max_m = max(self.step_qp_slack_max_m, plan.slack_m)
-            # the QP's CoP is in the stance sole to DAQP's tolerance: projected only when it is outside
-            landing, cop = plan.landing_m, ankle + _inside(sole_rel, plan.cop_m - ankle)
-        self._footstep = Footstep((float(landing[0]), float(landing[1])), self._touchdown_s)
-        return np.array(cop, dtype=float)
+            return ankle + region_rel.project(q - ankle), ankle + sole_rel.project(q - ankle)
+        self._step_plan = (t, plan)
+        self.step_qp_slack_max_m = max(self.step_qp_slack_max_m, plan.slack_m)
+        # the QP's CoP is in the stance sole to DAQP's tolerance: projected only when it is outside
+        return plan.landing_m, ankle + _inside(sole_rel, plan.cop_m - ankle)
+
+    def _prepare_touchdown(self, measurement: Measurement, dhat: np.ndarray, cop: np.ndarray, t0_ns: int) -> None:
+        """In the last ``LANDING_COMMIT_S`` of a swing: the window at touchdown, and ankle-only solves on it, dropped.
+
+        At touchdown the ankle-only MPC meets a new polygon, the double-support
+        hull, on every sample: a new window (about 0.3 ms) and a QP whose DAQP
+        workspace must find the hull's active diagonal rows (several rounds,
+        1-3 ms on the G1 after a forward step). Once the landing is fixed
+        (``LANDING_COMMIT_S`` before touchdown; the foot is not moved after)
+        the schedule is final, so that work is done in the swing's last
+        periods: the first reads the window at touchdown (and applies the last
+        stepping plan instead of solving one), the next ones solve the QP on
+        it from the state now (the estimate held) until one solve ends; the
+        plans are not used. The touchdown step then finds its window cached and
+        DAQP warm (the same rows, their working set found). With
+        ``enforce_deadline`` a warm-up gets the time left in its period less
+        ``WARMUP_MARGIN_S``; a cut one keeps the rows it found and the next
+        period goes on from them. Without it the first warm-up runs to its
+        end, so results stay a function of the configuration alone. (The
+        warm-ups count in the solver's ``backend_solves`` and
+        ``fast_path_steps``.)
+        """
+        if self._warm_done:
+            return
+        td = self._touchdown_s
+        if not self._window_ready:  # this period reads the window; the next ones solve
+            self.window.invalidate()
+            self.window.at(td)
+            self._window_ready = True
+            return
+        window = self.window.at(td)
+        deadline_ns = None
+        if self.enforce_deadline:
+            deadline_ns = t0_ns + self._deadline_ns - int(WARMUP_MARGIN_S * 1e9)
+            if time.perf_counter_ns() >= deadline_ns:
+                return
+        plan = self.solver.solve_step(td, measurement.com_m, measurement.com_velocity_mps, dhat, cop, window,
+                                      deadline_ns)
+        self._warm_done = plan.ok
 
     def report(self) -> dict[str, Any]:
         out = super().report()
@@ -292,7 +405,9 @@ class _MPCController(Controller):
         }
         if self._stepping is not None:
             out["mpc"]["stepping_qp"] = {"solves": int(self.step_qp_solves), "failures": int(self.step_qp_failures),
-                                         "slack_max_m": float(self.step_qp_slack_max_m)}
+                                         "slack_max_m": float(self.step_qp_slack_max_m),
+                                         "deadline_misses": int(self.step_qp_deadline_misses),
+                                         "deadline_overruns": int(self.step_qp_deadline_overruns)}
         return out
 
 

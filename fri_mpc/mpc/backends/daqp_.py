@@ -36,6 +36,7 @@ half-planes; building them through CasADi and scipy took 1.1 ms per change).
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
@@ -248,6 +249,10 @@ class DAQPBackend(Backend):
     def solve(self, update: QPUpdate, warm_start=None) -> BackendResult:
         n = self.structure.n
         iters = 0
+        # the time limit bounds the whole call, not each round: past it no new round starts after the first added
+        # rows (so every call makes progress; the rows loaded stay, and the next call goes on from them)
+        stop_ns = time.perf_counter_ns() + int(self._time_limit * 1e9) if self._time_limit > 0 else None
+        cut = False
         try:
             if self._model is None or update.G_version != self._version:
                 self._window(update.constraints)
@@ -270,6 +275,9 @@ class DAQPBackend(Backend):
                 resid = np.einsum("ij,ij->i", self._cand_a, p) - update.h[self._cand]
                 if not np.any(resid > self._tol):
                     break
+                if stop_ns is not None and self.rounds > 1 and time.perf_counter_ns() >= stop_ns:
+                    st, cut = "time_limit", True  # the next call's first (warm) solve finds these rows again
+                    break
                 self._work = np.union1d(self._work, self._cand[resid > -NEAR_M])
                 self._load(update)
         except SolverError:
@@ -278,7 +286,8 @@ class DAQPBackend(Backend):
             raise SolverError(f"daqp failed: {exc}") from exc
         lam = info.get("lam")
         active = None
-        if lam is not None:  # simple bounds first (the slack's own bound does not count), then rows
+        if lam is not None and not cut:  # simple bounds first (the slack's own bound does not count), then rows;
+            # not after a cut: those multipliers belong to a relaxation
             row_lam = lam[n : n + self._need]
             active = int(np.count_nonzero(lam[: 2 * self.structure.horizon]) + np.count_nonzero(row_lam))
             on = row_lam[len(self._terminal) :] != 0
