@@ -113,7 +113,10 @@ class HumanoidPlant:
     engine = "humanoid"
     contact_name = "humanoid_wbc"
     can_walk = True
-    extra_signals = MappingProxyType({"cop_measured_m": 2, "foot_tilt_rad": 1, "foot_force_N": 2, "foot_held": 2,
+    # per foot, one column each: a 2-column signal is per axis (its columns are named _x and _y in log.csv)
+    extra_signals = MappingProxyType({"cop_measured_m": 2, "foot_tilt_rad": 1,
+                                      "foot_force_left_N": 1, "foot_force_right_N": 1,
+                                      "foot_held_left": 1, "foot_held_right": 1,
                                       "lipm_residual_mps2": 2,
                                       "disturbance_seen_mps2": 2, "disturbance_applied_mps2": 2})
 
@@ -417,7 +420,9 @@ class HumanoidPlant:
         residual = acc - self.params.omega2 * (x[:2] - cop) - d_applied
         self._residuals.append(residual)
         u_applied = -self.params.weight_N * cop
-        extra = {"cop_measured_m": cop, "foot_tilt_rad": tilt, "foot_force_N": feet[0], "foot_held": feet[1],
+        extra = {"cop_measured_m": cop, "foot_tilt_rad": tilt,
+                 "foot_force_left_N": feet[0][0], "foot_force_right_N": feet[0][1],
+                 "foot_held_left": feet[1][0], "foot_held_right": feet[1][1],
                  "lipm_residual_mps2": residual,
                  "disturbance_seen_mps2": d_applied + residual, "disturbance_applied_mps2": d_applied}
         return PlantStep(u_applied, cop, acc, extra)

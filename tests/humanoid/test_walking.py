@@ -168,7 +168,8 @@ def test_the_swing_foot_carries_no_force_and_the_stance_foot_is_held(two_steps):
     is held by the QP and carries the robot's weight."""
     run, log, _ = two_steps
     t = log["time_s"]
-    force, held = log["foot_force_N"], log["foot_held"]
+    force = np.column_stack([log["foot_force_left_N"], log["foot_force_right_N"]])  # columns: left, right
+    held = np.column_stack([log["foot_held_left"], log["foot_held_right"]])
     weight = run.plant.params.weight_N
     for ph in run.reference.plan.phases:
         if ph.kind != "single":
