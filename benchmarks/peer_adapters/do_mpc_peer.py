@@ -15,6 +15,20 @@ from fri_mpc.mpc.problem import MPCProblem
 from .sequence import Solution, Step
 
 
+def _keep_legacy_numpy_mode(ca) -> None:
+    """Keep CasADi's legacy numpy interop, the one do-mpc 5 is written against, and say so to CasADi.
+
+    do-mpc's own setup calls numpy functions on CasADi symbols (``_check_validity``
+    in its MPC); CasADi 3.8 then warns (FutureWarning, its issue 2959) that the
+    legacy result type is used unless a mode is chosen. Mode -1 chooses that
+    legacy behaviour explicitly, so nothing changes in the peer's problem and the
+    warning is not raised. Older CasADi has no numpy mode (and no warning).
+    """
+    set_mode = getattr(ca.GlobalOptions, "setNumpyMode", None)
+    if set_mode is not None:
+        set_mode(-1)
+
+
 class DoMpcPeer:
     """Our MPC as a do-mpc discrete-time MPC (IPOPT), cost and constraints exact."""
 
@@ -23,6 +37,8 @@ class DoMpcPeer:
             warnings.simplefilter("ignore")
             import do_mpc
         import casadi as ca
+
+        _keep_legacy_numpy_mode(ca)
 
         self.fast = fast
         model_p, wts, N, R = problem.model, problem.weights, problem.horizon, problem.max_polygon_edges

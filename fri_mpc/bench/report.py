@@ -111,7 +111,22 @@ def header_section(header: dict) -> list[str]:
     if header.get("interrupted"):
         out.append("")
         out.append("**Interrupted: only the records that were complete are shown.**")
+    if header.get("stages"):
+        out += ["", "Time per stage (CPU: this process and its workers; the load: the machine's 1-minute load "
+                "average at the stage's start and end):", "", "```", stage_time_lines(header["stages"]), "```"]
     return out
+
+
+def stage_time_lines(stages: Sequence[dict]) -> str:
+    """The stages' wall and CPU times as an aligned text table, with a total line."""
+    rows = [(s["stage"], s["wall_s"], s["cpu_s"], s.get("load_start"), s.get("load_end")) for s in stages]
+    rows.append(("total", sum(r[1] for r in rows), sum(r[2] for r in rows),
+                 rows[0][3] if rows else None, rows[-1][4] if rows else None))
+    width = max(len(r[0]) for r in rows)
+    load = lambda a, b: "" if a is None or b is None else f"   load {a:4.1f} -> {b:4.1f}"  # noqa: E731
+    lines = [f"{'stage':<{width}}  {'wall [s]':>9}  {'CPU [s]':>9}"]
+    lines += [f"{n:<{width}}  {w:9.1f}  {c:9.1f}{load(a, b)}" for n, w, c, a, b in rows]
+    return "\n".join(lines)
 
 
 def summary_section(records: Sequence[dict], names: Sequence[str], controllers: Sequence[str],

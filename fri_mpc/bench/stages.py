@@ -41,23 +41,44 @@ def _engines(opts: BenchOptions, scenarios, ctrls: Sequence[str], overrides: Seq
     return result
 
 
-def _capability(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict:
-    """The capability sweeps on every robot: each disturbance shape beside its closed-form bound and the oracle.
+def _capability_tolerance(opts: BenchOptions) -> float:
+    """The capability bisections' tolerance [m/s^2].
 
-    Then the paper's shape on the NAO on MuJoCo (with the engines section).
+    quick: coarser. The tolerance is absolute and the same on every robot: the
+    smallest bound (HRP-4's constant push along y, 0.82 m/s^2) still reads to 1.2 %.
     """
-    from .capability import ROBOTS, SWEEPS, sweep_robots
+    return 0.1 if opts.quick else 0.01
+
+
+def _capability_overrides(opts: BenchOptions) -> list[str]:
+    """quick: 3 s runs (every sweep binds within its first second)."""
+    return [REPRODUCIBLE] + ([f"simulation.duration_s={QUICK_DURATION_S}"] if opts.quick else [])
+
+
+def _with_oracle(ctrls: Sequence[str]) -> list[str]:
+    return list(ctrls) + (["oracle_dcm"] if "oracle_dcm" not in ctrls else [])
+
+
+def _capability_on_mujoco(opts: BenchOptions, ctrls: Sequence[str]) -> dict:
+    """The paper's shape on the NAO on MuJoCo (run with the engines section)."""
     from .engines import capability_on_mujoco
+
+    return capability_on_mujoco(_with_oracle(ctrls), jobs=opts.jobs, tol=_capability_tolerance(opts),
+                                overrides=_capability_overrides(opts),
+                                progress=fraction_callback("capability on MuJoCo", enabled=opts.progress))
+
+
+def _capability(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict:
+    """The capability sweeps on every robot: each disturbance shape beside its closed-form bound and the oracle."""
+    from .capability import ROBOTS, SWEEPS, sweep_robots
 
     paths = {r.name: capability_file(opts.scenario_dir, r.file_stem) for r in ROBOTS}
     models = {name: model_and_sole(path) for name, path in paths.items()}
     params, sole = models["nao"]
     bound = closed_form_bound_mps2(params, sole)
-    # quick: 3 s runs (every sweep binds within its first second) and coarser bisections. The tolerance is absolute
-    # and the same on every robot: the smallest bound (HRP-4's constant push along y, 0.82 m/s^2) still reads to 1.2 %
-    tol = 0.1 if opts.quick else 0.01
-    extra = [REPRODUCIBLE] + ([f"simulation.duration_s={QUICK_DURATION_S}"] if opts.quick else [])
-    names = list(ctrls) + (["oracle_dcm"] if "oracle_dcm" not in ctrls else [])
+    tol = _capability_tolerance(opts)
+    extra = _capability_overrides(opts)
+    names = _with_oracle(ctrls)
     progress = fraction_callback("capability sweeps", enabled=opts.progress)
     records = sweep_robots([(r.name, paths[r.name], ()) for r in ROBOTS], names, tuple(SWEEPS), tol=tol,
                            overrides=tuple(extra), jobs=opts.jobs, progress=lambda f, label: progress(f))
@@ -86,10 +107,6 @@ def _capability(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict:
         "sweeps": records,
     }
     plot_capability(cap, out / "capability.png")
-    if opts.engines:
-        mj = capability_on_mujoco(names, jobs=opts.jobs, tol=tol, overrides=extra,
-                                  progress=fraction_callback("capability on MuJoCo", enabled=opts.progress))
-        cap["mujoco"] = mj
     return cap
 
 

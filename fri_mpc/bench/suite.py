@@ -27,6 +27,7 @@ from .stages import (
     REPRODUCIBLE,
     SPEED_CONTROLLERS,
     _capability,
+    _capability_on_mujoco,
     _dominance,
     _engines,
     _humanoid,
@@ -34,6 +35,7 @@ from .stages import (
     _ude_sweep,
     package_speed_stage,
 )
+from .stagetime import StageClock
 
 #: the files a bench writes under fixed names (the per-scenario figures follow :data:`SCENARIO_FIGURES`)
 BENCH_FILES = ("results.json", "results.md", "mpc_step.json", "peers.json", "step_time.png", "capability.png",
@@ -177,7 +179,9 @@ def run_bench(opts: BenchOptions) -> int:
         overrides += (f"simulation.duration_s={QUICK_DURATION_S}",)
     cells = [Cell(s, c, overrides) for s in scenarios for c in ctrls]
     check_output_dir(opts.out, "--out")  # an impossible --out is refused at once, before the checks below
-    _check_with_progress(cells, opts.progress)  # every refusal before anything runs
+    clock = StageClock(echo=opts.progress is not False)
+    with clock.stage("checks"):
+        _check_with_progress(cells, opts.progress)  # every refusal before anything runs
     out = prepare_output_dir(opts.out, "--out")
     removed = clear_earlier_bench(out)
     if removed:
@@ -215,8 +219,9 @@ def run_bench(opts: BenchOptions) -> int:
     if skip_speed is None:
         print("bench: the speed tables (MPC step time per backend, peers) follow the runs and take about two "
               "minutes; --no-speed skips them", flush=True)
-    result = run_matrix(cells, jobs=opts.jobs, on_record=collect, engine=opts.engine)
-    bar.close()
+    with clock.stage("matrix"):
+        result = run_matrix(cells, jobs=opts.jobs, on_record=collect, engine=opts.engine)
+        bar.close()
     records = result.records
     header["interrupted"] = result.interrupted
 
@@ -225,27 +230,37 @@ def run_bench(opts: BenchOptions) -> int:
     if not result.interrupted:
         try:
             if opts.capability:
-                capability = _capability(opts, ctrls, out)
+                with clock.stage("capability"):
+                    capability = _capability(opts, ctrls, out)
+                if opts.engines:
+                    with clock.stage("capability_mujoco"):
+                        capability["mujoco"] = _capability_on_mujoco(opts, ctrls)
                 if opts.stepping:
-                    stepping = _stepping(opts, out)
+                    with clock.stage("stepping"):
+                        stepping = _stepping(opts, out)
             if opts.capability and opts.humanoid:
-                humanoid = _humanoid(opts, ctrls, out)
+                with clock.stage("humanoid"):
+                    humanoid = _humanoid(opts, ctrls, out)
             if opts.ude_sweep:
-                ude_sweep = _ude_sweep(opts, out)
+                with clock.stage("ude_sweep"):
+                    ude_sweep = _ude_sweep(opts, out)
             if opts.engines:
-                engines = _engines(opts, scenarios, ctrls, overrides, out)
+                with clock.stage("engines"):
+                    engines = _engines(opts, scenarios, ctrls, overrides, out)
             if skip_speed is None:
                 stage = opts.speed_stage or package_speed_stage(opts.scenario_dir)
                 progress, close = _stage_progress("speed tables", opts.progress,
                                                   unit="%" if opts.speed_stage is None else "case")
                 try:
-                    speed_md, peers_md = stage(out, opts.quick, progress)
+                    with clock.stage("speed"):
+                        speed_md, peers_md = stage(out, opts.quick, progress)
                 finally:
                     close()
             else:
                 speed_md = skip_speed
         except KeyboardInterrupt:
             header["interrupted"] = True
+    header["stages"] = clock.as_records()  # the report's stages are timed below; results.json is written first
     payload = {"header": header, "records": [dict(r, plot=None) for r in records]}
     if capability:
         payload["capability"] = capability
@@ -261,17 +276,20 @@ def run_bench(opts: BenchOptions) -> int:
     write_json(out / "results.json", payload)
 
     drawn = [s for s in scenarios if any(r["scenario"] == s.name for r in records)]
-    fig_bar = progress_bar(len(drawn), "figures", enabled=opts.progress, unit="scenario")
-    for s in drawn:
-        recs = [r for r in records if r["scenario"] == s.name]
-        figures.plot_fri_overlay(recs, s.name, out / f"{s.name}_fri.png")
-        figures.plot_cop_grid(recs, s.name, out / f"{s.name}_cop.png")
-        if any(r["metrics"]["axes"]["x"]["ude_error_rms_mps2"] is not None for r in recs):
-            figures.plot_ude_overlay(recs, s.name, out / f"{s.name}_ude.png")
-        fig_bar.update(1)
-    fig_bar.close()  # the bar counts scenarios; the step-time figure is one more file, not a scenario
-    if records:
-        figures.plot_step_times(records, ctrls, out / "step_time.png")
+    with clock.stage("figures"):
+        fig_bar = progress_bar(len(drawn), "figures", enabled=opts.progress, unit="scenario")
+        for s in drawn:
+            recs = [r for r in records if r["scenario"] == s.name]
+            figures.plot_fri_overlay(recs, s.name, out / f"{s.name}_fri.png")
+            figures.plot_cop_grid(recs, s.name, out / f"{s.name}_cop.png")
+            if any(r["metrics"]["axes"]["x"]["ude_error_rms_mps2"] is not None for r in recs):
+                figures.plot_ude_overlay(recs, s.name, out / f"{s.name}_ude.png")
+            fig_bar.update(1)
+        fig_bar.close()  # the bar counts scenarios; the step-time figure is one more file, not a scenario
+        if records:
+            figures.plot_step_times(records, ctrls, out / "step_time.png")
+    header["stages"] = clock.as_records()
+    write_json(out / "results.json", payload)  # the header again, now with the figures' time
     text = report.write_markdown(out / "results.md", records, scenarios, ctrls, header, capability, ude_sweep, speed_md,
                                  peers_md, engines_md=engines["markdown"] if engines else None,
                                  dominance=payload["dominance"],
@@ -279,6 +297,8 @@ def run_bench(opts: BenchOptions) -> int:
     summary_start = text.index("## Summary")
     summary_end = text.index("\n## ", summary_start + 5) if "\n## " in text[summary_start + 5:] else len(text)
     print(text[summary_start:summary_end].rstrip())
+    if clock.echo:
+        print("\n" + report.stage_time_lines(header["stages"]))
     print(f"\nwritten {out}/results.md, results.json and the figures")
     if header["interrupted"]:
         print("bench: interrupted; the records already complete are kept", file=sys.stderr)
