@@ -60,9 +60,14 @@ def shape(direction):
 
 
 def _job(job):
+    """One bisection (fri_mpc/bench/bisection.py, through bisect_capability) on [0, 2 x the 1-step bound].
+
+    ``oracle_step`` realises the 1-step bound, so its first two runs are that bound and ``tol`` above it.
+    """
     robot, dname, label, controller, overrides, high, tol = job
+    guess = 0.5 * high + 0.5 * tol if controller == "oracle_step" else None
     r = bisect_capability(ROBOTS[robot], controller, 0.0, high, tol, ["simulation.duration_s=2.5", *overrides],
-                          shape=shape(DIRECTIONS[dname]))
+                          shape=shape(DIRECTIONS[dname]), guess=guess)
     return robot, dname, label, r
 
 

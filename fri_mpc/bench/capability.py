@@ -7,7 +7,15 @@ HRP-4 (1.51 m, 39 kg), whose numbers and their sources the file's header gives.
 A run *survives with the foot flat* when it does not fall and its demanded CoP
 never leaves the sole by more than ``FLAT_TOL_M``. Survival is taken to be
 monotone in the amplitude ``A`` and the largest surviving amplitude is found by
-bisection.
+the benchmark's one bisection rule (:mod:`.bisection`), on ``[0, 2 x bound]``.
+Two searches start from a guess, which changes how many runs a bracket takes,
+never what it means (both its ends are runs): ``oracle_dcm`` realises the bound,
+so its first runs are the bound and ``tol`` above it; a controller of
+:data:`LINEAR_CONTROLLERS` is linear in ``d`` from rest while its CoP is in the
+sole, so one probe run at a quarter of the bound predicts where its CoP first
+reaches the edge (:func:`linear_prediction`), and the runs ``tol / 2`` either
+side of that prediction usually close the bracket (three runs, against ten or
+eleven for a plain bisection to 0.01 m/s^2).
 
 Disturbance shapes (:data:`SWEEPS`): the paper's ``d = A (sin t, cos t)``; a
 constant push from rest along x, along y and diagonally; a 0.2 s rectangular
@@ -39,9 +47,13 @@ from ..build import build_run
 from ..config import load_config
 from ..model import LIPMParameters
 from ..support import SupportPolygon
+from .bisection import bisect_survival
 from .runner import pool_map
 
 FLAT_TOL_M = 1e-6
+#: the bisections' bracket, [0, BRACKET x the closed-form bound]: no controller survives above the bound, and one
+#: that survived the bracket's top would be reported saturated, not hidden
+BRACKET = 2.0
 
 
 def closed_form_bound_mps2(params: LIPMParameters, sole: SupportPolygon) -> float:
@@ -169,12 +181,49 @@ SWEEPS: dict[str, Sweep] = {
 }
 
 
+#: controllers whose closed loop from rest at the origin, with a zero reference, is linear in the disturbance
+#: while the demanded CoP stays in the sole (state feedback, the UDE, preview: linear filters of the state and of
+#: d). For them one probe run predicts the threshold (:func:`linear_prediction`); the runs that bracket it decide.
+LINEAR_CONTROLLERS = ("sfc", "sfc_ude", "preview", "preview_ude")
+#: the probe's amplitude, as a fraction of the closed-form bound (small, so that the probe stays in the sole)
+PROBE_FRACTION = 0.25
+
+
+def _simulate(path: Path, controller: str, amplitude: float, overrides: Sequence[str],
+              shape: Callable[[float], list[str]]):
+    cfg = load_config(path, [f"controller.name={controller}", *shape(amplitude), *overrides])
+    run = build_run(cfg)
+    log, m = run.simulate()
+    return run, log, m
+
+
+def _flat(m: dict) -> bool:
+    return (not m["fell"]) and m["support"]["cop_outside_max_m"] <= FLAT_TOL_M
+
+
 def survives(path: Path, controller: str, amplitude: float, overrides: Sequence[str] = (),
              shape: Callable[[float], list[str]] = sine_overrides) -> bool:
     """Whether ``controller`` survives amplitude ``amplitude`` of ``shape`` with the foot flat."""
-    cfg = load_config(path, [f"controller.name={controller}", *shape(amplitude), *overrides])
-    _, m = build_run(cfg).simulate()
-    return (not m["fell"]) and m["support"]["cop_outside_max_m"] <= FLAT_TOL_M
+    return _flat(_simulate(path, controller, amplitude, overrides, shape)[2])
+
+
+def linear_prediction(run, log, amplitude: float) -> float:
+    """The amplitude at which a loop linear in the disturbance first puts the demanded CoP on the sole's edge.
+
+    From one run at ``amplitude`` (the probe): the demanded CoP scales with the
+    amplitude, so ``a_i . p(t) <= b_i`` for every edge ``i`` and time ``t``
+    holds up to ``amplitude * min b_i / (a_i . p(t))`` over ``a_i . p(t) > 0``.
+    ``inf`` when the CoP never moved towards an edge. Only a guess: the runs
+    of the bisection decide (a fall of the DCM test is not predicted).
+    """
+    sole = run.support.polygon_at(0.0)
+    p = np.asarray(log["cop_demanded_m"], dtype=float)
+    reach = p @ sole.A.T  # (n, edges)
+    toward = reach > 1e-15
+    if not np.any(toward):
+        return math.inf
+    ratio = np.broadcast_to(sole.b, reach.shape)[toward] / reach[toward]
+    return float(amplitude * np.min(ratio))
 
 
 def bisect_capability(
@@ -186,23 +235,30 @@ def bisect_capability(
     overrides: Sequence[str] = (),
     progress: Callable[[float], None] | None = None,
     shape: Callable[[float], list[str]] = sine_overrides,
+    guess: float | None = None,
+    probe: float | None = None,
 ) -> CapabilityResult:
-    """Bisection on the amplitude of ``shape`` (default: the paper's sinusoid) to within ``tol`` [m/s^2]."""
-    runs = 1
-    if survives(path, controller, high, overrides, shape):
-        return CapabilityResult(controller, high, float("inf"), runs, True)
-    lo, hi = low, high
-    n_total = max(1, int(round((hi - lo) / tol)).bit_length())
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        runs += 1
-        if survives(path, controller, mid, overrides, shape):
-            lo = mid
+    """Largest amplitude of ``shape`` (default: the paper's sinusoid) survived, to within ``tol`` [m/s^2].
+
+    :func:`fri_mpc.bench.bisection.bisect_survival` on ``[low, high]``.
+    ``guess``: a threshold to try first (e.g. the closed-form bound, for a
+    controller that realises it). ``probe``: an amplitude to run first and
+    predict the threshold from (:func:`linear_prediction`, for the
+    :data:`LINEAR_CONTROLLERS`); the probe is one of the runs, and its outcome
+    narrows the bracket like any other.
+    """
+    runs, high_failed = 0, False
+    if probe is not None and low < probe < high:
+        run, log, m = _simulate(path, controller, probe, overrides, shape)
+        runs = 1
+        if _flat(m):
+            low = probe
         else:
-            hi = mid
-        if progress is not None:
-            progress(min(1.0, (runs - 1) / n_total))
-    return CapabilityResult(controller, lo, hi, runs, False)
+            high, high_failed = probe, True
+        guess = linear_prediction(run, log, probe)
+    r = bisect_survival(lambda a: survives(path, controller, a, overrides, shape), high, tol, low=low, guess=guess,
+                        progress=progress, high_failed=high_failed)
+    return CapabilityResult(controller, r.low, r.high, runs + r.runs, r.saturated)
 
 
 def model_and_sole(path: Path, overrides: Sequence[str] = ()) -> tuple[LIPMParameters, SupportPolygon]:
@@ -248,23 +304,28 @@ def sweep_robots(
 
     ``robots``: ``(robot name, scenario file, robot overrides)`` each. Returns
     the records of :func:`sweep_capability`, robot by robot in the given
-    order. Each bisection depends only on its own robot, shape, controller
+    order. Each bisection depends only on its own robot, shape, controller(s)
     and ``tol``: a robot's records are the same whichever robots run beside it.
+    A controller of :data:`GUESSED_FROM` runs after the one it names, in the
+    same job, and starts from its bracket.
     """
     names = list(controllers) + ([] if "oracle_dcm" in controllers else ["oracle_dcm"])
+    chains = _chains(names)
     bounds: dict[tuple[str, str], float] = {}
     jobs_list = []
     for robot, path, robot_overrides in robots:
         params, sole = model_and_sole(path, robot_overrides)
         for sw in sweeps:
             bounds[(robot, sw)] = SWEEPS[sw].bound(params, sole)
-        jobs_list += [(robot, path, sw, c, 2.0 * bounds[(robot, sw)], tol, (*robot_overrides, *overrides))
-                      for sw in sweeps for c in names]
+        jobs_list += [(robot, path, sw, chain, bounds[(robot, sw)], tol, (*robot_overrides, *overrides))
+                      for sw in sweeps for chain in chains]
+    jobs_list.sort(key=lambda j: -len(j[3]))  # the longest jobs first: the pool's last job is a short one
     results: dict[tuple[str, str, str], CapabilityResult] = {}
-    for robot, sw_name, r in pool_map(_bisect_job, jobs_list, jobs):
-        results[(robot, sw_name, r.controller)] = r
+    for robot, sw_name, found in pool_map(_bisect_job, jobs_list, jobs):
+        for r in found:
+            results[(robot, sw_name, r.controller)] = r
         if progress is not None:
-            progress(len(results) / len(jobs_list), f"{robot} {sw_name} {r.controller}")
+            progress(len(results) / (len(names) * len(bounds)), f"{robot} {sw_name} {found[-1].controller}")
     records = []
     for robot, _, _ in robots:
         for sw_name in sweeps:
@@ -282,11 +343,43 @@ def sweep_robots(
     return records
 
 
-def _bisect_job(job: tuple) -> tuple[str, str, CapabilityResult]:
-    """One (robot, sweep, controller) bisection; module-level so that a worker process can run it."""
-    robot, path, sw_name, controller, high, tol, overrides = job
-    return robot, sw_name, bisect_capability(path, controller, 0.0, high, tol, overrides,
-                                             shape=SWEEPS[sw_name].overrides)
+#: a controller bisected after another and guessed at the middle of its bracket (the same job runs both): ``mpc_ude``
+#: and ``mpc`` share the MPC and its constraints, and their capabilities are found within a tolerance of each other
+GUESSED_FROM = {"mpc_ude": "mpc"}
+
+
+def _chains(names: Sequence[str]) -> list[tuple[str, ...]]:
+    """``names`` grouped into the jobs of :func:`sweep_robots`: a :data:`GUESSED_FROM` pair together, in order."""
+    chains, taken = [], set()
+    for c in names:
+        if c in taken or GUESSED_FROM.get(c) in names:  # a follower runs in its lead's job
+            continue
+        follower = next((f for f, lead in GUESSED_FROM.items() if lead == c and f in names), None)
+        chains.append((c, follower) if follower else (c,))
+        taken.update(chains[-1])
+    return chains
+
+
+def _bisect_job(job: tuple) -> tuple[str, str, list[CapabilityResult]]:
+    """One (robot, sweep) job: the bisections of its controllers on ``[0, BRACKET x bound]``, in order.
+
+    ``oracle_dcm`` realises the bound (the CoP may reach the edge), so its first two runs are the bound and
+    ``tol`` above it; a controller of
+    :data:`LINEAR_CONTROLLERS` is probed at :data:`PROBE_FRACTION` of it; a
+    controller of :data:`GUESSED_FROM` is guessed at the middle of the
+    bracket found for the one before it. Module-level for a worker process.
+    """
+    robot, path, sw_name, chain, bound, tol, overrides = job
+    found: list[CapabilityResult] = []
+    for controller in chain:
+        guess = bound + 0.5 * tol if controller == "oracle_dcm" else None  # its bracket: [bound, bound + tol]
+        lead = next((r for r in found if r.controller == GUESSED_FROM.get(controller)), None)
+        if lead is not None and not lead.saturated:
+            guess = 0.5 * (lead.amplitude_mps2 + lead.upper_mps2)
+        probe = PROBE_FRACTION * bound if controller in LINEAR_CONTROLLERS else None
+        found.append(bisect_capability(path, controller, 0.0, BRACKET * bound, tol, overrides,
+                                       shape=SWEEPS[sw_name].overrides, guess=guess, probe=probe))
+    return robot, sw_name, found
 
 
 def dominance(survived: dict[str, dict[str, bool]], candidate: str = "mpc_ude",

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
+import threading
 from pathlib import Path
 
 from ..controllers import benchmark_controller_names, controller_names
@@ -63,4 +67,38 @@ def cmd_bench(args) -> int:
         speed=not args.no_speed,
         progress=False if args.quiet else None,
     )
-    return run_bench(opts)
+    with sigterm_as_interrupt() as terminated:
+        code = run_bench(opts)
+    return 128 + signal.SIGTERM if terminated() else code
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt():
+    """SIGTERM handled as Ctrl-C while the block runs: the pool's workers and subprocesses are ended, the records
+    already complete are written, then the command exits 143 (128 + SIGTERM). Yields ``terminated()``.
+
+    Python's default SIGTERM ends the process at once, without the cleanup that
+    a ``KeyboardInterrupt`` runs, which left the pool's workers running. A
+    worker forked while the handler is installed inherits it; there the handler
+    restores the default and ends that worker as before. Outside the main
+    thread, where no handler can be set, it does nothing.
+    """
+    state = {"terminated": False}
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: False
+        return
+    owner = os.getpid()
+
+    def handler(signum, frame):
+        if os.getpid() != owner:  # a forked worker: die of SIGTERM, as without this handler
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            os.kill(os.getpid(), signal.SIGTERM)
+            return
+        state["terminated"] = True
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield lambda: state["terminated"]
+    finally:
+        signal.signal(signal.SIGTERM, previous)

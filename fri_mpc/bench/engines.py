@@ -22,7 +22,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -65,11 +65,19 @@ def _run(job: _EngineCell) -> dict:
     run = build_run(cfg)
     t0 = time.perf_counter()
     log, m = run.simulate()
-    wall = time.perf_counter() - t0
-    rec = {
-        "scenario": c.scenario.name,
-        "controller": c.controller,
-        "engine": job.engine,
+    rec = _record(c.scenario.name, c.controller, job.engine, m, time.perf_counter() - t0)
+    if job.keep_tilt and "foot_tilt_rad" in log.signals:
+        rec["tilt_time_s"] = log["time_s"][::TILT_STRIDE].tolist()
+        rec["tilt_rad"] = log["foot_tilt_rad"][::TILT_STRIDE].tolist()
+    return rec
+
+
+def _record(scenario: str, controller: str, engine: str, m: dict, wall: float) -> dict:
+    """The section's record of one run, from its ``metrics.json`` dict and its wall time [s]."""
+    return {
+        "scenario": scenario,
+        "controller": controller,
+        "engine": engine,
         "fell": bool(m["fell"]),
         "fall_time_s": m["fall_time_s"],
         "fall_reason": m["fall_reason"],
@@ -80,10 +88,6 @@ def _run(job: _EngineCell) -> dict:
         "simulated_time_s": m["simulated_time_s"],
         "wall_time_s": wall,
     }
-    if job.keep_tilt and "foot_tilt_rad" in log.signals:
-        rec["tilt_time_s"] = log["time_s"][::TILT_STRIDE].tolist()
-        rec["tilt_rad"] = log["foot_tilt_rad"][::TILT_STRIDE].tolist()
-    return rec
 
 
 def engine_speed(scenario: Scenario, repeats: int = 3, overrides: Sequence[str] = ()) -> dict:
@@ -116,7 +120,7 @@ def engine_speed(scenario: Scenario, repeats: int = 3, overrides: Sequence[str] 
 
 def compare_engines(scenarios: Sequence[Scenario], controllers: Sequence[str], jobs: int = 1,
                     progress: Callable[[float], None] | None = None, overrides: Sequence[str] = (),
-                    speed: bool = True) -> dict:
+                    speed: bool = True, done: Mapping[tuple[str, str], dict] | None = None) -> dict:
     """Every standing scenario x controller on both engines; plus the speed figures.
 
     Returns ``{"description", "scenarios", "controllers", "records", "speed",
@@ -124,18 +128,40 @@ def compare_engines(scenarios: Sequence[Scenario], controllers: Sequence[str], j
     engine), in that order. ``overrides`` are applied to every run (``--quick``
     passes a shorter duration). The configurations are all built once first,
     so a refusal comes before any run.
+
+    ``done``: ``{(scenario, controller): metrics}`` of runs already made with
+    the same ``overrides`` (the benchmark's matrix); a scenario whose own
+    engine is the LIPM takes its LIPM record from there instead of running it
+    again (the same configuration gives the same run).
     """
     standing = [s for s in scenarios if is_standing(s)]
     jobs_list = [_EngineCell(Cell(s, c, tuple(overrides)), e, s.name == TILT_SCENARIO and c in TILT_CONTROLLERS)
                  for s in standing for c in controllers for e in ENGINES]
     for j in jobs_list:  # every refusal before anything runs
         build_run(load_config(j.cell.scenario.path, [*j.cell.config_overrides(), f"plant.engine={j.engine}"]))
+    own_engine = {s.name: load_config(s.path, list(overrides)).plant.engine for s in standing}
     order = {(j.cell.scenario.name, j.cell.controller, j.engine): i for i, j in enumerate(jobs_list)}
     records = []
-    for i, rec in enumerate(pool_map(_run, jobs_list, jobs)):
+    known = dict(done or {})
+
+    def reused(j: _EngineCell) -> dict | None:
+        key = (j.cell.scenario.name, j.cell.controller)
+        if j.engine != own_engine[key[0]] or key not in known:
+            return None
+        m = known[key]
+        return _record(key[0], key[1], j.engine, m, m.get("wall_time_s", math.nan))
+
+    to_run = []
+    for j in jobs_list:
+        rec = reused(j)
+        if rec is None:
+            to_run.append(j)
+        else:
+            records.append(rec)
+    for rec in pool_map(_run, to_run, jobs):
         records.append(rec)
         if progress is not None:
-            progress((i + 1) / len(jobs_list))
+            progress(len(records) / len(jobs_list))
     records.sort(key=lambda r: order[(r["scenario"], r["controller"], r["engine"])])
     out = {
         "description": (
@@ -165,19 +191,12 @@ def _survives_on_mujoco(path: Path, controller: str, amplitude: float, overrides
 
 
 def _bisect_on_mujoco(controller: str, path: Path, low: float, high: float, tol: float, overrides: Sequence[str]) -> dict:
-    runs = 1
-    if _survives_on_mujoco(path, controller, high, overrides):
-        return {"controller": controller, "amplitude_mps2": high, "upper_mps2": float("inf"), "runs": runs,
-                "saturated": True}
-    lo, hi = low, high
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        runs += 1
-        if _survives_on_mujoco(path, controller, mid, overrides):
-            lo = mid
-        else:
-            hi = mid
-    return {"controller": controller, "amplitude_mps2": lo, "upper_mps2": hi, "runs": runs, "saturated": False}
+    """The benchmark's one bisection rule (:func:`fri_mpc.bench.bisection.bisect_survival`) on MuJoCo's survival."""
+    from .bisection import bisect_survival
+
+    r = bisect_survival(lambda a: _survives_on_mujoco(path, controller, a, overrides), high, tol, low=low)
+    return {"controller": controller, "amplitude_mps2": r.low, "upper_mps2": r.high, "runs": r.runs,
+            "saturated": r.saturated}
 
 
 def capability_on_mujoco(controllers: Sequence[str], jobs: int = 1, tol: float = 0.01, overrides: Sequence[str] = (),

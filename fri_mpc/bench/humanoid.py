@@ -6,7 +6,12 @@ The largest 0.1 s pelvis push each controller survives *flat-footed* (no
 fall, and no foot tilted beyond :data:`FLAT_TILT_RAD`, the tilt at which
 ``metrics.json`` counts a foot as rotating), forward, backward and
 sideways, found by bisection on the force, beside the LIPM bound of the
-G1's support hull for the same push.
+G1's support hull for the same push. The search is the benchmark's one
+bisection rule (:func:`fri_mpc.bench.bisection.bisect_survival`). Survival is
+not monotone in the force near the edge here (a stronger push can end in a
+foot tilt that a weaker one escapes, or the reverse): each result is one
+crossing, a force survived with one ``tol`` above it that was not, not a
+proof that no larger force is survived.
 
 The bound: a push of force ``F`` for ``T`` from rest is the disturbance
 ``d = F / m`` over ``[0, T]``. With the CoP held at the hull's edge, a
@@ -49,6 +54,7 @@ from ..build import build_run
 from ..config import load_config
 from ..metrics import FOOT_ROTATION_TILT_RAD
 from ..resources import find_config
+from .bisection import bisect_survival
 from .capability import push_bound_N
 from .runner import pool_map
 
@@ -123,19 +129,9 @@ def _bisect_job(job: tuple) -> dict:
     """One (controller, direction) bisection on the force; module-level for a worker process."""
     controller, direction, bound, tol, run_s, overrides = job
     angle = DIRECTIONS[direction]
-    lo, hi, runs = 0.0, BRACKET * bound, 1
-    saturated = survives_push(controller, hi, angle, run_s, overrides)
-    if saturated:  # it survives the bracket's top: no failing force to bisect towards (as capability.bisect)
-        lo, hi = hi, math.inf
-    while not saturated and hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        runs += 1
-        if survives_push(controller, mid, angle, run_s, overrides):
-            lo = mid
-        else:
-            hi = mid
-    return {"controller": controller, "direction": direction, "force_N": lo, "upper_N": hi, "bound_N": bound,
-            "ratio_to_bound": lo / bound, "runs": runs, "saturated": saturated}
+    r = bisect_survival(lambda f: survives_push(controller, f, angle, run_s, overrides), BRACKET * bound, tol)
+    return {"controller": controller, "direction": direction, "force_N": r.low, "upper_N": r.high, "bound_N": bound,
+            "ratio_to_bound": r.low / bound, "runs": r.runs, "saturated": r.saturated}
 
 
 def g1_model() -> tuple:
@@ -217,11 +213,14 @@ def clip_name(controller: str) -> str:
     return f"humanoid_push_{controller}.mp4"
 
 
-def write_clips(out: Path, controllers: Sequence[str] = CLIP_CONTROLLERS, overrides: Sequence[str] = ()) -> list[str]:
+def write_clips(out: Path, controllers: Sequence[str] = CLIP_CONTROLLERS, overrides: Sequence[str] = (),
+                jobs: int = 1) -> list[str]:
     """One ``fri-mpc run g1_push --video`` per controller, in a subprocess (MuJoCo picks its OpenGL backend when
     first imported, and this process may have imported it without one), its run.mp4 moved to :func:`clip_name`.
 
-    Returns the clips written; prints one line and returns what it has when a run is refused (no OpenGL).
+    Up to ``jobs`` subprocesses run at once. Returns the clips written, in the
+    order of ``controllers``; prints one line and returns those before the
+    first refused run (no OpenGL).
     """
     import os
     import shutil
@@ -229,16 +228,37 @@ def write_clips(out: Path, controllers: Sequence[str] = CLIP_CONTROLLERS, overri
     import sys
     import tempfile
 
-    written = []
     sets = [*push_overrides(CLIP_FORCE_N, DIRECTIONS["forward"], CLIP_S), *overrides]
-    for c in controllers:
-        with tempfile.TemporaryDirectory(prefix="fri_mpc_clip_") as tmp:
-            args = [sys.executable, "-m", "fri_mpc.cli", "run", str(g1_config("g1_push")), "--set",
-                    f"controller.name={c}", *[a for s in sets for a in ("--set", s)], "--out", tmp, "--video", "--quiet"]
-            proc = subprocess.run(args, capture_output=True, text=True, check=False, env=dict(os.environ))
-            clip = Path(tmp) / "run.mp4"
-            if proc.returncode != 0 or not clip.is_file():
-                why = (proc.stderr.strip().splitlines() or [f"exit code {proc.returncode}"])[-1]
+    with tempfile.TemporaryDirectory(prefix="fri_mpc_clip_") as tmp:
+        folders = {c: Path(tmp) / c for c in controllers}
+        procs: dict[str, subprocess.Popen] = {}
+        done: dict[str, tuple[int, str]] = {}
+        try:
+            for c in controllers:
+                while len(procs) - len(done) >= max(1, jobs):  # wait for a running one to finish
+                    first = next(k for k in procs if k not in done)
+                    _, err = procs[first].communicate()
+                    done[first] = (procs[first].returncode, err)
+                args = [sys.executable, "-m", "fri_mpc.cli", "run", str(g1_config("g1_push")), "--set",
+                        f"controller.name={c}", *[a for s in sets for a in ("--set", s)], "--out", str(folders[c]),
+                        "--video", "--quiet"]
+                procs[c] = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                            env=dict(os.environ))
+            for c, proc in procs.items():
+                if c not in done:
+                    _, err = proc.communicate()
+                    done[c] = (proc.returncode, err)
+        except BaseException:  # Ctrl-C or SIGTERM: no clip process outlives the bench
+            for proc in procs.values():
+                proc.kill()
+                proc.wait()
+            raise
+        written = []
+        for c in controllers:
+            code, err = done[c]
+            clip = folders[c] / "run.mp4"
+            if code != 0 or not clip.is_file():
+                why = (err.strip().splitlines() or [f"exit code {code}"])[-1]
                 print(f"bench: humanoid clips skipped ({why})", flush=True)
                 return written
             shutil.move(str(clip), out / clip_name(c))

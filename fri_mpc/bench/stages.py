@@ -7,6 +7,7 @@ section (:mod:`.report`) and ``results.json`` hold.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Sequence
 
@@ -27,15 +28,25 @@ BENCH_SPEED_BACKENDS = ("daqp", "osqp", "qpsolvers", "casadi/qpoases", "casadi/d
 #: controllers whose cost the speed tables measure (the MPC step-time table times ``mpc_ude``)
 SPEED_CONTROLLERS = ("mpc", "mpc_ude")
 
+#: the speed stage's bar [%]: the step-time tables fill it to here, the peers script's lines the rest
+TABLES_SHARE = 70
+#: peers' stderr lines that close about 63 % of the bar's remaining gap (the script prints some 180 lines)
+PEERS_LINES_SCALE = 60.0
 
 
-def _engines(opts: BenchOptions, scenarios, ctrls: Sequence[str], overrides: Sequence[str], out: Path) -> dict:
-    """Every standing scenario on both engines (exact LIPM and MuJoCo), the tilt figure and the speed ratio."""
+
+def _engines(opts: BenchOptions, scenarios, ctrls: Sequence[str], overrides: Sequence[str], out: Path,
+             records: Sequence[dict] = ()) -> dict:
+    """Every standing scenario on both engines (exact LIPM and MuJoCo), the tilt figure and the speed ratio.
+
+    ``records``: the matrix's, run with the same ``overrides``: their LIPM runs are not run again.
+    """
     from .engines import compare_engines, plot_tilt
 
     progress = fraction_callback("engines: LIPM vs MuJoCo", enabled=opts.progress)
+    done = {(r["scenario"], r["controller"]): r["metrics"] for r in records}
     result = compare_engines(scenarios, ctrls, jobs=opts.jobs, progress=progress, overrides=overrides,
-                             speed=not opts.quick)
+                             speed=not opts.quick, done=done)
     if plot_tilt(result["records"], out / "engines_tilt.png"):
         result["markdown"] += "\n![foot tilt on MuJoCo](engines_tilt.png)\n"
     return result
@@ -115,7 +126,7 @@ def _stepping(opts: BenchOptions, out: Path) -> dict:
     from .stepping import stepping_stage
 
     progress = fraction_callback("stepping sweep", enabled=opts.progress)
-    return stepping_stage(opts.scenario_dir, opts.quick, out, [REPRODUCIBLE], progress)
+    return stepping_stage(opts.scenario_dir, opts.quick, out, [REPRODUCIBLE], progress, jobs=opts.jobs)
 
 
 def _humanoid(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict | None:
@@ -146,7 +157,7 @@ def _humanoid(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict | Non
               "residual_duration_s": g1.QUICK_RESIDUAL_S if opts.quick else None, "clips": []}
     plot_humanoid_capability(cap, out / "humanoid_capability.png")
     if not opts.quick:
-        result["clips"] = g1.write_clips(out, overrides=(REPRODUCIBLE,))
+        result["clips"] = g1.write_clips(out, overrides=(REPRODUCIBLE,), jobs=opts.jobs)
     return result
 
 
@@ -209,10 +220,16 @@ def package_speed_stage(scenario_dir: Path | None = None) -> SpeedStage:
     def stage(out: Path, quick: bool, progress: StageProgress) -> tuple[str | None, str | None]:
         from . import speed
 
-        steps = 100  # percent
+        steps = 100  # percent: the tables fill the bar up to TABLES_SHARE, the peers script the rest
 
         def tick(fraction: float, label: str) -> None:
-            progress(int(round(fraction * steps)), steps, label)
+            progress(int(round(min(max(fraction, 0.0), 1.0) * TABLES_SHARE)), steps, label)
+
+        def peers_tick(done: int, total: int | None, label: str) -> None:
+            # the script's line count is not known beforehand: each line closes part of the remaining gap, so the
+            # bar moves while the peers run and never passes 99 % before the stage is done
+            rest = (steps - 1 - TABLES_SHARE) * (1.0 - math.exp(-done / PEERS_LINES_SCALE))
+            progress(TABLES_SHARE + int(rest), steps, label)
 
         # every direct backend, and CasADi's two fastest plugins on a short budget: a CasADi conic call sets its
         # solver up again over every row (tens of ms a step; README, "The CasADi route"), and its osqp plugin
@@ -220,7 +237,8 @@ def package_speed_stage(scenario_dir: Path | None = None) -> SpeedStage:
         result = speed.speed_tables(quick=quick, backends=list(BENCH_SPEED_BACKENDS), case_budget_s=5.0, progress=tick)
         write_json(out / "mpc_step.json", {"records": result.records, "markdown": result.markdown})
         md = "\n".join("##" + line if line.startswith("#") else line for line in result.markdown.splitlines())
-        peers = run_script_table(bdir / "peers.py", out, quick, progress, optional=True)
+        peers = run_script_table(bdir / "peers.py", out, quick, peers_tick, optional=True)
+        progress(steps, steps, "done")
         return md, peers
 
     return stage

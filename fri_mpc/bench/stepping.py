@@ -19,7 +19,7 @@ from ..config import load_config
 from ..stepping.bounds import capture_distance_m, pulse_bound_mps2
 from ..stepping.region import step_sequence
 from .capability import bisect_capability
-from .runner import capability_file
+from .runner import capability_file, pool_map
 
 #: the push: duration in [s], direction
 PUSH_S = 0.1
@@ -52,24 +52,36 @@ def step_bounds_mps2(path: Path, length_m: float) -> dict[int, float]:
     return out
 
 
-def stepping_stage(scenario_dir: Path | None, quick: bool, out: Path, overrides=(), progress=None) -> dict:
-    """Run the sweep, draw ``stepping.png`` and return the section's records and markdown."""
+def _bisect_job(job: tuple) -> tuple[float, str, dict]:
+    """One (step length, controller) bisection on ``[0, 2 x the 1-step bound]``; module-level for a worker.
+
+    ``oracle_step`` realises the 1-step bound (its CoP and landing may reach the
+    limits), so its first two runs are that bound and ``tol`` above it.
+    """
+    path, L, name, bound_1, tol, overrides = job
+    guess = bound_1 + 0.5 * tol if name == "oracle_step" else None
+    res = bisect_capability(path, name, 0.0, 2.0 * bound_1, tol,
+                            [f"stepping.max_step_length_m={L!r}", f"simulation.duration_s={RUN_S}", *overrides],
+                            shape=_push, guess=guess)
+    return L, name, {"amplitude_mps2": res.amplitude_mps2, "runs": res.runs, "saturated": res.saturated}
+
+
+def stepping_stage(scenario_dir: Path | None, quick: bool, out: Path, overrides=(), progress=None,
+                   jobs: int = 1) -> dict:
+    """Run the sweep (its bisections on ``jobs`` workers), draw ``stepping.png``, return the records and markdown."""
     path = capability_file(scenario_dir, "g1_stepping")
     lengths = QUICK_LENGTHS_M if quick else LENGTHS_M
     frac = QUICK_TOL_FRACTION if quick else TOL_FRACTION
-    rows = []
-    jobs = len(lengths) * len(CONTROLLERS)
-    for i, L in enumerate(lengths):
-        b = step_bounds_mps2(path, L)
-        row = {"step_length_m": L, "bounds_mps2": {str(n): v for n, v in b.items()}, "tolerance_mps2": frac * b[1]}
-        for j, name in enumerate(CONTROLLERS):
-            res = bisect_capability(path, name, 0.0, 2.0 * b[1], frac * b[1],
-                                    [f"stepping.max_step_length_m={L!r}", f"simulation.duration_s={RUN_S}", *overrides],
-                                    shape=_push)
-            row[name] = {"amplitude_mps2": res.amplitude_mps2, "runs": res.runs, "saturated": res.saturated}
-            if progress is not None:
-                progress((i * len(CONTROLLERS) + j + 1) / jobs)
-        rows.append(row)
+    bounds = {L: step_bounds_mps2(path, L) for L in lengths}
+    rows = {L: {"step_length_m": L, "bounds_mps2": {str(n): v for n, v in b.items()}, "tolerance_mps2": frac * b[1]}
+            for L, b in bounds.items()}
+    jobs_list = [(path, L, name, bounds[L][1], frac * bounds[L][1], tuple(overrides))
+                 for L in lengths for name in CONTROLLERS]
+    for i, (L, name, res) in enumerate(pool_map(_bisect_job, jobs_list, jobs)):
+        rows[L][name] = res
+        if progress is not None:
+            progress((i + 1) / len(jobs_list))
+    rows = [rows[L] for L in lengths]
     plot_stepping(rows, out / "stepping.png")
     return {"description": __doc__.split("\n\n")[1].replace("\n", " "), "tolerance_fraction": frac, "rows": rows,
             "markdown": stepping_markdown(rows, frac)}

@@ -22,7 +22,7 @@ from ..io import check_output_dir, prepare_output_dir, write_json
 from ..progress import progress_bar
 from . import figures, report
 from .options import BenchOptions, StageProgress
-from .runner import QUICK_DURATION_S, Cell, check_cells, discover_scenarios, run_matrix, versions
+from .runner import QUICK_DURATION_S, Cell, check_cells, discover_scenarios, pool_map, run_matrix, versions
 from .stages import (
     REPRODUCIBLE,
     SPEED_CONTROLLERS,
@@ -120,6 +120,8 @@ def _stage_progress(desc: str, enabled: bool | None, unit: str = "case") -> tupl
             return
         if text:
             bar.set_postfix_str(text[:60])
+        if total is not None:
+            done = min(done, total)  # a bar never passes 100 %
         if done > bar.n:
             bar.update(done - bar.n)
 
@@ -163,6 +165,16 @@ def _check_with_progress(cells: Sequence[Cell], enabled: bool | None, after_s: f
     check_cells(cells, on_checked=checked)
     if state["bar"] is not None:
         state["bar"].close()
+
+
+def _draw_scenario(job: tuple) -> str:
+    """The figures of one scenario (FRI overlay, CoP grid, UDE overlay); module-level for a worker process."""
+    recs, name, out = job
+    figures.plot_fri_overlay(recs, name, out / f"{name}_fri.png")
+    figures.plot_cop_grid(recs, name, out / f"{name}_cop.png")
+    if any(r["metrics"]["axes"]["x"]["ude_error_rms_mps2"] is not None for r in recs):
+        figures.plot_ude_overlay(recs, name, out / f"{name}_ude.png")
+    return name
 
 
 def run_bench(opts: BenchOptions) -> int:
@@ -246,7 +258,7 @@ def run_bench(opts: BenchOptions) -> int:
                     ude_sweep = _ude_sweep(opts, out)
             if opts.engines:
                 with clock.stage("engines"):
-                    engines = _engines(opts, scenarios, ctrls, overrides, out)
+                    engines = _engines(opts, scenarios, ctrls, overrides, out, records)
             if skip_speed is None:
                 stage = opts.speed_stage or package_speed_stage(opts.scenario_dir)
                 progress, close = _stage_progress("speed tables", opts.progress,
@@ -278,13 +290,12 @@ def run_bench(opts: BenchOptions) -> int:
     drawn = [s for s in scenarios if any(r["scenario"] == s.name for r in records)]
     with clock.stage("figures"):
         fig_bar = progress_bar(len(drawn), "figures", enabled=opts.progress, unit="scenario")
-        for s in drawn:
-            recs = [r for r in records if r["scenario"] == s.name]
-            figures.plot_fri_overlay(recs, s.name, out / f"{s.name}_fri.png")
-            figures.plot_cop_grid(recs, s.name, out / f"{s.name}_cop.png")
-            if any(r["metrics"]["axes"]["x"]["ude_error_rms_mps2"] is not None for r in recs):
-                figures.plot_ude_overlay(recs, s.name, out / f"{s.name}_ude.png")
-            fig_bar.update(1)
+        jobs = [([r for r in records if r["scenario"] == s.name], s.name, out) for s in drawn]
+        try:
+            for _ in pool_map(_draw_scenario, jobs, opts.jobs):  # matplotlib's cost is CPU: one scenario a worker
+                fig_bar.update(1)
+        except KeyboardInterrupt:
+            header["interrupted"] = True
         fig_bar.close()  # the bar counts scenarios; the step-time figure is one more file, not a scenario
         if records:
             figures.plot_step_times(records, ctrls, out / "step_time.png")

@@ -261,6 +261,8 @@ def to_toml(cfg: Config) -> str:
             return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
         if isinstance(v, (list, tuple)):
             return "[" + ", ".join(fmt(x) for x in v) + "]"
+        if isinstance(v, dict):  # an inline table (humanoid.joint_angles_rad), its keys quoted
+            return "{" + ", ".join(f"{fmt(str(k))} = {fmt(x)}" for k, x in v.items()) + "}"
         if isinstance(v, float):
             return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf")
         return str(v)

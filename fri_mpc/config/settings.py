@@ -62,13 +62,15 @@ class Spec:
         lo_v = "-inf" if self.low == -INF else f"{self.low:g}"
         hi_v = "inf" if self.high == INF else f"{self.high:g}"
         what = {"float": "a number", "int": "an integer", "pair": f"{self.pair_meaning}, each",
-                "points": "[[x, y], ...], each"}[self.kind]
+                "points": "[[x, y], ...], each", "foot_points": "[] or [left, right], each [[x, y, z], ...] of "
+                "at least 3 points, the same count on both feet, each coordinate",
+                "table": "a table {name = number, ...}, each number"}[self.kind]
         return f"{what} in {lo}{lo_v}, {hi_v}]"
 
     def expected(self) -> str:
         """The ``expected ...`` part of a refusal."""
         text = self.range_text()
-        if self.kind in ("float", "int", "pair", "points"):
+        if self.kind in ("float", "int", "pair", "points", "foot_points", "table"):
             text += f" [{self.unit}]"
         return text
 
@@ -577,6 +579,28 @@ class VideoSettings(Settings):
         return self
 
 
+def foot_points(low: float = -INF, high: float = INF, *, unit: str = "-"):
+    """``[]`` or ``[left, right]``: each foot's points ``[[x, y, z], ...]`` (in its link frame)."""
+    elem = Annotated[float, BeforeValidator(_number), Field(allow_inf_nan=False, **_constraints(low, high, False))]
+    point = Annotated[tuple[elem, elem, elem], BeforeValidator(_sequence(3))]
+    foot = Annotated[tuple[point, ...], BeforeValidator(_sequence(None))]
+    spec = Spec("foot_points", unit, low, high)
+    return Annotated[tuple[foot, ...], BeforeValidator(_sequence(None)), spec]
+
+
+def _name_table(v: Any) -> Any:
+    if not isinstance(v, dict) or not all(isinstance(k, str) for k in v):
+        raise ValueError("not a table of names")
+    return dict(v)
+
+
+def number_table(low: float = -INF, high: float = INF, *, unit: str = "-"):
+    """A TOML table ``{name = number, ...}`` (names checked where they are known: the robot's joints)."""
+    elem = Annotated[float, BeforeValidator(_number), Field(allow_inf_nan=False, **_constraints(low, high, False))]
+    spec = Spec("table", unit, low, high)
+    return Annotated[dict[str, elem], BeforeValidator(_name_table), spec]
+
+
 class HumanoidSettings(Settings):
     """``[humanoid]``: the robot of ``plant.engine = "humanoid"`` and its whole-body controller (docs/humanoid.md)."""
 
@@ -614,6 +638,32 @@ class HumanoidSettings(Settings):
     posture_gains: pair(0.0, 1e6, unit="1/s^2, 1/s", meaning="[kp, kd]") = Field((100.0, 20.0), description="posture PD")
     regularisation_qdd: real(0.0, 1e3, low_open=True) = Field(1e-4, description="weight on joint accelerations")
     regularisation_force: real(0.0, 1e3, low_open=True) = Field(1e-5, description="weight on the pyramid coefficients")
+    # -- a user's own robot: its soles and its standing posture (issue 19, section 2) --
+    sole_points_m: foot_points(-2.0, 2.0, unit="m") = Field(
+        (), description="[left, right] sole contact points [[x, y, z], ...] in each foot link's frame, the same count "
+                        "on both (empty: the bottoms of the feet's collision spheres)")
+    joint_angles_rad: number_table(-6.3, 6.3, unit="rad") = Field(
+        {}, description="standing angles of named hinge joints {name = angle}; they override the solved posture "
+                        "(names: the robot's hinges)")
+
+    @model_validator(mode="after")
+    def _soles(self) -> "HumanoidSettings":
+        pts = self.sole_points_m
+        if not pts:
+            return self
+        listed = [[list(p) for p in foot] for foot in pts]
+        if len(pts) != 2:
+            raise ConfigError("humanoid.sole_points_m", listed, f"[left, right]: two feet (got {len(pts)})")
+        if len(pts[0]) != len(pts[1]) or len(pts[0]) < 3:
+            raise ConfigError("humanoid.sole_points_m", listed, "at least 3 points per foot, the same count on both "
+                              f"(got {len(pts[0])} and {len(pts[1])})")
+        for side, foot in zip(("left", "right"), pts):
+            xy = [(p[0] - foot[0][0], p[1] - foot[0][1]) for p in foot]
+            area2 = max(abs(a[0] * b[1] - a[1] * b[0]) for a in xy for b in xy)
+            if area2 < 1e-8:  # every pair of offsets (nearly) parallel: no sole area to hold a CoP
+                raise ConfigError("humanoid.sole_points_m", listed,
+                                  f"points that span an area on the {side} foot (these lie on one line)")
+        return self
 
     @model_validator(mode="after")
     def _contact(self) -> "HumanoidSettings":

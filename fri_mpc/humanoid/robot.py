@@ -6,7 +6,11 @@ hand-edited MJCF), then, in code:
 - adds a free joint to the root link (the pelvis): a floating base;
 - turns every collision geometry off except the feet's contact spheres,
   which touch only the floor plane it adds (a fallen robot's legs therefore
-  pass through the floor: the plant ends the run on the pelvis height first);
+  pass through the floor: the plant ends the run on the pelvis height first).
+  The sole's contact points are the bottoms of the URDF's collision spheres
+  of each foot, or, for a robot whose feet have none (``[humanoid]
+  sole_points_m``), the points given: a small sphere
+  (:data:`SOLE_SPHERE_RADIUS_M`) is added with its bottom at each;
 - adds a motor per hinge whose force range is the URDF's ``effort`` limit;
 - sets the contact parameters (``solref``, ``solimp``, friction, pyramidal
   cone, ``implicitfast``) on the floor and the spheres;
@@ -36,6 +40,8 @@ PACKAGED_MODELS = {
            "torso_link"),
 }
 INSTALL_HINT = "pip install -e '.[humanoid]'"
+#: radius of the contact spheres added at given sole points (``humanoid.sole_points_m``), in [m]
+SOLE_SPHERE_RADIUS_M = 0.005
 
 
 def locate_packaged_urdf(model: str) -> Path:
@@ -96,6 +102,14 @@ class RobotDescription:
         return int(self.model.nv)
 
 
+def check_joint_angles(robot: RobotDescription, joint_angles_rad) -> None:
+    """ConfigError naming ``humanoid.joint_angles_rad`` and the first name that is not a hinge of ``robot``."""
+    for name in joint_angles_rad or {}:
+        if name not in robot.hinge_names:
+            raise ConfigError("humanoid.joint_angles_rad", name,
+                              "a hinge joint of the robot: one of " + ", ".join(robot.hinge_names))
+
+
 def _urdf_facts(path: Path, key: str):
     """``{joint name: effort}`` of the revolute joints, the link names and the root link, from the URDF text."""
     try:
@@ -126,13 +140,15 @@ def _foot_contact_geoms(spec: mujoco.MjSpec, foot: str) -> list:
 def build_robot(urdf_path: str, foot_links: tuple[str, str], torso_link: str,
                 contact: ContactParameters = ContactParameters(),
                 payload_kg: float = 0.0, payload_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                key: str = "humanoid.urdf") -> RobotDescription:
+                key: str = "humanoid.urdf", sole_points_m: tuple = ()) -> RobotDescription:
     """The MuJoCo model of the URDF at ``urdf_path`` (cached per argument set: the mesh loading takes ~0.7 s).
 
     ``foot_links``: the (left, right) links whose collision spheres touch the
     floor; ``torso_link``: the body that carries the payload (a point mass
-    ``payload_kg`` at ``payload_offset_m`` in its frame). Raises ConfigError
-    naming ``key`` (or ``humanoid.foot_links``) for a bad file or missing links.
+    ``payload_kg`` at ``payload_offset_m`` in its frame). ``sole_points_m``:
+    ``((left points), (right points))`` in the foot links' frames, or empty
+    for the bottoms of the feet's collision spheres. Raises ConfigError naming
+    ``key`` (or ``humanoid.foot_links``) for a bad file or missing links.
     """
     path = Path(urdf_path)
     efforts, links, root = _urdf_facts(path, key)
@@ -157,10 +173,17 @@ def build_robot(urdf_path: str, foot_links: tuple[str, str], torso_link: str,
         g.contype, g.conaffinity = 0, 0
     solref = [contact.timeconst_s, contact.dampratio]
     solimp = [*contact.impedance, 0.5, 2.0]  # MjSpec's solimp has five numbers
-    for foot in foot_links:
-        spheres = _foot_contact_geoms(spec, foot)
+    for i, foot in enumerate(foot_links):
+        if sole_points_m:
+            r = SOLE_SPHERE_RADIUS_M
+            spheres = [spec.body(foot).add_geom(name=f"sole_point_{i}_{k}", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                                                size=[r, 0.0, 0.0], pos=[p[0], p[1], p[2] + r], mass=0.0)
+                       for k, p in enumerate(sole_points_m[i])]
+        else:
+            spheres = _foot_contact_geoms(spec, foot)
         if len(spheres) < 3:
-            raise ConfigError("humanoid.foot_links", foot, f"a link with at least 3 collision spheres (has {len(spheres)})")
+            raise ConfigError("humanoid.foot_links", foot, f"a link with at least 3 collision spheres (has {len(spheres)}; "
+                              "or give humanoid.sole_points_m)")
         for g in spheres:
             g.contype, g.conaffinity, g.condim = 1, 0, 3
             g.solref, g.solimp, g.friction = solref, solimp, [contact.friction, 0.005, 0.0001]
@@ -187,6 +210,8 @@ def build_robot(urdf_path: str, foot_links: tuple[str, str], torso_link: str,
         points.append(np.array(pts))
     if points[0].shape != points[1].shape:
         raise ConfigError("humanoid.foot_links", list(foot_links), "two feet with the same number of contact spheres")
+    if sole_points_m:  # the sphere centres, each a radius above its point: the points themselves, to rounding
+        points = [np.asarray(sole_points_m[i], dtype=float) for i in range(2)]
     names = tuple(model.joint(model.dof_jntid[i]).name for i in range(6, model.nv))
     payload = model.body("payload").id if payload_kg > 0.0 else -1
     total = float(np.sum(model.body_mass))

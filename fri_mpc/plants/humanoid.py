@@ -47,6 +47,7 @@ from ..humanoid.robot import (
     ContactParameters,
     RobotDescription,
     build_robot,
+    check_joint_angles,
     locate_packaged_urdf,
 )
 from ..model import LIPMParameters
@@ -81,7 +82,8 @@ def robot_from_settings(settings, payload: bool = True) -> RobotDescription:
     contact = ContactParameters(settings.timestep_s, settings.contact_timeconst_s, settings.contact_dampratio,
                                 (0.9, 0.95, 0.001), settings.friction_coefficient)
     kg = settings.payload_kg if payload else 0.0
-    return build_robot(path, tuple(feet), torso, contact, float(kg), tuple(float(v) for v in settings.payload_offset_m))
+    return build_robot(path, tuple(feet), torso, contact, float(kg), tuple(float(v) for v in settings.payload_offset_m),
+                       sole_points_m=settings.sole_points_m)
 
 
 class HumanoidPlant:
@@ -146,7 +148,8 @@ class HumanoidPlant:
         except KeyError:
             names = [m.body(i).name for i in range(1, min(m.nbody, 6))]
             raise ConfigError("humanoid.push_body", settings.push_body, f"a body of the robot (e.g. {names})") from None
-        self.posture = standing_posture(self.nominal, settings.knee_angle_rad)
+        check_joint_angles(self.nominal, settings.joint_angles_rad)
+        self.posture = standing_posture(self.nominal, settings.knee_angle_rad, settings.joint_angles_rad)
         n = round(control_period_s / settings.timestep_s)
         if n < 1 or abs(n * settings.timestep_s - control_period_s) > 1e-9 * control_period_s:
             raise ConfigError("humanoid.timestep_s", settings.timestep_s,
