@@ -310,7 +310,7 @@ def sweep_robots(
     same job, and starts from its bracket.
     """
     names = list(controllers) + ([] if "oracle_dcm" in controllers else ["oracle_dcm"])
-    chains = _chains(names)
+    chains = bisection_chains(names)
     bounds: dict[tuple[str, str], float] = {}
     jobs_list = []
     for robot, path, robot_overrides in robots:
@@ -348,7 +348,7 @@ def sweep_robots(
 GUESSED_FROM = {"mpc_ude": "mpc"}
 
 
-def _chains(names: Sequence[str]) -> list[tuple[str, ...]]:
+def bisection_chains(names: Sequence[str]) -> list[tuple[str, ...]]:
     """``names`` grouped into the jobs of :func:`sweep_robots`: a :data:`GUESSED_FROM` pair together, in order."""
     chains, taken = [], set()
     for c in names:

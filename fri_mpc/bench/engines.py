@@ -190,23 +190,38 @@ def _survives_on_mujoco(path: Path, controller: str, amplitude: float, overrides
     return (not m["fell"]) and m["support"]["foot_rotation_time_s"] == 0.0
 
 
-def _bisect_on_mujoco(controller: str, path: Path, low: float, high: float, tol: float, overrides: Sequence[str]) -> dict:
-    """The benchmark's one bisection rule (:func:`fri_mpc.bench.bisection.bisect_survival`) on MuJoCo's survival."""
-    from .bisection import bisect_survival
+#: MuJoCo's bisections bracket [0, MUJOCO_BRACKET x the LIPM bound]: the foot's weight lets a controller pass the
+#: bound by about 1.7 % on this sole (capability_on_mujoco), and one that survived the top would read saturated
+MUJOCO_BRACKET = 1.25
 
-    r = bisect_survival(lambda a: _survives_on_mujoco(path, controller, a, overrides), high, tol, low=low)
-    return {"controller": controller, "amplitude_mps2": r.low, "upper_mps2": r.high, "runs": r.runs,
-            "saturated": r.saturated}
+
+def _bisect_on_mujoco(chain: Sequence[str], path: Path, low: float, high: float, tol: float,
+                      overrides: Sequence[str]) -> list[dict]:
+    """The benchmark's one bisection rule (:func:`fri_mpc.bench.bisection.bisect_survival`) on MuJoCo's survival,
+    for each controller of ``chain`` in turn; one of :data:`fri_mpc.bench.capability.GUESSED_FROM` starts from
+    the middle of its lead's bracket."""
+    from .bisection import bisect_survival
+    from .capability import GUESSED_FROM
+
+    rows: list[dict] = []
+    for controller in chain:
+        lead = next((r for r in rows if r["controller"] == GUESSED_FROM.get(controller) and not r["saturated"]), None)
+        guess = None if lead is None else 0.5 * (lead["amplitude_mps2"] + lead["upper_mps2"])
+        r = bisect_survival(lambda a: _survives_on_mujoco(path, controller, a, overrides), high, tol, low=low,
+                            guess=guess)
+        rows.append({"controller": controller, "amplitude_mps2": r.low, "upper_mps2": r.high, "runs": r.runs,
+                     "saturated": r.saturated})
+    return rows
 
 
 def capability_on_mujoco(controllers: Sequence[str], jobs: int = 1, tol: float = 0.01, overrides: Sequence[str] = (),
-                         progress: Callable[[float], None] | None = None, high: float = 4.0) -> dict:
+                         progress: Callable[[float], None] | None = None, high: float | None = None) -> dict:
     """The capability sweep (``benchmarks/scenarios/capability/sinusoid.toml``) on the MuJoCo engine.
 
     Largest ``A`` of ``d = A (sin t, cos t)`` survived with the foot flat,
     here meaning: no fall and the foot never tilted past 0.5 deg (MuJoCo
     decides, not the demanded CoP); bisection to ``tol`` [m/s^2] on
-    ``[0, high]``. Returned beside the closed-form bound of the LIPM
+    ``[0, high]`` (default :data:`MUJOCO_BRACKET` x the bound). Returned beside the closed-form bound of the LIPM
     (:func:`fri_mpc.bench.capability.closed_form_bound_mps2`); the foot's own
     weight lets the body's CoP pass the edge by ``m_f (edge - x_f) / m``
     before the foot tips, a little more than the bound allows.
@@ -214,17 +229,19 @@ def capability_on_mujoco(controllers: Sequence[str], jobs: int = 1, tol: float =
     from functools import partial
 
     from ..resources import capability_path
-    from .capability import closed_form_bound_mps2, model_and_sole
+    from .capability import bisection_chains, closed_form_bound_mps2, model_and_sole
 
     path = capability_path()
     params, sole = model_and_sole(path)
     bound = closed_form_bound_mps2(params, sole)
+    high = MUJOCO_BRACKET * bound if high is None else high
     job = partial(_bisect_on_mujoco, path=path, low=0.0, high=high, tol=tol, overrides=tuple(overrides))
+    chains = sorted(bisection_chains(list(controllers)), key=len, reverse=True)  # the longest jobs first
     rows = {}
-    for i, row in enumerate(pool_map(job, list(controllers), jobs)):
-        rows[row["controller"]] = row
+    for found in pool_map(job, chains, jobs):
+        rows.update({row["controller"]: row for row in found})
         if progress is not None:
-            progress((i + 1) / len(controllers))
+            progress(len(rows) / len(controllers))
     return {
         "description": (f"Largest A of d = A (sin t, cos t) survived on the MuJoCo engine with the foot flat (no fall, "
                         f"tilt never above 0.5 deg), NAO left sole, from rest; bisection to {tol} m/s^2. Closed-form "
