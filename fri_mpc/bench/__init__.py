@@ -11,8 +11,10 @@ figures (:mod:`.report`).
 The parts: :mod:`.options`, :mod:`.suite` (:func:`run_bench`), :mod:`.stages`
 (what runs after the matrix), :mod:`.scripts` (repository scripts run as a
 subprocess), :mod:`.cli` (``fri-mpc bench``), :mod:`.report` (``results.md``,
-one function per section), :mod:`.cells` (what a number reads as) and
-:mod:`.figures`.
+one function per section), :mod:`.cells` (what a number reads as),
+:mod:`.figures`, :mod:`.bisection` (the one bisection rule of every capability
+search) and :mod:`.stagetime` (the wall and CPU time of each stage, printed
+after it and kept in ``results.json``'s header as ``stages``).
 
 Every stage shows its progress (:mod:`fri_mpc.progress`: a bar on a terminal,
 plain lines otherwise). The output folder is checked before any work. A

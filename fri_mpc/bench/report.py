@@ -242,7 +242,10 @@ def humanoid_section(humanoid: dict) -> list[str]:
            f"{cap['tolerance_N']:g} N on [0, 1.5 x bound] with {cap['run_s']:g} s runs. Bound: the LIPM of the "
            f"G1 (m = {cap['mass_kg']:.2f} kg, z_c = {cap['com_height_m']:.4f} m) with the CoP at the hull's edge, "
            "a distance e from the CoM along the push: F_max = m w2 e / (1 - e^(-w T)) "
-           "(fri_mpc/bench/humanoid.py). Each cell: force [N] (force / bound).", "",
+           "(fri_mpc/bench/humanoid.py). Each cell: force [N] (force / bound). Survival is not monotone in the "
+           "force near the edge on the G1 (a stronger push can end in a foot tilt a weaker one escapes, or the "
+           "reverse): a cell is one crossing, a force survived with one a tolerance above it that was not, not a "
+           "proof that no larger push is survived (fri_mpc/bench/bisection.py).", "",
            "| controller | " + " | ".join(f"{d} (bound {cap['bounds_N'][d]:.0f} N)" for d in dirs) + " |",
            "|---" * (len(dirs) + 1) + "|"]
     for c in ctrls:
