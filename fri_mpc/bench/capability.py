@@ -8,9 +8,9 @@ A run *survives with the foot flat* when it does not fall and its demanded CoP
 never leaves the sole by more than ``FLAT_TOL_M``. Survival is taken to be
 monotone in the amplitude ``A`` and the largest surviving amplitude is found by
 the benchmark's one bisection rule (:mod:`.bisection`), on ``[0, 2 x bound]``.
-Two searches start from a guess, which changes how many runs a bracket takes,
+Some searches start from a guess, which changes how many runs a bracket takes,
 never what it means (both its ends are runs): ``oracle_dcm`` realises the bound,
-so its first runs are the bound and ``tol`` above it; a controller of
+so its first runs are ``tol / 2`` either side of it; a controller of
 :data:`LINEAR_CONTROLLERS` is linear in ``d`` from rest while its CoP is in the
 sole, so one probe run at a quarter of the bound predicts where its CoP first
 reaches the edge (:func:`linear_prediction`), and the runs ``tol / 2`` either
@@ -363,8 +363,9 @@ def bisection_chains(names: Sequence[str]) -> list[tuple[str, ...]]:
 def _bisect_job(job: tuple) -> tuple[str, str, list[CapabilityResult]]:
     """One (robot, sweep) job: the bisections of its controllers on ``[0, BRACKET x bound]``, in order.
 
-    ``oracle_dcm`` realises the bound (the CoP may reach the edge), so its first two runs are the bound and
-    ``tol`` above it; a controller of
+    ``oracle_dcm`` realises the bound to within the discretisation (on 10 s runs it survives the bound itself
+    on some shapes and falls just below it on others), so its first two runs are ``tol / 2`` either side of
+    the bound; a controller of
     :data:`LINEAR_CONTROLLERS` is probed at :data:`PROBE_FRACTION` of it; a
     controller of :data:`GUESSED_FROM` is guessed at the middle of the
     bracket found for the one before it. Module-level for a worker process.
@@ -372,7 +373,7 @@ def _bisect_job(job: tuple) -> tuple[str, str, list[CapabilityResult]]:
     robot, path, sw_name, chain, bound, tol, overrides = job
     found: list[CapabilityResult] = []
     for controller in chain:
-        guess = bound + 0.5 * tol if controller == "oracle_dcm" else None  # its bracket: [bound, bound + tol]
+        guess = bound if controller == "oracle_dcm" else None  # its bracket: bound -+ tol / 2
         lead = next((r for r in found if r.controller == GUESSED_FROM.get(controller)), None)
         if lead is not None and not lead.saturated:
             guess = 0.5 * (lead.amplitude_mps2 + lead.upper_mps2)

@@ -43,13 +43,13 @@ def test_linear_prediction_agrees_with_plain_bisection(sweep):
 
 def test_oracle_bracket_starts_at_the_bound():
     """oracle_dcm realises the closed-form bound (docs/formulation.md, section 9): guessed there, its first two
-    runs are the bound (survived) and tol above it (failed), the same bracket a plain bisection of [0, 2 bound]
-    finds (its first midpoint is the bound itself)."""
+    runs, tol / 2 either side of the bound, are the bracket (survived below, failed above), and it holds the
+    bound."""
     path = capability_file(None, "sinusoid")
     params, sole = model_and_sole(path)
     bound = SWEEPS["sine"].bound(params, sole)
     tol = 0.01
-    r = bisect_capability(path, "oracle_dcm", 0.0, 2.0 * bound, tol, SHORT, guess=bound + 0.5 * tol)
+    r = bisect_capability(path, "oracle_dcm", 0.0, 2.0 * bound, tol, SHORT, guess=bound)
     assert r.runs == 2 and not r.saturated
-    assert r.amplitude_mps2 == pytest.approx(bound, abs=1e-12)
-    assert r.upper_mps2 == pytest.approx(bound + tol, abs=1e-12)
+    assert r.amplitude_mps2 == pytest.approx(bound - 0.5 * tol, abs=1e-12)
+    assert r.upper_mps2 == pytest.approx(bound + 0.5 * tol, abs=1e-12)
