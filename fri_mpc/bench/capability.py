@@ -304,28 +304,23 @@ def sweep_robots(
 
     ``robots``: ``(robot name, scenario file, robot overrides)`` each. Returns
     the records of :func:`sweep_capability`, robot by robot in the given
-    order. Each bisection depends only on its own robot, shape, controller(s)
+    order. Each bisection depends only on its own robot, shape, controller
     and ``tol``: a robot's records are the same whichever robots run beside it.
-    A controller of :data:`GUESSED_FROM` runs after the one it names, in the
-    same job, and starts from its bracket.
     """
     names = list(controllers) + ([] if "oracle_dcm" in controllers else ["oracle_dcm"])
-    chains = bisection_chains(names)
     bounds: dict[tuple[str, str], float] = {}
     jobs_list = []
     for robot, path, robot_overrides in robots:
         params, sole = model_and_sole(path, robot_overrides)
         for sw in sweeps:
             bounds[(robot, sw)] = SWEEPS[sw].bound(params, sole)
-        jobs_list += [(robot, path, sw, chain, bounds[(robot, sw)], tol, (*robot_overrides, *overrides))
-                      for sw in sweeps for chain in chains]
-    jobs_list.sort(key=lambda j: -len(j[3]))  # the longest jobs first: the pool's last job is a short one
+        jobs_list += [(robot, path, sw, c, bounds[(robot, sw)], tol, (*robot_overrides, *overrides))
+                      for sw in sweeps for c in names]
     results: dict[tuple[str, str, str], CapabilityResult] = {}
-    for robot, sw_name, found in pool_map(_bisect_job, jobs_list, jobs):
-        for r in found:
-            results[(robot, sw_name, r.controller)] = r
+    for robot, sw_name, r in pool_map(_bisect_job, jobs_list, jobs):
+        results[(robot, sw_name, r.controller)] = r
         if progress is not None:
-            progress(len(results) / (len(names) * len(bounds)), f"{robot} {sw_name} {found[-1].controller}")
+            progress(len(results) / len(jobs_list), f"{robot} {sw_name} {r.controller}")
     records = []
     for robot, _, _ in robots:
         for sw_name in sweeps:
@@ -343,44 +338,22 @@ def sweep_robots(
     return records
 
 
-#: a controller bisected after another and guessed at the middle of its bracket (the same job runs both): ``mpc_ude``
-#: and ``mpc`` share the MPC and its constraints, and their capabilities are found within a tolerance of each other
-GUESSED_FROM = {"mpc_ude": "mpc"}
-
-
-def bisection_chains(names: Sequence[str]) -> list[tuple[str, ...]]:
-    """``names`` grouped into the jobs of :func:`sweep_robots`: a :data:`GUESSED_FROM` pair together, in order."""
-    chains, taken = [], set()
-    for c in names:
-        if c in taken or GUESSED_FROM.get(c) in names:  # a follower runs in its lead's job
-            continue
-        follower = next((f for f, lead in GUESSED_FROM.items() if lead == c and f in names), None)
-        chains.append((c, follower) if follower else (c,))
-        taken.update(chains[-1])
-    return chains
-
-
-def _bisect_job(job: tuple) -> tuple[str, str, list[CapabilityResult]]:
-    """One (robot, sweep) job: the bisections of its controllers on ``[0, BRACKET x bound]``, in order.
+def _bisect_job(job: tuple) -> tuple[str, str, CapabilityResult]:
+    """One (robot, sweep, controller) bisection on ``[0, BRACKET x bound]``.
 
     ``oracle_dcm`` realises the bound to within the discretisation (on 10 s runs it survives the bound itself
     on some shapes and falls just below it on others), so its first two runs are ``tol / 2`` either side of
     the bound; a controller of
-    :data:`LINEAR_CONTROLLERS` is probed at :data:`PROBE_FRACTION` of it; a
-    controller of :data:`GUESSED_FROM` is guessed at the middle of the
-    bracket found for the one before it. Module-level for a worker process.
+    :data:`LINEAR_CONTROLLERS` is probed at :data:`PROBE_FRACTION` of it. The
+    MPCs get no guess: their capability is not a function of the bound (and
+    ``mpc`` and ``mpc_ude`` differ by up to 0.4 m/s^2 on 10 s runs, too far for
+    one to guess the other). Module-level for a worker process.
     """
-    robot, path, sw_name, chain, bound, tol, overrides = job
-    found: list[CapabilityResult] = []
-    for controller in chain:
-        guess = bound if controller == "oracle_dcm" else None  # its bracket: bound -+ tol / 2
-        lead = next((r for r in found if r.controller == GUESSED_FROM.get(controller)), None)
-        if lead is not None and not lead.saturated:
-            guess = 0.5 * (lead.amplitude_mps2 + lead.upper_mps2)
-        probe = PROBE_FRACTION * bound if controller in LINEAR_CONTROLLERS else None
-        found.append(bisect_capability(path, controller, 0.0, BRACKET * bound, tol, overrides,
-                                       shape=SWEEPS[sw_name].overrides, guess=guess, probe=probe))
-    return robot, sw_name, found
+    robot, path, sw_name, controller, bound, tol, overrides = job
+    guess = bound if controller == "oracle_dcm" else None  # its bracket: bound -+ tol / 2
+    probe = PROBE_FRACTION * bound if controller in LINEAR_CONTROLLERS else None
+    return robot, sw_name, bisect_capability(path, controller, 0.0, BRACKET * bound, tol, overrides,
+                                             shape=SWEEPS[sw_name].overrides, guess=guess, probe=probe)
 
 
 def dominance(survived: dict[str, dict[str, bool]], candidate: str = "mpc_ude",

@@ -195,23 +195,14 @@ def _survives_on_mujoco(path: Path, controller: str, amplitude: float, overrides
 MUJOCO_BRACKET = 1.25
 
 
-def _bisect_on_mujoco(chain: Sequence[str], path: Path, low: float, high: float, tol: float,
-                      overrides: Sequence[str]) -> list[dict]:
-    """The benchmark's one bisection rule (:func:`fri_mpc.bench.bisection.bisect_survival`) on MuJoCo's survival,
-    for each controller of ``chain`` in turn; one of :data:`fri_mpc.bench.capability.GUESSED_FROM` starts from
-    the middle of its lead's bracket."""
+def _bisect_on_mujoco(controller: str, path: Path, low: float, high: float, tol: float,
+                      overrides: Sequence[str]) -> dict:
+    """The benchmark's one bisection rule (:func:`fri_mpc.bench.bisection.bisect_survival`) on MuJoCo's survival."""
     from .bisection import bisect_survival
-    from .capability import GUESSED_FROM
 
-    rows: list[dict] = []
-    for controller in chain:
-        lead = next((r for r in rows if r["controller"] == GUESSED_FROM.get(controller) and not r["saturated"]), None)
-        guess = None if lead is None else 0.5 * (lead["amplitude_mps2"] + lead["upper_mps2"])
-        r = bisect_survival(lambda a: _survives_on_mujoco(path, controller, a, overrides), high, tol, low=low,
-                            guess=guess)
-        rows.append({"controller": controller, "amplitude_mps2": r.low, "upper_mps2": r.high, "runs": r.runs,
-                     "saturated": r.saturated})
-    return rows
+    r = bisect_survival(lambda a: _survives_on_mujoco(path, controller, a, overrides), high, tol, low=low)
+    return {"controller": controller, "amplitude_mps2": r.low, "upper_mps2": r.high, "runs": r.runs,
+            "saturated": r.saturated}
 
 
 def capability_on_mujoco(controllers: Sequence[str], jobs: int = 1, tol: float = 0.01, overrides: Sequence[str] = (),
@@ -229,17 +220,16 @@ def capability_on_mujoco(controllers: Sequence[str], jobs: int = 1, tol: float =
     from functools import partial
 
     from ..resources import capability_path
-    from .capability import bisection_chains, closed_form_bound_mps2, model_and_sole
+    from .capability import closed_form_bound_mps2, model_and_sole
 
     path = capability_path()
     params, sole = model_and_sole(path)
     bound = closed_form_bound_mps2(params, sole)
     high = MUJOCO_BRACKET * bound if high is None else high
     job = partial(_bisect_on_mujoco, path=path, low=0.0, high=high, tol=tol, overrides=tuple(overrides))
-    chains = sorted(bisection_chains(list(controllers)), key=len, reverse=True)  # the longest jobs first
     rows = {}
-    for found in pool_map(job, chains, jobs):
-        rows.update({row["controller"]: row for row in found})
+    for row in pool_map(job, list(controllers), jobs):
+        rows[row["controller"]] = row
         if progress is not None:
             progress(len(rows) / len(controllers))
     return {
