@@ -20,6 +20,7 @@ import sys
 import time
 from pathlib import Path
 
+from fri_mpc.bench.bisection import bisect_survival
 from fri_mpc.build import build_run
 from fri_mpc.config import load_config
 from fri_mpc.errors import ConfigError
@@ -35,18 +36,10 @@ def survives(controller: str, engine: str, force_N: float, duration_s: float) ->
 
 
 def largest_push(controller: str, engine: str, high_N: float, tol_N: float, duration_s: float):
-    """``(largest survived, smallest felled, runs)`` in [N] (``inf`` felled: it survived ``high_N``)."""
-    if survives(controller, engine, high_N, duration_s):
-        return high_N, float("inf"), 1
-    lo, hi, runs = 0.0, high_N, 1
-    while hi - lo > tol_N:
-        mid = 0.5 * (lo + hi)
-        runs += 1
-        if survives(controller, engine, mid, duration_s):
-            lo = mid
-        else:
-            hi = mid
-    return lo, hi, runs
+    """``(largest survived, smallest felled, runs)`` in [N] (``inf`` felled: it survived ``high_N``), by the
+    benchmark's one bisection rule (fri_mpc.bench.bisection.bisect_survival)."""
+    b = bisect_survival(lambda f: survives(controller, engine, f, duration_s), high_N, tol_N)
+    return b.low, b.high, b.runs
 
 
 def main(argv=None) -> int:

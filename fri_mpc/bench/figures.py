@@ -420,3 +420,38 @@ def plot_humanoid_capability(capability: dict, path: Path) -> None:
     ax.legend(loc="upper left", fontsize=8, ncol=2)
     fig.tight_layout()
     save_figure(fig, path)
+
+
+def plot_humanoid_walk(walking: dict, path: Path) -> None:
+    """The G1's walk from above, one panel per controller: the planned footprints, the CoM path on the G1 and on
+    the exact LIPM (the same plan), and the G1's measured CoP."""
+    recs = walking["records"]
+    ctrls = list(dict.fromkeys(r["controller"] for r in recs))
+    by = {(r["controller"], r["engine"]): r for r in recs}
+    fig, axes = pyplot().subplots(len(ctrls), 1, figsize=(11, 2.4 * len(ctrls) + 1.2), squeeze=False,
+                                  layout="constrained")
+    for ax, c in zip(axes[:, 0], ctrls):
+        g1, lipm = by.get((c, "humanoid")), by.get((c, "lipm"))
+        for k, poly in enumerate((g1 or {}).get("footprints_m", [])):
+            v = np.asarray(poly + poly[:1])
+            ax.fill(v[:, 0], v[:, 1], color="0.85", edgecolor="0.5", linewidth=0.6,
+                    label="planned footprints" if k == 0 else None)
+        if g1 is not None:
+            cop = np.asarray(g1["cop_path_m"])
+            ax.plot(cop[:, 0], cop[:, 1], ".", ms=1.2, color="C1", label="G1: measured CoP")
+            com = np.asarray(g1["com_path_m"])
+            ax.plot(com[:, 0], com[:, 1], "-", color="C0", lw=1.4,
+                    label="G1: CoM" + (f" (fell at {g1['fall_time_s']:.2f} s)" if g1["fell"] else ""))
+        if lipm is not None:
+            com = np.asarray(lipm["com_path_m"])
+            ax.plot(com[:, 0], com[:, 1], "--", color="k", lw=1.0, label="exact LIPM: CoM")
+        ratio = walking["ratio_g1_to_lipm"].get(c, float("nan"))
+        ax.set_title(f"{c}: FRI RMS on the G1 {ratio:.2f}x the LIPM's", fontsize=10)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.grid(alpha=0.3)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8, markerscale=6)
+    fig.suptitle(f"{walking['config']}: the G1 and the exact LIPM walk the same plan (from above)", fontsize=11)
+    save_figure(fig, path)

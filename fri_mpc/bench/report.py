@@ -277,6 +277,10 @@ def humanoid_section(humanoid: dict) -> list[str]:
     if pay:
         out += ["", f"g1_payload: the steady CoM error is {pay['com_ratio']:.1f}x and the FRI error "
                     f"{pay['fri_ratio']:.1f}x smaller with the UDE ({pay['with']}) than without it ({pay['without']})."]
+    if humanoid.get("walking"):
+        from .walking import walking_lines
+
+        out += ["", "### Walking: the G1 beside the exact LIPM on the same plan", ""] + walking_lines(humanoid["walking"])
     if humanoid.get("clips"):
         out += ["", "Clips of the same forward pelvis push: " + ", ".join(f"[{c}]({c})" for c in humanoid["clips"])
                 + "."]

@@ -156,9 +156,29 @@ def _humanoid(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict | Non
     result = {"capability": cap, "residuals": rows, "payload": g1.payload_ratio(rows), "quick": opts.quick,
               "residual_duration_s": g1.QUICK_RESIDUAL_S if opts.quick else None, "clips": []}
     plot_humanoid_capability(cap, out / "humanoid_capability.png")
+    result["walking"] = _humanoid_walking(opts, out)
     if not opts.quick:
         result["clips"] = g1.write_clips(out, overrides=(REPRODUCIBLE,), jobs=opts.jobs)
     return result
+
+
+def _humanoid_walking(opts: BenchOptions, out: Path) -> dict:
+    """The G1 walking g1_walk beside the exact LIPM (fri_mpc/bench/walking.py), its figure, and (full bench) the
+    largest walking push per controller on both engines."""
+    from . import walking
+    from .figures import plot_humanoid_walk
+
+    progress = fraction_callback("humanoid: walking, both engines", enabled=opts.progress)
+    walk = walking.walking_section(opts.quick, opts.jobs, progress=lambda done, total: progress(done / total),
+                                   overrides=(REPRODUCIBLE,))
+    plot_humanoid_walk(walk, out / "humanoid_walk.png")
+    walk = walking.without_paths(walk)
+    if not opts.quick:
+        bar = progress_bar(1, "humanoid: walking push bisection", enabled=opts.progress, unit="stage")
+        walk["push"] = walking.walking_push(walking.WALK_CONTROLLERS, opts.jobs, overrides=(REPRODUCIBLE,))
+        bar.update(1)
+        bar.close()
+    return walk
 
 
 def _dominance(records: Sequence[dict]) -> dict:

@@ -39,7 +39,7 @@ from .stagetime import StageClock
 
 #: the files a bench writes under fixed names (the per-scenario figures follow :data:`SCENARIO_FIGURES`)
 BENCH_FILES = ("results.json", "results.md", "mpc_step.json", "peers.json", "step_time.png", "capability.png",
-               "ude_sweep.png", "engines_tilt.png", "stepping.png", "humanoid_capability.png",
+               "ude_sweep.png", "engines_tilt.png", "stepping.png", "humanoid_capability.png", "humanoid_walk.png",
                "humanoid_push_sfc_ude.mp4", "humanoid_push_mpc_ude.mp4")
 
 #: the per-scenario figures, ``<scenario><suffix>``
