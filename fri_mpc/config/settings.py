@@ -324,6 +324,12 @@ class SimulationSettings(Settings):
         return int(math.floor(self.duration_s / self.control_period_s + 1e-9))
 
 
+#: the NAO's walks (reference.feet = "nao"): its longest step and its ankles' spacing, in [m]; fri_mpc.walking.plan
+#: refuses beyond them (the NAO sole's inner edge is 0.038 m from the ankle: closer than 0.076 m the soles overlap)
+NAO_MAX_STEP_LENGTH_M = 0.08
+NAO_STEP_WIDTH_RANGE_M = (0.08, 0.20)
+
+
 class ReferenceSettings(Settings):
     """``[reference]``: what the FRI should track."""
 
@@ -342,9 +348,11 @@ class ReferenceSettings(Settings):
     feet: choice(("nao", "humanoid")) = Field(
         "nao", description="walk: the soles of the plan: 'nao' (its limits), 'humanoid' (the [humanoid] robot's)")
     step_length_m: real(-0.5, 0.5, unit="m") = Field(
-        0.04, description="walk: advance per step (NAO feet: at most 0.08 m; a humanoid's: its legs' reach)")
+        0.04, description=f"walk: advance per step (NAO feet: at most {NAO_MAX_STEP_LENGTH_M:g} m; a humanoid's: its "
+                          "legs' reach)")
     step_width_m: real(0.05, 0.5, unit="m") = Field(
-        0.10, description="walk: lateral distance between the ankles (NAO: 0.08-0.20 m; a humanoid's: its stance)")
+        0.10, description="walk: lateral distance between the ankles (NAO: "
+                          f"{NAO_STEP_WIDTH_RANGE_M[0]:g}-{NAO_STEP_WIDTH_RANGE_M[1]:g} m; a humanoid's: its stance)")
     turn_per_step_rad: real(-0.5, 0.5, unit="rad") = Field(
         0.15, description="walk_turn: yaw change per step (+: to the left)")
     single_support_s: real(0.0, 10.0, low_open=True, unit="s") = Field(0.4, description="walk: single-support duration")

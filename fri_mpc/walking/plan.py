@@ -13,20 +13,19 @@ from functools import cached_property
 
 import numpy as np
 
-from ..config.settings import ReferenceSettings, field_spec
+from ..config.settings import NAO_MAX_STEP_LENGTH_M, NAO_STEP_WIDTH_RANGE_M, ReferenceSettings, field_spec
 from ..errors import ParameterError
 from ..support import SupportPolygon, nao_sole
 
 SIDES = ("left", "right")
 
-# NAO-plausible bounds of the generated walks (docs/formulation.md, section 13 (Walking references)),
-# read from the fields of [reference] so that the settings and the plan hold one rule; the step length and
-# width are the NAO's own (the [reference] ranges also admit a larger robot's feet, reference.feet, whose plan
-# has its own limits: fri_mpc/walking/feet.py). The NAO sole's inner edge is 0.038 m from the ankle: ankles
-# closer than 0.076 m put both soles on the same ground.
+# Bounds of the generated walks (docs/formulation.md, section 13 (Walking references)), read from the settings
+# so that the settings and the plan hold one rule: the ranges of the [reference] fields, and the NAO's own step
+# length and width (fri_mpc.config.settings.NAO_*; the [reference] ranges also admit a larger robot's feet,
+# reference.feet, whose plan has its own limits: fri_mpc/walking/feet.py).
 MAX_STEPS = int(field_spec(ReferenceSettings, "n_steps").high)
-MAX_STEP_LENGTH_M = 0.08
-STEP_WIDTH_RANGE_M = (0.08, 0.20)
+MAX_STEP_LENGTH_M = NAO_MAX_STEP_LENGTH_M
+STEP_WIDTH_RANGE_M = NAO_STEP_WIDTH_RANGE_M
 MAX_TURN_PER_STEP_RAD = field_spec(ReferenceSettings, "turn_per_step_rad").high
 #: every phase duration shares one bound (single, double, initial and final double support)
 MAX_PHASE_S = field_spec(ReferenceSettings, "single_support_s").high
