@@ -53,9 +53,10 @@ from ..model import LIPMParameters
 from ..render.frames import FrameRecorder, VideoFrames
 from ..walking.feet import SoleFootstep
 from ..walking.plan import FootstepPlan
+from ..stepping.support import SteppingSupport
 from ..walking.schedule import WalkingSchedule
 from ..wbc.formulation import WholeBodyQP
-from ..wbc.gait import Gait
+from ..wbc.gait import CommandedGait, Gait
 from .base import PlantState, PlantStep
 from .mujoco import install_warning_handler
 from .registry import register_plant
@@ -126,6 +127,8 @@ class HumanoidPlant:
         plant = cls(ctx.settings, ctx.disturbance, ctx.control_period_s)
         if isinstance(ctx.support, WalkingSchedule):
             plant.walk(ctx.support.plan)
+        elif isinstance(ctx.support, SteppingSupport):
+            plant.step_on(ctx.support)
         plant.check_lipm(ctx.params, ctx.support.polygon_at(0.0))
         start = np.asarray(ctx.plant.initial_com_m, dtype=float)
         if np.linalg.norm(start - plant.posture.com_m[:2]) > 0.01:
@@ -211,13 +214,23 @@ class HumanoidPlant:
         if not all(isinstance(f, SoleFootstep) for f in plan.footsteps):
             raise ConfigError("reference.feet", "nao", "'humanoid' on plant.engine = 'humanoid' (the plan's soles "
                               "and foot spacing must be the robot's)")
+        self._check_step_height()
+        self.gait = Gait(plan, 0.0, self.settings.step_height_m)
+
+    def step_on(self, schedule: SteppingSupport) -> None:
+        """Step where the controller says from the next reset on (``[stepping] enabled = true``): the swings are
+        ``schedule``'s footstep commands (:class:`~fri_mpc.wbc.gait.CommandedGait`), the same schedule the
+        controller plans on and the simulator's fall test reads."""
+        self._check_step_height()
+        self.gait = CommandedGait(schedule, 0.0, self.settings.step_height_m)
+
+    def _check_step_height(self) -> None:
         from ..humanoid.posture import leg_geometry
 
         top = 0.25 * leg_geometry(self.nominal, self.posture)["standing_m"]
         if self.settings.step_height_m > top:
             raise ConfigError("humanoid.step_height_m", self.settings.step_height_m,
                               f"at most {top:.3f} m (a quarter of the standing hip-to-ankle distance)")
-        self.gait = Gait(plan, 0.0, self.settings.step_height_m)
 
     def _place(self) -> None:
         """The standing posture at rest, not settled, MjData after ``mj_step1`` (what :meth:`reset` starts from)."""

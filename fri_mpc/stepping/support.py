@@ -77,15 +77,18 @@ class SteppingSupport(SupportSchedule):
         Shortest lift-off to touchdown, in [s].
     max_steps:
         Steps allowed in a run.
+    standing:
+        The polygon in force until the first lift-off, when both feet stand at ``t = 0`` (a humanoid's hull of
+        both soles, containing ``stance_sole``); None: the stance sole alone.
     """
 
     can_step = True
 
     def __init__(self, stance_sole: SupportPolygon, stance_ankle_m, region: ReachableRegion, first_swing_foot: str,
-                 min_swing_time_s: float, max_steps: int) -> None:
+                 min_swing_time_s: float, max_steps: int, standing: SupportPolygon | None = None) -> None:
         if not stance_sole.is_bounded:
             raise ConfigError("support.kind", "unbounded", "a sole to step from when stepping.enabled = true")
-        super().__init__(stance_sole)
+        super().__init__(stance_sole if standing is None else standing)
         self.region = region
         self.first_swing_foot = other(other(first_swing_foot))  # validates the name
         self.min_swing_time_s = float(min_swing_time_s)

@@ -97,6 +97,57 @@ class SwingProfile:
         dyaw = math.remainder(self.end[3] - self.start[3], 2.0 * math.pi)
         return pos, vel, acc, self.start[3] + q * dyaw, dq / T * dyaw, ddq / (T * T) * dyaw
 
+class RetargetedSwing:
+    """A :class:`SwingProfile` whose landing moves during the swing, its reference smooth through every move.
+
+    Each move of the landing by ``delta`` at ``t_j`` adds ``q(s_j) delta``
+    to the horizontal reference, ``s_j = (t - t_j) / (t_end - t_j)`` (the
+    minimum-jerk blend over what is left of the swing): zero with its first
+    two derivatives at ``t_j``, the whole move at touchdown. The reference
+    (position, velocity, acceleration) stays continuous however often the
+    landing moves, and ends on the last landing at the same touchdown.
+    """
+
+    def __init__(self, base: SwingProfile) -> None:
+        self.base = base
+        self.start_s = base.start_s
+        self.duration_s = base.duration_s
+        self.start = base.start
+        self.end = base.end
+        self._t: list[float] = []
+        self._delta: list[tuple[float, float]] = []
+
+    def retarget(self, time_s: float, landing_xy) -> None:
+        """The landing moves to ``landing_xy`` (the foot frame's x, y in [m]) at ``time_s``."""
+        end_s = self.start_s + self.duration_s
+        dx, dy = float(landing_xy[0]) - self.end[0], float(landing_xy[1]) - self.end[1]
+        if dx == 0.0 and dy == 0.0:
+            return
+        # a move in the last instant of the swing cannot be blended: it jumps (the foot lands where it can)
+        self._t.append(min(float(time_s), end_s - 1e-6))
+        self._delta.append((dx, dy))
+        self.end = (float(landing_xy[0]), float(landing_xy[1]), *self.end[2:])
+
+    def at(self, time_s: float):
+        pos, vel, acc, yaw, wz, az = self.base.at(time_s)
+        if self._t:
+            end_s = self.start_s + self.duration_s
+            tj = np.asarray(self._t)
+            T = end_s - tj
+            s = np.clip((time_s - tj) / T, 0.0, 1.0)
+            s2 = s * s
+            q = s2 * s * (10.0 - 15.0 * s + 6.0 * s2)
+            dq = 30.0 * s2 * (1.0 - s) ** 2 / T
+            ddq = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (T * T)
+            d = np.asarray(self._delta)
+            pos = pos.copy()
+            vel = vel.copy()
+            acc = acc.copy()
+            pos[:2] += q @ d
+            vel[:2] += dq @ d
+            acc[:2] += ddq @ d
+        return pos, vel, acc, yaw, wz, az
+
 
 @dataclass(frozen=True)
 class PlannedSwing:
@@ -167,24 +218,7 @@ class Gait:
         """Advance the modes to ``time_s`` from the feet's measured normal forces, frame positions, yaws,
         whether the QP held them at the last step and where their soles are (the mean of each foot's contact
         points, ``(2, 2)``); set :attr:`enabled` and :attr:`reference`."""
-        # a planned swing begins: lift-off from the measured pose, once the other foot stands (a late landing
-        # of the other foot postpones it; the swing then keeps its planned touchdown, or half its time if later)
-        if self._next < len(self.swings) and time_s >= self.swings[self._next].start_s - 1e-9 and (
-                self.mode[1 - self.swings[self._next].foot] == STANCE):
-            sw = self.swings[self._next]
-            self._next += 1
-            i = sw.foot
-            if time_s > sw.start_s + 1e-6:
-                self.delayed_liftoffs += 1
-            self._close_stance(i)
-            start = (*foot_pos_m[i], foot_yaw_rad[i])
-            end = (sw.landing[0], sw.landing[1], self.foot_height_m, sw.landing[2])
-            duration = max(sw.end_s - time_s, 0.5 * (sw.end_s - sw.start_s))
-            self._active[i] = (sw, SwingProfile(time_s, duration, start, end, self.step_height_m))
-            self.mode[i] = SWING
-            self._awaiting_liftoff[i] = sw.start_s
-            self._contact_time[i] = None
-            self._late_counted[i] = False
+        self._begin_swing(time_s, foot_pos_m, foot_yaw_rad)
         self.reference = None
         for i in range(2):
             mode = self.mode[i]
@@ -237,6 +271,30 @@ class Gait:
                 self._open_stance(i, time_s)
         self.enabled[:] = [m != SWING for m in self.mode]
 
+    def _begin_swing(self, time_s: float, foot_pos_m: np.ndarray, foot_yaw_rad: np.ndarray) -> None:
+        """A planned swing begins: lift-off from the measured pose, once the other foot stands (a late landing
+        of the other foot postpones it; the swing then keeps its planned touchdown, or half its time if later)."""
+        if self._next < len(self.swings) and time_s >= self.swings[self._next].start_s - 1e-9 and (
+                self.mode[1 - self.swings[self._next].foot] == STANCE):
+            sw = self.swings[self._next]
+            self._next += 1
+            if time_s > sw.start_s + 1e-6:
+                self.delayed_liftoffs += 1
+            self._lift_off(sw, time_s, foot_pos_m, foot_yaw_rad)
+
+    def _lift_off(self, sw: PlannedSwing, time_s: float, foot_pos_m: np.ndarray, foot_yaw_rad: np.ndarray) -> None:
+        """Foot ``sw.foot`` leaves its stance at ``time_s``: its swing from the measured pose to ``sw.landing``."""
+        i = sw.foot
+        self._close_stance(i)
+        start = (*foot_pos_m[i], foot_yaw_rad[i])
+        end = (sw.landing[0], sw.landing[1], self.foot_height_m, sw.landing[2])
+        duration = max(sw.end_s - time_s, 0.5 * (sw.end_s - sw.start_s))
+        self._active[i] = (sw, SwingProfile(time_s, duration, start, end, self.step_height_m))
+        self.mode[i] = SWING
+        self._awaiting_liftoff[i] = sw.start_s
+        self._contact_time[i] = None
+        self._late_counted[i] = False
+
     def _open_stance(self, i: int, time_s: float) -> None:
         row = [i, float(time_s), 0.0]
         self.stances.append(row)
@@ -274,3 +332,71 @@ class Gait:
             "liftoff_delay_max_s": float(max(self.liftoff_delays_s, default=0.0)),
             "delayed_liftoffs": int(self.delayed_liftoffs),
         }
+
+
+class CommandedGait(Gait):
+    """The gait of a robot that steps where its controller says: the swings are a stepping schedule's steps.
+
+    ``schedule``: a :class:`~fri_mpc.stepping.support.SteppingSupport` whose
+    footstep commands (lift-off, landing, touchdown time) the controller
+    extends as the run goes (the simulator passes them on before the plant
+    advances). A new step lifts its foot off at once (no waiting for the
+    other foot: the schedule starts one only when both stand); while it
+    swings, its landing and touchdown follow the schedule's latest command:
+    the profile keeps its lift-off pose and time, and ends at the commanded
+    landing at the commanded touchdown. Touchdown, the early and late
+    landings and the landing errors (against the last commanded landing)
+    are as for a plan.
+    """
+
+    def __init__(self, schedule, foot_height_m: float, step_height_m: float, landing_yaw_rad: float = 0.0) -> None:
+        self.schedule = schedule
+        self.landing_yaw_rad = float(landing_yaw_rad)
+        self.plan = None
+        self.foot_height_m = float(foot_height_m)
+        self.step_height_m = float(step_height_m)
+        self.swings = ()
+        self.reset()
+
+    def reset(self) -> None:
+        super().reset()
+        self._started = 0  # schedule steps lifted off so far
+
+    @property
+    def steps_commanded(self) -> int:
+        return self._started
+
+    def _begin_swing(self, time_s: float, foot_pos_m: np.ndarray, foot_yaw_rad: np.ndarray) -> None:
+        steps = self.schedule.steps_taken
+        if not steps:
+            return
+        k = len(steps) - 1
+        s = steps[k]
+        sw = PlannedSwing(k + 1, 0 if s.foot == "left" else 1, s.lift_off_s, s.touchdown_s,
+                          (s.landing_m[0], s.landing_m[1], self.landing_yaw_rad))
+        if k >= self._started:
+            if time_s < s.lift_off_s - 1e-9:
+                return
+            self._started = k + 1
+            self._lift_off(sw, time_s, foot_pos_m, foot_yaw_rad)
+            i = sw.foot
+            self._active[i] = (sw, RetargetedSwing(self._active[i][1]))
+            return
+        active = self._active[sw.foot]
+        if active is None or self.mode[sw.foot] != SWING:
+            return  # landed (or landing): the last command stands
+        old, prof = active
+        if old.landing == sw.landing and old.end_s == sw.end_s:
+            return
+        if abs(sw.end_s - old.end_s) > 1e-9:  # the touchdown moves: the swing is stretched to it
+            end = (sw.landing[0], sw.landing[1], self.foot_height_m, sw.landing[2])
+            duration = max(sw.end_s - prof.start_s, time_s - prof.start_s)
+            prof = RetargetedSwing(SwingProfile(prof.start_s, duration, prof.start, end, self.step_height_m))
+        else:
+            prof.retarget(time_s, sw.landing[:2])
+        self._active[sw.foot] = (sw, prof)
+
+    def figures(self) -> dict:
+        out = super().figures()
+        out["steps_planned"] = int(self._started)
+        return out
