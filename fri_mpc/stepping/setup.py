@@ -16,10 +16,11 @@ from .support import SteppingSupport
 SINGLE_SOLES = {"nao_left": "left", "nao_right": "right", "polygon": None}
 #: the smallest gap between the soles of a humanoid's feet side by side after a step, in [m]
 SOLE_GAP_M = 0.02
-#: how far inside a humanoid's sole (the hull of its contact points) the stepping schedule keeps the CoP, in [m]:
-#: a CoP demanded on the sole's edge in single support rolls the G1's foot about it (the foot tilts past the fall
-#: test, measured with benchmarks/humanoid_step_push.py), one this far inside is held
-SOLE_MARGIN_M = 0.015
+#: how far inside a humanoid's sole (the hull of its contact points) the stepping schedule keeps the CoP, forward
+#: and sideways, in [m]: a CoP demanded on the sole's edge in single support rolls the G1's foot about it (the
+#: foot tilts past the fall test), and the stepping QP lands the capture point on the landed sole's edge, where
+#: the whole-body controller's CoP error (about 1 cm) tips it (measured with benchmarks/humanoid_step_push.py)
+SOLE_MARGIN_M = (0.015, 0.015)
 
 
 def check_stepping(cfg: Any, controller_class: Any, steppers: Callable[[], Sequence[str]]) -> None:
@@ -94,9 +95,11 @@ def _check_humanoid_step(cfg: Any) -> None:
                           "allows, posture.foot_speed_limit_mps)")
 
 
-def inset(polygon: SupportPolygon, margin_m: float) -> SupportPolygon:
-    """``polygon`` with every edge moved ``margin_m`` inwards (each vertex where its two shifted edges meet)."""
-    A, b = polygon.A, polygon.b - margin_m
+def inset(polygon: SupportPolygon, margin_m) -> SupportPolygon:
+    """``polygon`` with every edge moved inwards by ``|n_x| mx + |n_y| my`` (``margin_m = (mx, my)``, ``n`` its
+    outward normal; each vertex where its two shifted edges meet)."""
+    A = polygon.A
+    b = polygon.b - np.abs(A) @ np.asarray(margin_m, dtype=float)
     n = len(b)
     verts = [np.linalg.solve(A[[i - 1, i]], b[[i - 1, i]]) for i in range(n)]
     return SupportPolygon.from_vertices(np.array(verts), name="humanoid.contact_points")

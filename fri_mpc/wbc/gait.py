@@ -361,6 +361,35 @@ class CommandedGait(Gait):
     def reset(self) -> None:
         super().reset()
         self._started = 0  # schedule steps lifted off so far
+        self._regrip = None  # (foot, time, x, y, yaw): a stance foot that lost its contact, held flat over its spot
+        #: times a stance foot lost its contact after a step and was held flat until it touched again
+        self.regrips = 0
+
+    def update(self, time_s: float, foot_force_N: np.ndarray, foot_pos_m: np.ndarray, foot_yaw_rad: np.ndarray,
+               held: np.ndarray, sole_xy_m: np.ndarray) -> None:
+        """As :meth:`Gait.update`; after a step has landed, a stance foot that carries no force and is not held
+        (the trailing foot, when the CoM has moved beyond its leg's reach over the landed one) is held flat over
+        where it lost its contact by the swing-foot task, lowered at :data:`LOWER_SPEED_MPS`, until it is held
+        again: unheld, nothing else keeps its sole level."""
+        super().update(time_s, foot_force_N, foot_pos_m, foot_yaw_rad, held, sole_xy_m)
+        if self.reference is not None or not self.landings:
+            self._regrip = None
+            return
+        if self._regrip is not None:
+            i = self._regrip[0]
+            if held[i] and foot_force_N[i] > CONTACT_FORCE_N:
+                self._regrip = None
+        if self._regrip is None:
+            for i in range(2):
+                if self.mode[i] == STANCE and not held[i] and foot_force_N[i] <= CONTACT_FORCE_N:
+                    self._regrip = (i, float(time_s), float(foot_pos_m[i][0]), float(foot_pos_m[i][1]),
+                                    float(foot_yaw_rad[i]))
+                    self.regrips += 1
+                    break
+        if self._regrip is not None:
+            i, t0, x, y, yaw = self._regrip
+            pos = np.array([x, y, self.foot_height_m - LOWER_SPEED_MPS * (time_s - t0)])
+            self.reference = (i, pos, np.array([0.0, 0.0, -LOWER_SPEED_MPS]), np.zeros(3), yaw, 0.0, 0.0)
 
     @property
     def steps_commanded(self) -> int:
@@ -399,4 +428,5 @@ class CommandedGait(Gait):
     def figures(self) -> dict:
         out = super().figures()
         out["steps_planned"] = int(self._started)
+        out["regrips"] = int(self.regrips)
         return out

@@ -1,0 +1,85 @@
+"""The largest 0.1 s forward pelvis push the standing G1 survives under mpc_ude, ankle-only and stepping, by bisection.
+
+The push of ``configs/g1_push_step.toml`` (0.1 s on the pelvis, forward, at
+1 s) is scaled by bisection on its force in [0, ``--high``] N to within
+``--tol`` N, with ``[stepping] enabled`` false (ankle-only) and true (one step
+where the MPC says), on the humanoid and, beside it, on the LIPM engine with
+the same parameters and the same stepping schedule (a massless swing). A run
+survives when it does not fall (the plant's falls: pelvis low, a foot
+tilted, and the DCM test on the schedule's reach) within ``--duration`` s.
+Bisection assumes survival is monotone in the force; a figure is the largest
+force the bisection saw survive. ``--set SECTION.KEY=VALUE`` overrides a key
+of every run (e.g. ``stepping.max_step_length_m=0.3``).
+
+Run: ``PYTHONPATH=$PWD python benchmarks/humanoid_step_push.py [--modes ankle step] [--engines humanoid lipm]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from fri_mpc.build import build_run
+from fri_mpc.config import load_config
+from fri_mpc.errors import ConfigError
+
+CONFIG = Path(__file__).resolve().parents[1] / "configs" / "g1_push_step.toml"
+MODES = {"ankle": "false", "step": "true"}
+
+
+def outcome(mode: str, engine: str, force_N: float, duration_s: float, overrides=()) -> dict:
+    """``metrics.json`` of one run."""
+    cfg = load_config(CONFIG, [f"stepping.enabled={MODES[mode]}", f"plant.engine=\"{engine}\"",
+                               f"disturbance.push_force_N={force_N}", f"simulation.duration_s={duration_s}",
+                               *overrides])
+    _, m = build_run(cfg).simulate()
+    return m
+
+
+def largest_push(mode: str, engine: str, high_N: float, tol_N: float, duration_s: float, overrides=()):
+    """``(largest survived, smallest felled, runs)`` in [N] (``inf`` felled: it survived ``high_N``)."""
+    if not outcome(mode, engine, high_N, duration_s, overrides)["fell"]:
+        return high_N, float("inf"), 1
+    lo, hi, runs = 0.0, high_N, 1
+    while hi - lo > tol_N:
+        mid = 0.5 * (lo + hi)
+        runs += 1
+        if outcome(mode, engine, mid, duration_s, overrides)["fell"]:
+            hi = mid
+        else:
+            lo = mid
+    return lo, hi, runs
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--modes", nargs="+", choices=sorted(MODES), default=["ankle", "step"])
+    ap.add_argument("--engines", nargs="+", default=["humanoid", "lipm"])
+    ap.add_argument("--high", type=float, default=320.0, help="top of the bracket, in [N]")
+    ap.add_argument("--tol", type=float, default=5.0, help="bisection tolerance, in [N]")
+    ap.add_argument("--duration", type=float, default=3.0, help="simulated seconds per run (the push ends at 1.1 s)")
+    ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
+    args = ap.parse_args(argv)
+    if not (args.high > 0 and args.tol > 0 and args.duration > 1.1):
+        print("humanoid_step_push.py: --high and --tol must be > 0 N and --duration > 1.1 s (the push ends at 1.1 s)",
+              file=sys.stderr)
+        return 2
+    print("| mode | engine | largest push survived [N] | felled at [N] | runs | wall [s] |")
+    print("|---|---|---|---|---|---|")
+    for mode in args.modes:
+        for engine in args.engines:
+            t0 = time.perf_counter()
+            try:
+                lo, hi, runs = largest_push(mode, engine, args.high, args.tol, args.duration, args.set)
+            except ConfigError as exc:
+                print(f"humanoid_step_push.py: {exc}", file=sys.stderr)
+                return 2
+            print(f"| {mode} | {engine} | {lo:.0f} | {hi:.0f} | {runs} | {time.perf_counter() - t0:.0f} |",
+                  flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
