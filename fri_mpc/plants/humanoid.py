@@ -51,9 +51,9 @@ from ..humanoid.robot import (
 )
 from ..model import LIPMParameters
 from ..render.frames import FrameRecorder, VideoFrames
+from ..stepping.support import SteppingSupport
 from ..walking.feet import SoleFootstep
 from ..walking.plan import FootstepPlan
-from ..stepping.support import SteppingSupport
 from ..walking.schedule import WalkingSchedule
 from ..wbc.formulation import WholeBodyQP
 from ..wbc.gait import CommandedGait, Gait
