@@ -705,7 +705,8 @@ class SteppingSettings(Settings):
     section: ClassVar[str] = "stepping"
 
     enabled: Flag = Field(
-        False, description="the controller may step (oracle_step, mpc, mpc_ude; a single sole, LIPM engine)")
+        False, description="the controller may step (oracle_step, mpc, mpc_ude; a single sole on the LIPM engine, or "
+                           "the [humanoid] robot's two feet with reference.feet = 'humanoid')")
     max_step_length_m: real(0.0, 2.0, low_open=True, unit="m") = Field(
         0.19, description="largest forward or backward ankle displacement of a step (at most plant.com_height_m)")
     min_step_width_m: real(0.0, 2.0, unit="m") = Field(
