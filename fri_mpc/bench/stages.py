@@ -175,7 +175,7 @@ def _humanoid_walking(opts: BenchOptions, out: Path) -> dict:
     walk = walking.without_paths(walk)
     if not opts.quick:
         bar = progress_bar(1, "humanoid: walking push bisection", enabled=opts.progress, unit="stage")
-        walk["push"] = walking.walking_push(walking.WALK_CONTROLLERS, opts.jobs, overrides=(REPRODUCIBLE,))
+        walk["push"] = walking.walking_push(walking.PUSH_CONTROLLERS, opts.jobs, overrides=(REPRODUCIBLE,))
         bar.update(1)
         bar.close()
     return walk

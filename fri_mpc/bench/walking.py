@@ -15,12 +15,12 @@ G1's measured CoP.
 
 Walking push: the largest 0.1 s sideways pelvis push of ``configs/g1_walk_push.toml``
 (in the middle of step 5's single support, away from the swing foot) each of
-:data:`WALK_CONTROLLERS` survives on the G1, by bisection on the force
+:data:`PUSH_CONTROLLERS` survives on the G1, by bisection on the force
 (:func:`fri_mpc.bench.bisection.bisect_survival`, :data:`PUSH_TOLERANCE_N` over
 ``[0, PUSH_HIGH_N]``), on runs cut :data:`PUSH_AFTER_S` after the push (a
 push the walk does not survive has felled it by then), beside the same
-search on the exact LIPM. ``benchmarks/humanoid_walk_push.py`` runs it for
-``preview_ude`` too.
+search on the exact LIPM. ``benchmarks/humanoid_walk_push.py`` runs the same
+search from the command line.
 
 ``--quick`` walks :data:`QUICK_STEPS` steps with ``mpc_ude`` only, and does
 not search the walking push.
@@ -41,9 +41,11 @@ from .bisection import bisect_survival
 from .humanoid import g1_config
 from .runner import pool_map
 
-#: the walk, its controllers and the engines compared
+#: the walk, its controllers and the engines compared; the walking push is searched for the three controllers
+#: issue 20 names (preview_ude falls within a few runs: its runs end at the fall)
 WALK_CONFIG = "g1_walk"
 WALK_CONTROLLERS = ("sfc_ude", "mpc_ude")
+PUSH_CONTROLLERS = ("sfc_ude", "preview_ude", "mpc_ude")
 QUICK_CONTROLLERS = ("mpc_ude",)
 ENGINES = ("humanoid", "lipm")
 #: ``--quick``: this many steps (the plan's timing otherwise unchanged)
@@ -85,6 +87,7 @@ def walk_job(job: tuple) -> dict:
            "fri_rms_m": math.hypot(m["axes"]["x"]["fri_error_rms_m"], m["axes"]["y"]["fri_error_rms_m"]),
            "simulated_time_s": m["simulated_time_s"], "walking": m.get("walking"),
            "lipm_residual_rms_mps2": (m.get("lipm_residual") or {}).get("rms_mps2"),
+           "ude_error_rms_mps2": (m.get("lipm_residual") or {}).get("ude_error_rms_mps2"),
            "com_path_m": np.asarray(log["com_m"])[::every].tolist(), "cop_path_m": np.asarray(cop)[::every].tolist()}
     if engine == ENGINES[0]:
         rec["footprints_m"] = [f.sole().vertices_m.tolist() for f in run.reference.plan.footsteps]
@@ -158,8 +161,8 @@ def walking_lines(walking: dict) -> list[str]:
            "[mm], and the G1's over the LIPM's (target for `mpc_ude`: at most 3); slip: the largest sole "
            "displacement in a stance; landing: the largest distance of a landed foot from its planned place.", "",
            "| controller | engine | fell | FRI RMS [mm] | G1 / LIPM | steps landed | slip max [mm] | "
-           "landing error max [mm] | early / late | LIPM residual RMS [m/s^2] |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+           "landing error max [mm] | early / late | LIPM residual RMS [m/s^2] | UDE error RMS [m/s^2] |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in walking["records"]:
         w = r.get("walking") or {}
         fell = f"at {r['fall_time_s']:.2f} s" if r["fell"] else "no"
@@ -168,9 +171,10 @@ def walking_lines(walking: dict) -> list[str]:
         slip = f"{1e3 * w['slip_max_m']:.3f}" if w else "-"
         land = f"{1e3 * w['landing_error_max_m']:.3f}" if w else "-"
         el = f"{w['early_landings']} / {w['late_landings']}" if w else "-"
-        res = r["lipm_residual_rms_mps2"]
+        res, ude = r["lipm_residual_rms_mps2"], r.get("ude_error_rms_mps2")
         out.append(f"| {r['controller']} | {r['engine']} | {fell} | {1e3 * r['fri_rms_m']:.3f} | {ratio} | {steps} | "
-                   f"{slip} | {land} | {el} | {'-' if res is None else f'{res:.3f}'} |")
+                   f"{slip} | {land} | {el} | {'-' if res is None else f'{res:.3f}'} | "
+                   f"{'-' if ude is None else f'{ude:.3f}'} |")
     out += ["", "![the G1's walk from above](humanoid_walk.png)", ""]
     if walking.get("push"):
         out += [f"Walking push: the largest 0.1 s sideways pelvis push of `configs/{PUSH_CONFIG}.toml` (mid single "
