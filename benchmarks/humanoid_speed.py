@@ -18,7 +18,7 @@ printed first. Targets on a 2-core machine: ``sfc_ude`` >= 3x and
 calls per step; ``--untimed`` runs the same loops without them for the
 real-time factor alone.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/humanoid_speed.py [--duration S] [--untimed]``
+Run: ``python benchmarks/humanoid_speed.py [--duration S] [--untimed]``
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ Bisection assumes survival is monotone in the force; a figure is the largest
 force the bisection saw survive. ``--set SECTION.KEY=VALUE`` overrides a key
 of every run (e.g. ``stepping.max_step_length_m=0.3``).
 
-Run: ``PYTHONPATH=$PWD python benchmarks/humanoid_step_push.py [--modes ankle step] [--engines humanoid lipm]``
+Run: ``python benchmarks/humanoid_step_push.py [--modes ankle step] [--engines humanoid lipm]``
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ landing error, early and late landings, the LIPM residual's and the UDE
 error's RMS [m/s^2], and the real-time factor (simulated over wall time,
 building included). Target: ``mpc_ude`` within 3x the LIPM's FRI RMS.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/humanoid_walk.py [--configs ...] [--controllers ...] [--json PATH]``
+Run: ``python benchmarks/humanoid_walk.py [--configs ...] [--controllers ...] [--json PATH]``
 """
 
 from __future__ import annotations

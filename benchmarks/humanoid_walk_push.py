@@ -10,7 +10,7 @@ leaves 1.5 s after the push by default: a push the walk does not survive has
 felled it by then. Bisection assumes survival is monotone in the force; a
 figure is the largest force the bisection saw survive.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/humanoid_walk_push.py [--controllers ...] [--tol N] [--high N]``
+Run: ``python benchmarks/humanoid_walk_push.py [--controllers ...] [--tol N] [--high N]``
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ comparison reports (``fri_mpc.bench.engines``) for paper_double_support with
 sfc, sfc_ude and mpc_ude, both ankle heights, against
 :data:`CLOSED_LOOP_TOLERANCES`.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/mujoco_speed.py [--quick] [--repeats N] [--speed-only] [--with-05ms]``
+Run: ``python benchmarks/mujoco_speed.py [--quick] [--repeats N] [--speed-only] [--with-05ms]``
 """
 
 from __future__ import annotations
