@@ -21,6 +21,7 @@ import sys
 import time
 from pathlib import Path
 
+from fri_mpc.bench.bisection import bisect_survival
 from fri_mpc.build import build_run
 from fri_mpc.config import load_config
 from fri_mpc.errors import ConfigError
@@ -39,18 +40,10 @@ def outcome(mode: str, engine: str, force_N: float, duration_s: float, overrides
 
 
 def largest_push(mode: str, engine: str, high_N: float, tol_N: float, duration_s: float, overrides=()):
-    """``(largest survived, smallest felled, runs)`` in [N] (``inf`` felled: it survived ``high_N``)."""
-    if not outcome(mode, engine, high_N, duration_s, overrides)["fell"]:
-        return high_N, float("inf"), 1
-    lo, hi, runs = 0.0, high_N, 1
-    while hi - lo > tol_N:
-        mid = 0.5 * (lo + hi)
-        runs += 1
-        if outcome(mode, engine, mid, duration_s, overrides)["fell"]:
-            hi = mid
-        else:
-            lo = mid
-    return lo, hi, runs
+    """``(largest survived, smallest felled, runs)`` in [N] (``inf`` felled: it survived ``high_N``), by the
+    benchmark's one bisection rule (fri_mpc.bench.bisection.bisect_survival)."""
+    b = bisect_survival(lambda f: not outcome(mode, engine, f, duration_s, overrides)["fell"], high_N, tol_N)
+    return b.low, b.high, b.runs
 
 
 def main(argv=None) -> int:
