@@ -19,15 +19,11 @@ from pathlib import Path
 
 from fri_mpc.bench.capability import bisect_capability
 from fri_mpc.bench.runner import pool_map
-from fri_mpc.build import build_run
-from fri_mpc.config import load_config
-from fri_mpc.stepping.bounds import capture_distance_m, pulse_bound_mps2
-from fri_mpc.stepping.region import step_sequence
+from fri_mpc.bench.stepping import PUSH_S, scenario_bounds_mps2
 
 HERE = Path(__file__).resolve().parent / "scenarios" / "capability"
 ROBOTS = {"nao": HERE / "nao_stepping.toml", "g1": HERE / "g1_stepping.toml"}
 DIRECTIONS = {"forward": (1.0, 0.0), "sideways": (0.0, -1.0)}
-PUSH_S = 0.1
 #: (label, controller, overrides)
 ENTRIES = (
     ("mpc_ude ankle-only", "mpc_ude", ("stepping.enabled=false",)),
@@ -38,15 +34,8 @@ ENTRIES = (
 
 
 def bounds_mps2(path: Path, direction) -> dict[int, float]:
-    """The 0-, 1- and 2-step bounds of a 0.1 s push along ``direction``, in [m/s^2]."""
-    run = build_run(load_config(path, ["controller.name=oracle_step"]))
-    sup = run.support
-    out = {}
-    for n in (0, 1, 2):
-        soles, regions = step_sequence(sup.region, sup.polygon_at(0.0), sup.first_swing_foot, n)
-        rho = capture_distance_m(run.params.omega, sup.min_swing_time_s, soles, regions, direction)
-        out[n] = pulse_bound_mps2(run.params.omega, rho, PUSH_S)
-    return out
+    """The 0-, 1- and 2-step bounds of a 0.1 s push along ``direction``, in [m/s^2] (the bench's own routine)."""
+    return scenario_bounds_mps2(path, direction)
 
 
 def shape(direction):

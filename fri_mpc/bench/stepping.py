@@ -13,6 +13,7 @@ measures the full table to 1 %.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Sequence
 
 from ..build import build_run
 from ..config import load_config
@@ -40,16 +41,22 @@ def _push(amplitude: float) -> list[str]:
             "disturbance.pulse_start_s=0.0", f"disturbance.pulse_duration_s={PUSH_S!r}"]
 
 
-def step_bounds_mps2(path: Path, length_m: float) -> dict[int, float]:
-    """The 0-, 1- and 2-step bounds of the push with ``max_step_length_m = length_m``, in [m/s^2]."""
-    run = build_run(load_config(path, ["controller.name=oracle_step", f"stepping.max_step_length_m={length_m!r}"]))
+def scenario_bounds_mps2(path: Path, direction, overrides: Sequence[str] = ()) -> dict[int, float]:
+    """The 0-, 1- and 2-step bounds of a ``PUSH_S`` push along ``direction`` in the stepping scenario ``path``
+    (with ``overrides``), in [m/s^2]: its support, reachable region and swing time, as the run builds them."""
+    run = build_run(load_config(path, ["controller.name=oracle_step", *overrides]))
     sup = run.support
     out = {}
     for n in (0, 1, 2):
         soles, regions = step_sequence(sup.region, sup.polygon_at(0.0), sup.first_swing_foot, n)
-        rho = capture_distance_m(run.params.omega, sup.min_swing_time_s, soles, regions, DIRECTION)
+        rho = capture_distance_m(run.params.omega, sup.min_swing_time_s, soles, regions, direction)
         out[n] = pulse_bound_mps2(run.params.omega, rho, PUSH_S)
     return out
+
+
+def step_bounds_mps2(path: Path, length_m: float) -> dict[int, float]:
+    """The 0-, 1- and 2-step bounds of the forward push with ``max_step_length_m = length_m``, in [m/s^2]."""
+    return scenario_bounds_mps2(path, DIRECTION, [f"stepping.max_step_length_m={length_m!r}"])
 
 
 def _bisect_job(job: tuple) -> tuple[float, str, dict]:
