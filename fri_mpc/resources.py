@@ -16,6 +16,9 @@ from __future__ import annotations
 
 from importlib import resources
 from pathlib import Path
+from typing import Callable, Sequence
+
+from .errors import ConfigError
 
 #: packages that hold packaged TOML files, searched in this order
 _CONFIG_PACKAGES = ("fri_mpc.configs", "fri_mpc.scenarios")
@@ -83,3 +86,22 @@ def scenario_paths() -> dict[str, Path]:
 def capability_path(name: str = "sinusoid") -> Path:
     """A capability-sweep configuration shipped under ``benchmarks/scenarios/capability/``."""
     return scenario_dir() / "capability" / f"{name}.toml"
+
+
+def resolve_file(path_or_name: str | Path, key: str, kind: str, packaged: str,
+                 names: Callable[[], Sequence[str]]) -> Path:
+    """An existing file, or the packaged one of a bare name among ``names()``; the one rule of ``fri-mpc run``'s
+    configuration and ``fri-mpc campaign``'s file.
+
+    Refused as ``key`` (one line): a directory (``"a <kind>, not a directory"``), and a missing file or unknown
+    name (``"an existing <kind> or <packaged>: <names>"``). A bare name has no folder and no ``.toml``.
+    """
+    p = Path(path_or_name)
+    if p.is_dir():
+        raise ConfigError(key, str(p), f"a {kind}, not a directory")
+    if p.is_file():
+        return p
+    text = str(path_or_name)
+    if "/" not in text and "\\" not in text and not text.endswith(".toml") and text in names():
+        return config_paths()[text]
+    raise ConfigError(key, text, f"an existing {kind} or {packaged}: " + ", ".join(names()))

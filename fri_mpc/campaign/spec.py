@@ -196,18 +196,9 @@ def resolve_campaign_file(path_or_name: str | Path) -> Path:
     Refuses (key ``campaign``) a directory, a missing file and an unknown
     name, listing the packaged campaigns.
     """
-    p = Path(path_or_name)
-    if p.is_dir():
-        raise ConfigError("campaign", str(p), "a campaign TOML file, not a directory")
-    if p.is_file():
-        return p
-    text = str(path_or_name)
-    if "/" not in text and "\\" not in text and not text.endswith(".toml") and text in campaign_names():
-        from ..resources import find_config
+    from ..resources import resolve_file
 
-        return find_config(text)
-    raise ConfigError("campaign", text, "an existing campaign TOML file or a packaged campaign: "
-                      + ", ".join(campaign_names()))
+    return resolve_file(path_or_name, "campaign", "campaign TOML file", "a packaged campaign", campaign_names)
 
 
 def read_campaign_toml(p: Path) -> dict[str, Any]:

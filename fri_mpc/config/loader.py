@@ -21,7 +21,7 @@ from typing import Any, Iterable, Mapping
 
 from ..errors import ConfigError
 from ..plants.registry import PLANTS, registered_sections
-from ..resources import config_names, find_config
+from ..resources import config_names, resolve_file
 from .settings import (
     SECTIONS,
     ControllerSettings,
@@ -202,17 +202,7 @@ def resolve_config(path_or_name: str | Path) -> Path:
     """
     if not isinstance(path_or_name, (str, Path)):
         raise ConfigError("config", path_or_name, "a TOML file path, a packaged name, a dict of sections or a Config")
-    p = Path(path_or_name)
-    if p.is_dir():
-        raise ConfigError("config", str(p), "a TOML file, not a directory")
-    if p.is_file():
-        return p
-    text = str(path_or_name)
-    if "/" not in text and "\\" not in text and not text.endswith(".toml"):
-        found = find_config(text)
-        if found is not None:
-            return found
-    raise ConfigError("config", text, "an existing TOML file or a packaged name: " + ", ".join(config_names()))
+    return resolve_file(path_or_name, "config", "TOML file", "a packaged name", config_names)
 
 
 def read_toml(p: Path, key: str = "config") -> dict[str, Any]:
