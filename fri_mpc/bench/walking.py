@@ -30,6 +30,7 @@ and for ``preview_ude`` too.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Callable, Sequence
 
@@ -119,13 +120,18 @@ def walking_section(quick: bool, jobs: int, progress: Callable[[int, int], None]
     return {"config": WALK_CONFIG, "quick": quick, "overrides": shortened, "records": records, "ratio_g1_to_lipm": ratios}
 
 
+@functools.cache
+def push_run_s() -> float:
+    """A walking-push run's length: g1_walk_push's push end plus ``PUSH_AFTER_S``, in [s] (read once)."""
+    d = load_config(g1_config(PUSH_CONFIG)).disturbance
+    return d.push_start_s + d.push_duration_s + PUSH_AFTER_S
+
+
 def walk_push_survives(controller: str, engine: str, force_N: float, overrides: Sequence[str] = ()) -> bool:
     """Whether ``controller`` walks on through g1_walk_push's sideways push of ``force_N`` (no fall)."""
-    d = load_config(g1_config(PUSH_CONFIG)).disturbance
-    end = d.push_start_s + d.push_duration_s + PUSH_AFTER_S
     cfg = load_config(g1_config(PUSH_CONFIG), [f"controller.name={controller}", f"plant.engine={engine}",
                                                f"disturbance.push_force_N={force_N!r}",
-                                               f"simulation.duration_s={end!r}", *overrides])
+                                               f"simulation.duration_s={push_run_s()!r}", *overrides])
     _, m = build_run(cfg).simulate()
     return not m["fell"]
 
