@@ -248,7 +248,9 @@ class HorizonWindow:
             else:
                 new = self._intern_all(self.support.polygons_over(times))
                 ids = np.concatenate([self._ids[n - keep :], new]) if keep else new
-            self._ids_stale = False
+        # a constant support has no polygons to read again: its block is fresh too (left stale, every step refilled
+        # the whole block, 1027 reference samples, about half of an MPC step's cost)
+        self._ids_stale = False
         if keep:
             self._fri = np.concatenate([self._fri[n - keep :], ref.fri_m])
             self._dcm = np.concatenate([self._dcm[n - keep :], dcm])

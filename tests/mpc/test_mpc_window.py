@@ -105,3 +105,29 @@ def test_a_window_marched_across_block_refills_equals_a_fresh_fill_bit_for_bit()
     assert len(blocks) > 20  # 1.5 s in 50 ms blocks: the overlap path ran many times
     np.testing.assert_array_equal(first.fri_ref_m, kept[0])
     np.testing.assert_array_equal(first.dcm_ref_m, kept[1])
+
+
+@pytest.mark.parametrize("plan", ["constant", "walk"])
+def test_invalidated_window_refills_once_per_block(plan, monkeypatch):
+    """After invalidate() the next window refills the block, and the ones after it read the cache.
+
+    Marching 1000 control steps of 1 ms with the default 0.05 s block is 1000 / 50 = 20 block fills, plus the
+    one after each invalidate(); a constant support used to stay stale and refill at every step (1000 fills).
+    """
+    if plan == "constant":
+        ref, sched = PaperReference(MODEL), SupportSchedule(nao_sole("left"))
+    else:
+        walk = nao_walk(n_steps=4)
+        ref, sched = WalkingReference(MODEL, walk), WalkingSchedule(walk)
+    win = HorizonWindow(ref, sched, MODEL.omega, 50, 0.01, 0.001, 8, reserve_m=0.015)
+    fills = []
+    original = win._fill_block
+    monkeypatch.setattr(win, "_fill_block", lambda j: (fills.append(j), original(j)))
+    win.invalidate()
+    for k in range(1000):
+        win.at(k * 0.001)
+    assert len(fills) == 20
+    win.invalidate()
+    win.at(0.5)
+    win.at(0.501)
+    assert len(fills) == 21
