@@ -28,3 +28,12 @@ def test_a_failing_script_is_reported_with_its_exit_code(tmp_path, optional):
     table = run_script_table(_script(tmp_path, "print('boom', file=sys.stderr)\nsys.exit(1)\n"), tmp_path,
                              quick=True, progress=lambda *a: None, optional=optional)
     assert "failed (exit 1)" in table and "boom" in table
+
+
+def test_the_bench_passes_its_arguments_after_the_json_path(tmp_path):
+    """The command is ``<script> --json PATH [args]``: a script that echoes its argv as its table shows them."""
+    body = "print(' '.join(sys.argv[3:]))\n"
+    table = run_script_table(_script(tmp_path, body), tmp_path, quick=False, progress=lambda *a: None,
+                             args=("--steps", "100"))
+    assert table.strip() == "--steps 100"
+

@@ -12,17 +12,19 @@ import subprocess
 import sys
 import threading
 from pathlib import Path
+from typing import Sequence
 
 from .options import StageProgress
 
 
-def run_script_table(path: Path, out: Path, quick: bool, progress: StageProgress, optional: bool = False) -> str | None:
-    """Run ``<script> --json`` (its stderr lines as progress) and return its Markdown table (None when absent)."""
+def run_script_table(path: Path, out: Path, quick: bool, progress: StageProgress, optional: bool = False,
+                     args: Sequence[str] = ()) -> str | None:
+    """Run ``<script> --json [args]`` (its stderr lines as progress) and return its Markdown table (None when absent)."""
     if not path.exists():
         return None
     script = path.name
     json_path = out / (path.stem + ".json")
-    cmd = [sys.executable, str(path), "--json", str(json_path)]
+    cmd = [sys.executable, str(path), "--json", str(json_path), *args]
     if quick:
         cmd.append("--quick")
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

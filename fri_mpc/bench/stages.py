@@ -32,6 +32,10 @@ SPEED_CONTROLLERS = ("mpc", "mpc_ude")
 TABLES_SHARE = 70
 #: peers' stderr lines that close about 63 % of the bar's remaining gap (the script prints some 180 lines)
 PEERS_LINES_SCALE = 60.0
+#: closed-loop steps per case of the bench's peers table (the script's own default is 200): do-mpc's IPOPT takes
+#: 40-90 ms a step, so 200 steps of its four rows were 48 of the stage's ~60 s; 100 steps still give a median and a
+#: p95 over 100 samples (``--quick`` keeps the script's 30)
+PEERS_STEPS = 100
 
 
 
@@ -257,7 +261,8 @@ def package_speed_stage(scenario_dir: Path | None = None) -> SpeedStage:
         result = speed.speed_tables(quick=quick, backends=list(BENCH_SPEED_BACKENDS), case_budget_s=5.0, progress=tick)
         write_json(out / "mpc_step.json", {"records": result.records, "markdown": result.markdown})
         md = "\n".join("##" + line if line.startswith("#") else line for line in result.markdown.splitlines())
-        peers = run_script_table(bdir / "peers.py", out, quick, peers_tick, optional=True)
+        peers = run_script_table(bdir / "peers.py", out, quick, peers_tick, optional=True,
+                                 args=() if quick else ("--steps", str(PEERS_STEPS)))
         progress(steps, steps, "done")
         return md, peers
 
