@@ -87,8 +87,12 @@ def test_the_report_section_has_a_cell_per_controller_and_direction():
     rows = [{"config": "g1_payload", "controller": c, "fell": False, "residual_rms_mps2": 0.2,
              "residual_max_mps2": 0.5, "ude_error_rms_mps2": 0.1 if c != "sfc" else None, "ude_error_max_mps2": None,
              "com_error_m": e, "fri_error_m": e} for c, e in (("sfc", 0.01), ("sfc_ude", 0.001))]
+    step = {"file": g1.STEP_CLIP.file, "config": "g1_push_step", "controller": "mpc_ude", "fell": True,
+            "fall_time_s": 1.3}
     text = "\n".join(humanoid_section({"capability": cap, "residuals": rows, "payload": g1.payload_ratio(rows),
-                                       "clips": ["humanoid_push_sfc_ude.mp4"]}))
+                                       "clips": ["humanoid_push_sfc_ude.mp4"], "step_clip": step}))
+    assert "`configs/g1_push_step.toml` as shipped" in text and "fell at 1.30 s" in text
+    assert f"[{g1.STEP_CLIP.file}]({g1.STEP_CLIP.file})" in text
     assert "| mpc_ude | 116 (0.90) | 116 (0.90) | 196 (0.90) |" in text
     assert "10.0x" in text and "humanoid_push_sfc_ude.mp4" in text
     assert "| g1_payload | sfc | 0.200 / 0.500 | - / - | 10.00 |" in text

@@ -1,4 +1,4 @@
-"""The benchmark's humanoid section: the Unitree G1 pushed at the pelvis, its LIPM residual, its payload, two clips.
+"""The benchmark's humanoid section: the Unitree G1 pushed at the pelvis, its LIPM residual, its payload, its clips (a push under two controllers, a step).
 
 Capability
 ----------
@@ -45,6 +45,7 @@ push at :data:`PUSH_START_S`; ``--quick`` bisects only
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -203,64 +204,87 @@ def payload_ratio(rows: Sequence[dict], with_ude: str = "sfc_ude", without: str 
     return {"with": with_ude, "without": without, "com_ratio": ratio("com_error_m"), "fri_ratio": ratio("fri_error_m")}
 
 
-#: the clips: the same forward pelvis push under each of these controllers, ``humanoid_push_<controller>.mp4``
+#: the push clips: the same forward pelvis push under each of these controllers, ``humanoid_push_<controller>.mp4``
 CLIP_CONTROLLERS = ("sfc_ude", "mpc_ude")
 CLIP_FORCE_N = 100.0
 CLIP_S = 2.5
+
+
+@dataclass(frozen=True)
+class Clip:
+    """One clip: ``fri-mpc run <config> --video`` under ``controller`` with ``sets``, its run.mp4 kept as ``file``."""
+
+    file: str
+    config: str
+    controller: str
+    sets: tuple[str, ...] = ()
 
 
 def clip_name(controller: str) -> str:
     return f"humanoid_push_{controller}.mp4"
 
 
-def write_clips(out: Path, controllers: Sequence[str] = CLIP_CONTROLLERS, overrides: Sequence[str] = (),
-                jobs: int = 1) -> list[str]:
-    """One ``fri-mpc run g1_push --video`` per controller, in a subprocess (MuJoCo picks its OpenGL backend when
-    first imported, and this process may have imported it without one), its run.mp4 moved to :func:`clip_name`.
+def push_clips(controllers: Sequence[str] = CLIP_CONTROLLERS) -> list[Clip]:
+    """The forward pelvis push of :data:`CLIP_FORCE_N` on ``g1_push``, one clip per controller."""
+    sets = tuple(push_overrides(CLIP_FORCE_N, DIRECTIONS["forward"], CLIP_S))
+    return [Clip(clip_name(c), "g1_push", c, sets) for c in controllers]
 
-    Up to ``jobs`` subprocesses run at once. Returns the clips written, in the
-    order of ``controllers``; prints one line and returns those before the
-    first refused run (no OpenGL).
+
+#: the stepping clip: ``configs/g1_push_step.toml`` as shipped (its push, stepping ``mpc_ude``)
+STEP_CLIP = Clip("humanoid_step_mpc_ude.mp4", "g1_push_step", "mpc_ude")
+
+
+def write_clips(out: Path, clips: Sequence[Clip], overrides: Sequence[str] = (), jobs: int = 1) -> list[dict]:
+    """One ``fri-mpc run <config> --video`` per clip, in a subprocess (MuJoCo picks its OpenGL backend when
+    first imported, and this process may have imported it without one), its run.mp4 moved to ``out / clip.file``.
+
+    Up to ``jobs`` subprocesses run at once. Returns, for the clips written in
+    the order given, ``{"file", "config", "controller", "fell", "fall_time_s"}``
+    (from the run's metrics.json); prints one line and returns those before
+    the first refused run (no OpenGL).
     """
+    import json
     import os
     import shutil
     import subprocess
     import sys
     import tempfile
 
-    sets = [*push_overrides(CLIP_FORCE_N, DIRECTIONS["forward"], CLIP_S), *overrides]
     with tempfile.TemporaryDirectory(prefix="fri_mpc_clip_") as tmp:
-        folders = {c: Path(tmp) / c for c in controllers}
-        procs: dict[str, subprocess.Popen] = {}
-        done: dict[str, tuple[int, str]] = {}
+        folders = [Path(tmp) / str(i) for i in range(len(clips))]
+        procs: list[subprocess.Popen] = []
+        done: dict[int, tuple[int, str]] = {}
         try:
-            for c in controllers:
+            for i, clip in enumerate(clips):
                 while len(procs) - len(done) >= max(1, jobs):  # wait for a running one to finish
-                    first = next(k for k in procs if k not in done)
+                    first = next(k for k in range(len(procs)) if k not in done)
                     _, err = procs[first].communicate()
                     done[first] = (procs[first].returncode, err)
-                args = [sys.executable, "-m", "fri_mpc.cli", "run", str(g1_config("g1_push")), "--set",
-                        f"controller.name={c}", *[a for s in sets for a in ("--set", s)], "--out", str(folders[c]),
-                        "--video", "--quiet"]
-                procs[c] = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                                            env=dict(os.environ))
-            for c, proc in procs.items():
-                if c not in done:
+                sets = [*clip.sets, *overrides]
+                args = [sys.executable, "-m", "fri_mpc.cli", "run", str(g1_config(clip.config)), "--set",
+                        f"controller.name={clip.controller}", *[a for s in sets for a in ("--set", s)], "--out",
+                        str(folders[i]), "--video", "--quiet"]
+                procs.append(subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                              env=dict(os.environ)))
+            for i, proc in enumerate(procs):
+                if i not in done:
                     _, err = proc.communicate()
-                    done[c] = (proc.returncode, err)
+                    done[i] = (proc.returncode, err)
         except BaseException:  # Ctrl-C or SIGTERM: no clip process outlives the bench
-            for proc in procs.values():
+            for proc in procs:
                 proc.kill()
                 proc.wait()
             raise
         written = []
-        for c in controllers:
-            code, err = done[c]
-            clip = folders[c] / "run.mp4"
-            if code != 0 or not clip.is_file():
+        for i, clip in enumerate(clips):
+            code, err = done[i]
+            video = folders[i] / "run.mp4"
+            if code != 0 or not video.is_file():
                 why = (err.strip().splitlines() or [f"exit code {code}"])[-1]
                 print(f"bench: humanoid clips skipped ({why})", flush=True)
                 return written
-            shutil.move(str(clip), out / clip_name(c))
-            written.append(clip_name(c))
+            m = json.loads((folders[i] / "metrics.json").read_text())
+            shutil.move(str(video), out / clip.file)
+            written.append({"file": clip.file, "config": clip.config, "controller": clip.controller,
+                            "fell": bool(m["fell"]), "fall_time_s": m.get("fall_time_s")})
     return written

@@ -284,6 +284,11 @@ def humanoid_section(humanoid: dict) -> list[str]:
     if humanoid.get("clips"):
         out += ["", "Clips of the same forward pelvis push: " + ", ".join(f"[{c}]({c})" for c in humanoid["clips"])
                 + "."]
+    step = humanoid.get("step_clip")
+    if step:
+        outcome = f"fell at {step['fall_time_s']:.2f} s" if step["fell"] else "stood"
+        out += ["", f"Push recovery by stepping on the G1 (`configs/{step['config']}.toml` as shipped, "
+                    f"{step['controller']} with `[stepping] enabled`; {outcome}): [{step['file']}]({step['file']})."]
     return out
 
 

@@ -162,7 +162,9 @@ def _humanoid(opts: BenchOptions, ctrls: Sequence[str], out: Path) -> dict | Non
     plot_humanoid_capability(cap, out / "humanoid_capability.png")
     result["walking"] = _humanoid_walking(opts, out)
     if not opts.quick:
-        result["clips"] = g1.write_clips(out, overrides=(REPRODUCIBLE,), jobs=opts.jobs)
+        clips = g1.write_clips(out, [*g1.push_clips(), g1.STEP_CLIP], overrides=(REPRODUCIBLE,), jobs=opts.jobs)
+        result["clips"] = [c["file"] for c in clips if c["config"] != g1.STEP_CLIP.config]
+        result["step_clip"] = next((c for c in clips if c["config"] == g1.STEP_CLIP.config), None)
     return result
 
 
