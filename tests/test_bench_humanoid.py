@@ -96,3 +96,24 @@ def test_the_report_section_has_a_cell_per_controller_and_direction():
     assert "| mpc_ude | 116 (0.90) | 116 (0.90) | 196 (0.90) |" in text
     assert "10.0x" in text and "humanoid_push_sfc_ude.mp4" in text
     assert "| g1_payload | sfc | 0.200 / 0.500 | - / - | 10.00 |" in text
+
+
+def test_the_least_point_force_keeps_a_sideways_pushed_foot_flat():
+    """mpc_ude, 120 N sideways (0.54 of the bound): the unloading foot stays flat while each of its points must press
+    with at least [humanoid] min_point_force_N (4 N; it cannot pivot about an edge, which needs the far points at 0),
+    and it rocks past 0.5 deg without that minimum (humanoid.min_point_force_N = 0, the earlier WBC). Both runs stand:
+    the difference is the tilt alone, which the flat-footed capability counts."""
+    side = g1.DIRECTIONS["sideways"]
+    assert g1.survives_push("mpc_ude", 120.0, side)
+    assert not g1.survives_push("mpc_ude", 120.0, side, overrides=("humanoid.min_point_force_N=0",))
+
+
+def test_a_least_point_force_above_the_robots_weight_share_is_refused():
+    """8 contact points carry the G1's 327 N: a 45 N minimum each (360 N) cannot be met, so it is refused by name."""
+    from fri_mpc.build import build_run
+    from fri_mpc.config import load_config
+    from fri_mpc.errors import ConfigError
+
+    with pytest.raises(ConfigError) as err:
+        build_run(load_config(g1.g1_config("g1_push"), ["humanoid.min_point_force_N=45"]))
+    assert err.value.name == "humanoid.min_point_force_N" and "40.9 N" in str(err.value)

@@ -638,6 +638,10 @@ class HumanoidSettings(Settings):
     touch_height_m: real(0.0, 0.05, low_open=True, unit="m") = Field(
         0.002, description="a contact point this close to the floor touches")
     foot_damping_radps: real(0.0, 1000.0, unit="1/s") = Field(20.0, description="held foot: v decays at this rate")
+    min_point_force_N: real(0.0, 1000.0, unit="N") = Field(
+        4.0, description="standing: the least normal force at each touching point of a held foot (every pyramid "
+        "coefficient >= this / 4), so a foot that unloads stays pressed at every corner instead of rocking on the "
+        "soft contact; 0: none. Not applied on a walk or a step, where a foot unloads before it lifts")
     cop_weight: real(0.0, 1e9, unit="1/m^2") = Field(1e4, description="CoP task weight")
     com_weight: real(0.0, 1e9, unit="s^4/m^2") = Field(10.0, description="CoM horizontal force task weight")
     height_weight: real(0.0, 1e9, unit="s^4/m^2") = Field(100.0, description="CoM height task weight")

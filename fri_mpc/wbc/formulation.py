@@ -12,7 +12,10 @@ mass matrix and ``h`` MuJoCo's bias forces (Coriolis, gravity):
   -K_d v_foot``; a foot not held has the row relaxed to ``+-inf``;
 - **torque limits** (``na`` two-sided rows): ``|tau| <= effort``;
 - **contact forces**: DAQP simple bounds ``0 <= beta`` (``<= 0`` too for a
-  point that does not touch, and for every point of a walk's swing foot).
+  point that does not touch, and for every point of a walk's swing foot);
+  while standing (no gait), ``beta >= f_min / 4`` at the touching points of a
+  held foot (``[humanoid] min_point_force_N``): each such point presses with
+  at least ``f_min``, inside its pyramid.
 
 On a walk (:attr:`WholeBodyQP.gait` set) the swing foot's 6 rows of
 :class:`~fri_mpc.wbc.tasks.SwingFootTask` join the cost (zero rows while
@@ -37,6 +40,7 @@ import mujoco
 import numpy as np
 from scipy.linalg import lapack
 
+from ..errors import ConfigError
 from ..humanoid.robot import RobotDescription
 from .contacts import ContactState, pyramid_edges
 from .tasks import CoMForceTask, CoPTask, OrientationTask, PostureTask, SwingFootTask
@@ -110,6 +114,13 @@ class WholeBodyQP:
         self.bl[:nb] = 0.0
         self.sense = np.zeros(nb + self.n_rows, dtype=np.int32)
         self.sense[nb : nb + 18] = _EQ
+        f_min = float(settings.min_point_force_N)
+        if 2 * k * f_min >= mass_kg * gravity_mps2:
+            raise ConfigError("humanoid.min_point_force_N", f_min,
+                              f"below the robot's weight over its {2 * k} contact points, "
+                              f"{mass_kg * gravity_mps2 / (2 * k):.1f} N")
+        self._beta_min = f_min / EDGES
+        self._standing = True  # no gait: the bounds above hold (the gait, set at a walk's time 0, lifts them)
         self.effort = robot.effort_limit_Nm.copy()
         self.H = np.zeros((n, n))
         self.f = np.zeros(n)
@@ -179,8 +190,13 @@ class WholeBodyQP:
         # contact state: which points touch, which feet are held
         held = self.contacts.held
         gait = self.gait
-        if self.contacts.update(self.points_w[:, 2], None if gait is None else gait.enabled) or self.solves == 0:
+        changed = self.contacts.update(self.points_w[:, 2], None if gait is None else gait.enabled)
+        if changed or self.solves == 0 or (gait is None) != self._standing:
+            self._standing = gait is None
             self.bu[:nb] = np.where(np.repeat(self.contacts.touching, EDGES), DAQP_INF, 0.0)
+            # standing, every touching point of a held foot presses with at least f_min; a gait unloads its feet
+            pressed = self.contacts.touching & np.repeat(held, self.k)
+            self.bl[:nb] = np.where(np.repeat(pressed, EDGES), self._beta_min if self._standing else 0.0, 0.0)
             for i in range(2):
                 s = slice(nb + 6 + 6 * i, nb + 12 + 6 * i)
                 self.sense[s] = _EQ if held[i] else 0
@@ -309,7 +325,7 @@ class WholeBodyQP:
             return False
         z = sol[:n]
         tol = self.feasibility_tol
-        if not (z[:nb].min() >= -tol):
+        if not ((z[:nb] - self.bl[:nb]).min() >= -tol):
             return False
         # the torques are the actuated rows: tau = A_tau z + h_a, checked against +-effort
         tau = self._tau_try
@@ -367,6 +383,8 @@ class WholeBodyQP:
             "dynamics_residual": dyn,
             "held_foot_residual": feet,
             "torque_limit_Nm": max(0.0, tau_v, float(np.max(np.abs(self.tau) - self.effort))),
-            "normal_force_N": max(0.0, float(-f[:, 2].min())),
+            # below 0, or below the least force of a pressed point (the sum of its coefficients' lower bounds)
+            "normal_force_N": max(0.0, float(np.max(self.bl[:nb].reshape(self.n_points, EDGES).sum(axis=1)
+                                                    - f[:, 2]))),
             "friction_N": max(0.0, float(np.max(np.abs(f[:, 0]) + np.abs(f[:, 1]) - mu * f[:, 2]))),
         }
