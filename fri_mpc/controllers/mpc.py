@@ -244,6 +244,17 @@ class _MPCController(Controller):
         moves the landing. At touchdown the ankle-only MPC takes over on the
         new support (its window reads the schedule again: it changed).
 
+        The schedule's :class:`~fri_mpc.stepping.policy.StepPolicy` (``[stepping]``)
+        changes four things, for the humanoid, whose estimate in single support
+        is mostly the LIPM's residual: the trigger's ``q`` takes only a share of
+        ``dhat / w2`` (``trigger_estimate_weight``); the stepping QP and the
+        hold read the measured DCM (``estimate_in_landing = false``); past a
+        share of the swing the landing stays and the QP plans the CoPs for it
+        (``landing_freeze_fraction``); after touchdown the capture point is held
+        where it landed, ``p = c + 2 (q - c)`` in the polygon, instead of the
+        ankle-only MPC resuming (``hold_after_step``). The defaults are the rule
+        above.
+
         The deadline acts on the stepping QP as on the ankle-only one: with
         ``enforce_deadline`` DAQP gets the time left (or
         ``solver_time_limit_s`` if shorter) and a plan that is not ready at
@@ -256,7 +267,12 @@ class _MPCController(Controller):
         t = measurement.time_s
         st = self._stepping
         w = self.model.omega
-        q = measurement.com_m + measurement.com_velocity_mps / w + dhat / self.model.omega2
+        policy = st.policy
+        xi = measurement.com_m + measurement.com_velocity_mps / w
+        offset = dhat / self.model.omega2  # the estimate's capture-point offset, held as if it lasted
+        # the capture point of the stepping QP and of the hold after a step (the measured DCM on the humanoid, whose
+        # estimate in single support is mostly the LIPM's residual: stepping.estimate_in_landing)
+        q = xi + offset if policy.estimate_in_landing else xi
         if self._touchdown_s is not None and t >= self._touchdown_s - 1e-9:
             self._touchdown_s = None
             if not self._window_ready:  # else read in the last period of the swing, on the final schedule
@@ -268,10 +284,16 @@ class _MPCController(Controller):
             # the reference stands on the stance foot; when the feet now on the ground no longer reach it, the
             # capture point is held where it landed (the DCM law of oracle_dcm, with the estimate for D)
             self._hold_m = None if polygon.contains(ref_dcm) else polygon.project(q)
+            if policy.hold_after_step:  # held where it landed, whatever the reference
+                self._hold_m = polygon.project(q)
         if self._touchdown_s is None:
             ankle, sole_rel, swing, left = st.stance(t)
             polygon = st.polygon_at(t)
-            if left <= 0 or polygon.excess_xy(float(q[0]), float(q[1])) <= 0.0:
+            # the trigger's capture point: the estimate's share stepping.trigger_estimate_weight (1: held as if it
+            # lasted, the ankle-only MPC's terminal condition; less: a push expected to end)
+            weight = policy.trigger_estimate_weight
+            qt = xi + offset if weight == 1.0 else xi + weight * offset
+            if left <= 0 or polygon.excess_xy(float(qt[0]), float(qt[1])) <= 0.0:
                 if self._hold_m is None:
                     return None
                 return _inside(polygon, self._hold_m + HOLD_GAIN * (q - self._hold_m))
@@ -282,14 +304,21 @@ class _MPCController(Controller):
         ankle, sole_rel, swing, _ = st.stance(t)
         region_rel = self._regions[swing]
         committed = self._landing_m is not None and self._touchdown_s - t <= LANDING_COMMIT_S + 1e-9
+        # stepping.landing_freeze_fraction < 1: past that share of the swing the landing stays, and the QP plans the
+        # CoPs for it (late moves, driven by what the LIPM does not model, pull a foot that cannot follow)
+        frozen = (self._landing_m is not None and policy.landing_freeze_fraction < 1.0
+                  and self._touchdown_s - t <= (1.0 - policy.landing_freeze_fraction) * self._swing_s + 1e-9)
         if committed and not self._window_ready and self._step_plan is not None:
             # the period that reads the touchdown window (_prepare_touchdown) applies the last stepping plan at t
             # instead of solving a new one: the window alone takes about half the period
             t_plan, last = self._step_plan
             landing, cop = self._landing_m, ankle + _inside(sole_rel, last.cop_after(t - t_plan) - ankle)
         else:
-            landing, cop = self._step_qp_answer(t, t0_ns, q, ankle, sole_rel, region_rel)
+            landing, cop = self._step_qp_answer(t, t0_ns, q, ankle, sole_rel, region_rel,
+                                                self._landing_m if frozen else None)
         cop = np.array(cop, dtype=float)
+        if frozen:
+            landing = self._landing_m
         if committed:
             # the end of the swing: the landing commanded last stays (the schedule is final), and the ankle-only
             # MPC's first window on the new support is read, and its QP solved, now
@@ -299,8 +328,10 @@ class _MPCController(Controller):
         self._footstep = Footstep((float(landing[0]), float(landing[1])), self._touchdown_s)
         return cop
 
-    def _step_qp_answer(self, t: float, t0_ns: int, q: np.ndarray, ankle: np.ndarray, sole_rel, region_rel):
-        """``(landing, cop)`` of this period's stepping QP, in [m] (world), with the deadline applied."""
+    def _step_qp_answer(self, t: float, t0_ns: int, q: np.ndarray, ankle: np.ndarray, sole_rel, region_rel,
+                        landing_fixed_m=None):
+        """``(landing, cop)`` of this period's stepping QP, in [m] (world), with the deadline applied
+        (``landing_fixed_m``: the landing the QP keeps, or None)."""
         deadline_ns = t0_ns + self._deadline_ns
         limit_s = self.solver.time_limit_s  # the [controller] solver_time_limit_s (0: none)
         plan, missed = None, False
@@ -310,8 +341,10 @@ class _MPCController(Controller):
             limit_s = left_s if limit_s <= 0.0 else min(left_s, limit_s)
         if not missed:
             try:
+                # the fixed landing by keyword, and only when there is one (the free QP's call is as before)
+                fixed = {} if landing_fixed_m is None else {"landing_fixed_m": landing_fixed_m}
                 plan = self._step_qp.solve(self._touchdown_s - t, q, self._cop_prev, ankle, sole_rel,
-                                           mirrored(sole_rel), region_rel, limit_s)
+                                           mirrored(sole_rel), region_rel, limit_s, **fixed)
             except FriMpcError:
                 plan = None
             self.step_qp_solves += 1

@@ -71,8 +71,10 @@ class _Shape:
     Hx: np.ndarray  # (m, 6): h = Hx x + h0
     h0: np.ndarray
     bu: np.ndarray  # DAQP's upper bounds: nz variable bounds, then the m rows
+    bl: np.ndarray  # DAQP's lower bounds, the same layout
     model: object
     time_limit_s: float = 0.0  # the time limit in DAQP's settings now, in [s] (0: none)
+    landing_fixed: bool = False  # the landing's bounds were set to a fixed landing in the last solve
 
 
 def _shape(omega: float, first_period_s: float, n_before: int, stance_rel: SupportPolygon,
@@ -153,7 +155,7 @@ def _shape(omega: float, first_period_s: float, n_before: int, stance_rel: Suppo
     flag, _ = model.setup(np.ascontiguousarray(0.5 * (P + P.T)), c0.copy(), np.ascontiguousarray(G), bu.copy(), bl)
     if flag < 0:
         raise SolverError(f"stepping QP: daqp setup failed with exit flag {flag}")
-    return _Shape(N, C, c0, Hx, h0, bu, model)
+    return _Shape(N, C, c0, Hx, h0, bu, bl, model)
 
 
 def _key(poly: SupportPolygon) -> bytes:
@@ -205,7 +207,7 @@ class SteppingQP:
 
     def solve(self, time_to_touchdown_s: float, capture_point_m, cop_prev_m, stance_ankle_m,
               stance_rel: SupportPolygon, landed_rel: SupportPolygon, region_rel: SupportPolygon,
-              time_limit_s: float = 0.0) -> StepPlan:
+              time_limit_s: float = 0.0, landing_fixed_m=None) -> StepPlan:
         """One stepping QP from the capture point ``q_0`` now; the polygons relative to the stance ankle ``a_0``.
 
         The answer is that of :func:`~fri_mpc.mpc.stepping.solve_step` with
@@ -214,6 +216,9 @@ class SteppingQP:
         rounded down to 50 us as the ankle-only backend's
         (:meth:`~fri_mpc.mpc.backends.daqp_.DAQPBackend.set_time_limit`); a
         solve it stops comes back with status ``"time_limit"``.
+        ``landing_fixed_m``: a landing in [m] (world) that the QP keeps (its two
+        variables bounded to it, lower and upper), so that it plans the CoPs for
+        the landing the foot is already driven to; None: the landing is free.
         """
         shape = self._get(samples_before_touchdown(self.first_period_s, time_to_touchdown_s), stance_rel, landed_rel,
                           region_rel)
@@ -228,7 +233,15 @@ class SteppingQP:
         x[4], x[5] = cop_prev_m[0], cop_prev_m[1]
         nz = 2 * shape.N + 3
         shape.bu[nz:] = shape.Hx @ x + shape.h0
-        flag = shape.model.update(f=shape.C @ x + shape.c0, bupper=shape.bu)
+        ix_f = 2 * shape.N
+        fixed = landing_fixed_m is not None
+        if fixed or shape.landing_fixed:  # the lower bounds are handed over only when they change (or may have)
+            shape.bu[ix_f:ix_f + 2] = landing_fixed_m if fixed else DAQP_INF
+            shape.bl[ix_f:ix_f + 2] = landing_fixed_m if fixed else -DAQP_INF
+            shape.landing_fixed = fixed
+            flag = shape.model.update(f=shape.C @ x + shape.c0, bupper=shape.bu, blower=shape.bl)
+        else:
+            flag = shape.model.update(f=shape.C @ x + shape.c0, bupper=shape.bu)
         if flag < 0:
             raise SolverError(f"stepping QP: daqp update failed with exit flag {flag}")
         z, _, exitflag, info = shape.model.solve()

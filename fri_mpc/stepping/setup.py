@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..support import SupportPolygon
+from .policy import StepPolicy
 from .region import ReachableRegion, other
 from .support import SteppingSupport
 
@@ -117,7 +118,7 @@ def humanoid_stepping_support(cfg: Any, standing: SupportPolygon) -> SteppingSup
     sole = inset((feet.left_sole if stance == "left" else feet.right_sole), SOLE_MARGIN_M).transformed(ankle)
     region = ReachableRegion(st.max_step_length_m, st.min_step_width_m, st.max_step_width_m)
     return SteppingSupport(sole, ankle, region, st.first_swing_foot, st.min_swing_time_s, st.max_steps,
-                           standing=standing)
+                           standing=standing, policy=StepPolicy.from_settings(st))
 
 
 def stepping_support(cfg: Any, sole: SupportPolygon) -> SteppingSupport:
@@ -131,4 +132,5 @@ def stepping_support(cfg: Any, sole: SupportPolygon) -> SteppingSupport:
         raise ConfigError("support.vertices_m", sole.vertices_m.tolist(),
                           "a sole around its ankle at the origin when stepping.enabled = true")
     region = ReachableRegion(st.max_step_length_m, st.min_step_width_m, st.max_step_width_m)
-    return SteppingSupport(sole, ankle, region, st.first_swing_foot, st.min_swing_time_s, st.max_steps)
+    return SteppingSupport(sole, ankle, region, st.first_swing_foot, st.min_swing_time_s, st.max_steps,
+                           policy=StepPolicy.from_settings(st))

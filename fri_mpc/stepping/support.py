@@ -34,6 +34,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..support import SupportPolygon, SupportSchedule
 from .bounds import minkowski_combination
+from .policy import ESTIMATE_EVERYWHERE, StepPolicy
 from .region import ReachableRegion, mirrored, other
 
 #: times closer than this are the same instant, in [s] (a touchdown computed as ``t + swing`` is off the
@@ -80,12 +81,16 @@ class SteppingSupport(SupportSchedule):
     standing:
         The polygon in force until the first lift-off, when both feet stand at ``t = 0`` (a humanoid's hull of
         both soles, containing ``stance_sole``); None: the stance sole alone.
+    policy:
+        Where a stepping controller reads its disturbance estimate (:class:`~fri_mpc.stepping.policy.StepPolicy`,
+        from ``[stepping]``); None: :data:`~fri_mpc.stepping.policy.ESTIMATE_EVERYWHERE`.
     """
 
     can_step = True
 
     def __init__(self, stance_sole: SupportPolygon, stance_ankle_m, region: ReachableRegion, first_swing_foot: str,
-                 min_swing_time_s: float, max_steps: int, standing: SupportPolygon | None = None) -> None:
+                 min_swing_time_s: float, max_steps: int, standing: SupportPolygon | None = None,
+                 policy: StepPolicy | None = None) -> None:
         if not stance_sole.is_bounded:
             raise ConfigError("support.kind", "unbounded", "a sole to step from when stepping.enabled = true")
         super().__init__(stance_sole if standing is None else standing)
@@ -93,6 +98,7 @@ class SteppingSupport(SupportSchedule):
         self.first_swing_foot = other(other(first_swing_foot))  # validates the name
         self.min_swing_time_s = float(min_swing_time_s)
         self.max_steps = int(max_steps)
+        self.policy = ESTIMATE_EVERYWHERE if policy is None else policy
         self._ankle0 = np.asarray(stance_ankle_m, dtype=float)
         self._sole0_rel = stance_sole.transformed(-self._ankle0)
         self.reset()

@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from fri_mpc.build import build_run
 from fri_mpc.config import load_config
+from fri_mpc.config.settings import SteppingSettings
 from fri_mpc.errors import ConfigError
-from fri_mpc.stepping.region import ReachableRegion
+from fri_mpc.mpc.stepping_workspace import SteppingQP
+from fri_mpc.stepping.policy import ESTIMATE_EVERYWHERE, StepPolicy
+from fri_mpc.stepping.region import ReachableRegion, mirrored
 from fri_mpc.stepping.setup import inset
 from fri_mpc.stepping.support import Footstep, SteppingSupport
 from fri_mpc.support import SupportPolygon
@@ -58,6 +63,31 @@ def test_the_commanded_gait_follows_the_schedule():
     assert np.allclose(prof.at(0.31)[0][:2], [0.22, -0.12])
 
 
+def test_a_fixed_landing_is_kept_by_the_stepping_qp_and_released_after():
+    """The stepping QP with its landing bounded to a point (stepping.landing_freeze_fraction < 1).
+
+    Fixing a variable of a strictly convex QP at its optimum leaves the optimum where it was; fixed elsewhere, the
+    QP returns that landing exactly and CoPs in the stance sole; freed again, the first optimum (the bounds reset).
+    """
+    w = math.sqrt(9.81 / 0.68159)
+    sole = inset(SupportPolygon.box((-0.05, 0.12), (-0.03, 0.03)), (0.015, 0.015))
+    region = ReachableRegion(0.25, 0.15, 0.35).polygon("right")
+    ankle, q0, cop_prev = np.array([0.0, 0.12]), np.array([0.25, -0.05]), np.array([0.07, 0.12])
+    qp = SteppingQP(w, 0.005)
+    free = qp.solve(0.2, q0, cop_prev, ankle, sole, mirrored(sole), region)
+    assert free.status == "optimal"
+    same = qp.solve(0.2, q0, cop_prev, ankle, sole, mirrored(sole), region, landing_fixed_m=free.landing_m)
+    np.testing.assert_allclose(same.landing_m, free.landing_m, atol=1e-9, rtol=0)
+    np.testing.assert_allclose(same.cops_m, free.cops_m, atol=2e-5, rtol=0)  # DAQP's tolerance, as TOL_M
+    other_landing = ankle + np.array([0.1, -0.3])  # inside the region, not the optimum
+    moved = qp.solve(0.2, q0, cop_prev, ankle, sole, mirrored(sole), region, landing_fixed_m=other_landing)
+    assert moved.status == "optimal"
+    np.testing.assert_allclose(moved.landing_m, other_landing, atol=1e-12, rtol=0)
+    assert sole.transformed(ankle).contains(moved.cop_m, tol_m=1e-9)
+    again = qp.solve(0.2, q0, cop_prev, ankle, sole, mirrored(sole), region)
+    np.testing.assert_allclose(again.landing_m, free.landing_m, atol=1e-9, rtol=0)
+
+
 @pytest.mark.parametrize("key, value, match", [
     ("stepping.max_step_length_m", 0.4, "stepping.max_step_length_m"),  # beyond the legs' reach, 0.368 m
     ("stepping.min_swing_time_s", 0.06, "stepping.min_swing_time_s"),  # faster than the joints move the foot
@@ -69,18 +99,59 @@ def test_a_step_the_g1_cannot_take_is_refused_before_anything_runs(key, value, m
         build_run(load_config(CONFIG, {key: value}))
 
 
+def test_the_step_policy_of_a_schedule_without_settings_is_the_sections_defaults():
+    # a schedule built without [stepping] (the LIPM engine's tests) reads the estimate everywhere: the same rule as
+    # the section's defaults, so that default settings give the LIPM engine's results of before the keys existed
+    assert ESTIMATE_EVERYWHERE == StepPolicy.from_settings(SteppingSettings())
+    sole = SupportPolygon.box((-0.05, 0.12), (-0.03, 0.03))
+    assert SteppingSupport(sole, (0.0, 0.0), ReachableRegion(0.25, 0.15, 0.35), "right", 0.3, 1).policy \
+        == ESTIMATE_EVERYWHERE
+    cfg = load_config(CONFIG)
+    assert build_run(cfg).support.policy == StepPolicy(0.5, False, 0.6, True)  # what g1_push_step.toml sets
+
+
+@pytest.mark.parametrize("key, value", [("trigger_estimate_weight", -0.1), ("trigger_estimate_weight", 1.5),
+                                        ("landing_freeze_fraction", 0.0), ("landing_freeze_fraction", 1.2)])
+def test_a_share_outside_its_range_is_refused(key, value):
+    with pytest.raises(ConfigError, match=f"stepping.{key}"):
+        load_config(CONFIG, {f"stepping.{key}": value})
+    args = {"trigger_estimate_weight": 1.0, "estimate_in_landing": True, "landing_freeze_fraction": 1.0,
+            "hold_after_step": False, key: value}
+    with pytest.raises(ConfigError, match=f"stepping.{key}"):
+        StepPolicy(**args)
+
+
+#: the push of the fixture: 1.5x the 125 N ankle-only mpc_ude survives on the G1 (docs/humanoid.md, "Stepping")
+PUSH_N = 190.0
+
+
 @pytest.fixture(scope="module")
 def step_run():
-    """The G1 pushed 140 N (beyond the 125 N ankle-only limit) under the stepping mpc, to just after its touchdown.
+    """The G1 pushed 190 N under the stepping mpc_ude of g1_push_step.toml, until 0.7 s after its touchdown.
 
-    ``mpc`` (no UDE): with ``mpc_ude`` the estimate of the LIPM residual in single support (several m/s^2) moves
-    the landing by up to 0.2 m in the swing's last tens of ms (docs/humanoid.md, "Stepping").
+    Before the step policy (the estimate read by the landing, the ankle-only MPC resuming at touchdown) the robot
+    fell 0.3-0.7 s after landing, or before it: the run goes as long.
     """
-    cfg = load_config(CONFIG, ["controller.name=\"mpc\"", "disturbance.push_force_N=140.0",
-                               "simulation.duration_s=1.45"])
+    cfg = load_config(CONFIG, [f"disturbance.push_force_N={PUSH_N}", "simulation.duration_s=2.0"])
     run = build_run(cfg)
     log, metrics = run.simulate()
     return run, log, metrics
+
+
+def test_the_g1_survives_a_push_beyond_the_ankle_only_limit_with_one_step(step_run):
+    run, log, metrics = step_run
+    assert PUSH_N >= 1.5 * 125.0  # the target: 1.5x the ankle-only limit
+    assert not metrics["fell"] and metrics["simulated_time_s"] >= 2.0 - 1e-9
+    assert len(metrics["steps"]["taken"]) == 1
+    # after touchdown the capture point is held (stepping.hold_after_step): the measured DCM stays inside the feet's
+    # hull (the polygon in force) at every sample, which is what the ankle can hold it in (docs/formulation.md, 16)
+    step = metrics["steps"]["taken"][0]
+    t = log["time_s"]
+    after = t >= step["touchdown_s"] + 1e-9
+    hull = run.support.polygon_at(step["touchdown_s"] + 1e-3)
+    outside = hull.signed_margin(log["dcm_m"][after])  # negative inside: minus the distance to the nearest edge
+    print("DCM's least depth inside the hull after touchdown [m]:", -float(np.max(outside)))
+    assert np.all(outside < 0.0)
 
 
 def test_the_g1_lands_one_step_where_the_mpc_last_commanded_within_the_region(step_run):
