@@ -9,7 +9,11 @@ survives when it does not fall (the plant's falls: pelvis low, a foot
 tilted, and the DCM test on the schedule's reach) within ``--duration`` s.
 Bisection assumes survival is monotone in the force; a figure is the largest
 force the bisection saw survive. ``--set SECTION.KEY=VALUE`` overrides a key
-of every run (e.g. ``stepping.max_step_length_m=0.3``).
+of every run (e.g. ``stepping.max_step_length_m=0.3``). The stepping runs
+take the configuration's step policy (``trigger_estimate_weight = 0.5``,
+``estimate_in_landing = false``, ``landing_freeze_fraction = 0.6``;
+docs/humanoid.md, "Stepping"): ``--set`` them to 1, true and 1 for the LIPM
+engine's rule (the estimate everywhere), under which the G1 survives 35 N.
 
 Run: ``python benchmarks/humanoid_step_push.py [--modes ankle step] [--engines humanoid lipm]``
 """

@@ -717,20 +717,18 @@ class SteppingSettings(Settings):
     max_steps: integer(1, 2) = Field(1, description="steps a run may take")
     first_swing_foot: choice(("left", "right")) = Field(
         "right", description="the foot that takes the first step (the other stands on the support polygon)")
-    # how mpc / mpc_ude use the disturbance estimate around a step (docs/humanoid.md, "Stepping"); the defaults are
-    # the LIPM engine's rule: the estimate everywhere, the ankle-only MPC resuming at touchdown
+    # how mpc / mpc_ude use the disturbance estimate in a step (docs/humanoid.md, "Stepping"); the defaults are the
+    # LIPM engine's rule: the estimate everywhere, the landing free until LANDING_COMMIT_S before touchdown
     trigger_estimate_weight: real(0.0, 1.0) = Field(
         1.0, description="share of the estimate's capture-point offset dhat / w2 in the step trigger (1: the "
                          "estimate held as if it lasted; 0: the measured DCM; 0.5: an estimate lasting ln 2 / w)")
     estimate_in_landing: Flag = Field(
-        True, description="the stepping QP and the capture point held after a step read the estimate (false: the "
-                          "measured DCM; the trigger and the ankle-only MPC still read it)")
+        True, description="the stepping QP (the swing's CoP and the landing) and the hold of a capture point the feet "
+                          "no longer bring to the reference read the estimate (false: the measured DCM; the trigger "
+                          "and the ankle-only MPC still read it)")
     landing_freeze_fraction: real(0.0, 1.0, low_open=True) = Field(
         1.0, description="share of the swing after which the landing is fixed and the stepping QP plans the CoPs for "
                          "it (1: fixed only in the swing's last 8 ms, LANDING_COMMIT_S)")
-    hold_after_step: Flag = Field(
-        False, description="after touchdown the capture point is held where it landed (CoP = c + 2 (xi - c) in the "
-                           "polygon) instead of the ankle-only MPC resuming on the double-support hull")
 
     @model_validator(mode="after")
     def _region(self) -> "SteppingSettings":

@@ -245,15 +245,12 @@ class _MPCController(Controller):
         new support (its window reads the schedule again: it changed).
 
         The schedule's :class:`~fri_mpc.stepping.policy.StepPolicy` (``[stepping]``)
-        changes four things, for the humanoid, whose estimate in single support
-        is mostly the LIPM's residual: the trigger's ``q`` takes only a share of
-        ``dhat / w2`` (``trigger_estimate_weight``); the stepping QP and the
-        hold read the measured DCM (``estimate_in_landing = false``); past a
+        changes three things, for the humanoid, whose estimate in single
+        support is mostly the LIPM's residual: the trigger's ``q`` takes only a
+        share of ``dhat / w2`` (``trigger_estimate_weight``); the stepping QP and
+        the hold read the measured DCM (``estimate_in_landing = false``); past a
         share of the swing the landing stays and the QP plans the CoPs for it
-        (``landing_freeze_fraction``); after touchdown the capture point is held
-        where it landed, ``p = c + 2 (q - c)`` in the polygon, instead of the
-        ankle-only MPC resuming (``hold_after_step``). The defaults are the rule
-        above.
+        (``landing_freeze_fraction``). The defaults are the rule above.
 
         The deadline acts on the stepping QP as on the ankle-only one: with
         ``enforce_deadline`` DAQP gets the time left (or
@@ -284,8 +281,6 @@ class _MPCController(Controller):
             # the reference stands on the stance foot; when the feet now on the ground no longer reach it, the
             # capture point is held where it landed (the DCM law of oracle_dcm, with the estimate for D)
             self._hold_m = None if polygon.contains(ref_dcm) else polygon.project(q)
-            if policy.hold_after_step:  # held where it landed, whatever the reference
-                self._hold_m = polygon.project(q)
         if self._touchdown_s is None:
             ankle, sole_rel, swing, left = st.stance(t)
             polygon = st.polygon_at(t)

@@ -4,8 +4,8 @@ Three places read the capture point ``xi + dhat / w2`` in a step of
 ``mpc`` / ``mpc_ude`` (fri_mpc/controllers/mpc.py, docs/formulation.md,
 section 16): the trigger (a step starts when it leaves the polygon in force),
 the stepping QP that plans the swing's CoP and the landing, and, after
-touchdown, the ankle-only MPC or the hold of the capture point where it
-landed. On the LIPM engine the estimate is the push alone and every place
+touchdown, the ankle-only MPC (or the hold of the capture point where it
+landed, when the feet no longer reach the reference). On the LIPM engine the estimate is the push alone and every place
 reads it whole. On the humanoid it is also the LIPM's residual (the swing
 leg's angular momentum, the whole-body controller's CoP error, docs/humanoid.md,
 "Stepping"), which these keys keep out of the landing.
@@ -26,18 +26,16 @@ class StepPolicy:
 
     ``trigger_estimate_weight``: the share of ``dhat / w2`` in the trigger's
     capture point, in [0, 1] (1: the estimate held as if it lasted, 0: the
-    measured DCM). ``estimate_in_landing``: the stepping QP and the capture
-    point held after a step read ``dhat`` (else the measured DCM).
+    measured DCM). ``estimate_in_landing``: the stepping QP and the hold
+    after a step read ``dhat`` (else the measured DCM).
     ``landing_freeze_fraction``: the share of the swing, in (0, 1], after which
     the landing is fixed (the stepping QP then plans the CoPs for it; 1: only
-    in the swing's last ``LANDING_COMMIT_S``). ``hold_after_step``: after touchdown the capture point is held where it
-    landed instead of the ankle-only MPC resuming.
+    in the swing's last ``LANDING_COMMIT_S``).
     """
 
     trigger_estimate_weight: float
     estimate_in_landing: bool
     landing_freeze_fraction: float
-    hold_after_step: bool
 
     def __post_init__(self) -> None:
         w = self.trigger_estimate_weight
@@ -51,9 +49,9 @@ class StepPolicy:
     def from_settings(cls, stepping: Any) -> "StepPolicy":
         """The policy of a ``[stepping]`` section (a ``SteppingSettings``)."""
         return cls(float(stepping.trigger_estimate_weight), bool(stepping.estimate_in_landing),
-                   float(stepping.landing_freeze_fraction), bool(stepping.hold_after_step))
+                   float(stepping.landing_freeze_fraction))
 
 
 #: the rule of a schedule built without a ``[stepping]`` section (the LIPM engine's, and the section's defaults:
-#: tests/humanoid/test_stepping.py checks they agree): the estimate everywhere, the ankle-only MPC after a step
-ESTIMATE_EVERYWHERE = StepPolicy(1.0, True, 1.0, False)
+#: tests/humanoid/test_stepping.py checks they agree): the estimate everywhere, the landing free to the swing's end
+ESTIMATE_EVERYWHERE = StepPolicy(1.0, True, 1.0)

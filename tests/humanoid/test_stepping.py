@@ -107,7 +107,7 @@ def test_the_step_policy_of_a_schedule_without_settings_is_the_sections_defaults
     assert SteppingSupport(sole, (0.0, 0.0), ReachableRegion(0.25, 0.15, 0.35), "right", 0.3, 1).policy \
         == ESTIMATE_EVERYWHERE
     cfg = load_config(CONFIG)
-    assert build_run(cfg).support.policy == StepPolicy(0.5, False, 0.6, True)  # what g1_push_step.toml sets
+    assert build_run(cfg).support.policy == StepPolicy(0.5, False, 0.6)  # what g1_push_step.toml sets
 
 
 @pytest.mark.parametrize("key, value", [("trigger_estimate_weight", -0.1), ("trigger_estimate_weight", 1.5),
@@ -115,8 +115,7 @@ def test_the_step_policy_of_a_schedule_without_settings_is_the_sections_defaults
 def test_a_share_outside_its_range_is_refused(key, value):
     with pytest.raises(ConfigError, match=f"stepping.{key}"):
         load_config(CONFIG, {f"stepping.{key}": value})
-    args = {"trigger_estimate_weight": 1.0, "estimate_in_landing": True, "landing_freeze_fraction": 1.0,
-            "hold_after_step": False, key: value}
+    args = {"trigger_estimate_weight": 1.0, "estimate_in_landing": True, "landing_freeze_fraction": 1.0, key: value}
     with pytest.raises(ConfigError, match=f"stepping.{key}"):
         StepPolicy(**args)
 
@@ -129,8 +128,8 @@ PUSH_N = 190.0
 def step_run():
     """The G1 pushed 190 N under the stepping mpc_ude of g1_push_step.toml, until 0.7 s after its touchdown.
 
-    Before the step policy (the estimate read by the landing, the ankle-only MPC resuming at touchdown) the robot
-    fell 0.3-0.7 s after landing, or before it: the run goes as long.
+    Before the step policy (the estimate read by the landing, the landing free until 8 ms before touchdown) the robot
+    fell before landing or 0.3-0.7 s after: the run goes as long.
     """
     cfg = load_config(CONFIG, [f"disturbance.push_force_N={PUSH_N}", "simulation.duration_s=2.0"])
     run = build_run(cfg)
@@ -143,8 +142,8 @@ def test_the_g1_survives_a_push_beyond_the_ankle_only_limit_with_one_step(step_r
     assert PUSH_N >= 1.5 * 125.0  # the target: 1.5x the ankle-only limit
     assert not metrics["fell"] and metrics["simulated_time_s"] >= 2.0 - 1e-9
     assert len(metrics["steps"]["taken"]) == 1
-    # after touchdown the capture point is held (stepping.hold_after_step): the measured DCM stays inside the feet's
-    # hull (the polygon in force) at every sample, which is what the ankle can hold it in (docs/formulation.md, 16)
+    # after touchdown the ankle-only MPC keeps the measured DCM inside the feet's hull (the polygon in force) at every
+    # sample: the set the ankle can hold it in (docs/formulation.md, section 16); before the step policy it left it
     step = metrics["steps"]["taken"][0]
     t = log["time_s"]
     after = t >= step["touchdown_s"] + 1e-9
