@@ -694,7 +694,8 @@ class HumanoidSettings(Settings):
 
 
 class SteppingSettings(Settings):
-    """``[stepping]``: push recovery by stepping on the LIPM engine (docs/formulation.md, section 16).
+    """``[stepping]``: push recovery by stepping on the LIPM engine (docs/formulation.md, section 16) and on the
+    humanoid's own feet (docs/humanoid.md, "Stepping", whose step policy the last three keys set).
 
     The defaults are the NAO's (paper Table I, ``Zc = 0.32 m``): a step of
     0.6 ``Zc``, landings 0.09-0.19 m to the side (the NAO sole is 0.088 m wide)
