@@ -194,6 +194,8 @@ class HumanoidPlant:
         self._body_mass = m.body_mass.copy()
         self._edge_offsets = np.arange(4)  # condim 3, pyramidal: 4 edges per contact
         self._dist_t0, self._dist_chunk = -1e30, None
+        #: the chunk's sample whose forces xfrc_applied holds (None: to be written)
+        self._xfrc_sample: int | None = None
         self._clock = self._cpu_clock = None
         #: with :meth:`time_phases` on: (QP build, QP solve, MuJoCo step) per WBC step, in [ns], wall time
         #: (``perf_counter_ns``) then the thread's CPU time (``thread_time_ns``)
@@ -205,6 +207,12 @@ class HumanoidPlant:
         #: the walk's gait (None: standing); the feet's measured normal forces of the last MuJoCo step [N]
         self.gait: Gait | None = None
         self._foot_force = np.zeros(2)
+        #: bumped whenever the controller model's kinematics change (``mj_step1`` on it, or a sync): the measured
+        #: CoM (``mj_subtreeVel``) is computed once per state, not by each of its three readers
+        self._kin = 0
+        self._com_kin = -1
+        self._com = (np.zeros(3), np.zeros(3))
+        self._tilt_index = np.array(self.robot.foot_bodies, dtype=np.intp)
         self._sole_local = self.nominal.contact_points_m.mean(axis=1)  # (2, 3): each foot's mean contact point
         self._geom_foot = np.full(m.ngeom, -1, dtype=np.intp)
         for i, b in enumerate(self.robot.foot_bodies):
@@ -240,12 +248,19 @@ class HumanoidPlant:
         m, d = self.robot.model, self.data
         mujoco.mj_resetData(m, d)
         d.qpos[:] = self.posture.qpos
-        mujoco.mj_step1(m, d)
+        self._xfrc_sample = None  # mj_resetData zeroed xfrc_applied
+        self._step1()
         self._sync_nominal()
         self._steps = 0
         self._diverged = False
 
     # -- helpers -----------------------------------------------------------------
+
+    def _step1(self) -> None:
+        """``mj_step1`` on the plant's data (a new state for the controller model too when it is the same data)."""
+        mujoco.mj_step1(self.robot.model, self.data)
+        if self.data_nominal is self.data:
+            self._kin += 1
 
     def _sync_nominal(self) -> None:
         """The controller's model (no payload) at the true joint state: positions and velocities stages."""
@@ -256,29 +271,46 @@ class HumanoidPlant:
         dn.qvel[:] = d.qvel
         mujoco.mj_fwdPosition(self.nominal.model, dn)
         mujoco.mj_fwdVelocity(self.nominal.model, dn)
+        self._kin += 1
 
-    def _wbc_step(self, cop_demand_m: np.ndarray) -> None:
-        """One QP on the state of ``mj_step1``, the torques to the motors."""
+    def _wbc_step(self, cop_demand_m: np.ndarray, clock=None, cpu=None) -> None:
+        """One QP on the state of ``mj_step1``, the torques to the motors; with ``clock`` and ``cpu`` (timed
+        phases) the times between the build and the solve are left in ``_t_built``."""
         self._sync_nominal()
-        self.qp.update(self.data_nominal, cop_demand_m)
+        self.qp.update(self.data_nominal, cop_demand_m, *self._measured_com())
+        if clock is not None:
+            self._t_built = (clock(), cpu())
         self.data.ctrl[:] = self.qp.solve()
 
     def _measured_com(self) -> tuple[np.ndarray, np.ndarray]:
-        """The controllers' CoM position and velocity (world, x y z), without the payload."""
-        dn = self.data_nominal
-        mujoco.mj_subtreeVel(self.nominal.model, dn)
-        root = self.nominal.root_body
-        return dn.subtree_com[root].copy(), dn.subtree_linvel[root].copy()
+        """The controllers' CoM position and velocity (world, x y z), without the payload (computed once per state:
+        the caller must not write into them)."""
+        if self._com_kin != self._kin:
+            dn = self.data_nominal
+            mujoco.mj_subtreeVel(self.nominal.model, dn)
+            root = self.nominal.root_body
+            self._com = (dn.subtree_com[root].copy(), dn.subtree_linvel[root].copy())
+            self._com_kin = self._kin
+        return self._com
 
-    def _foot_forces(self) -> None:
-        """Each foot's normal contact force of the last ``mj_step2`` (the pyramid edges summed), in [N]."""
-        d = self.data
+    def _normal_forces(self) -> np.ndarray | None:
+        """Each contact's normal force of the last ``mj_step2`` (its pyramid edges summed), in [N]; None without
+        contact."""
+        con = self.data.contact
+        if len(con.efc_address) == 0:
+            return None
+        return self.data.efc_force[con.efc_address[:, None] + self._edge_offsets].sum(axis=1)
+
+    def _foot_forces(self, fn: np.ndarray | None = None) -> None:
+        """Each foot's normal contact force of the last ``mj_step2`` (the pyramid edges summed), in [N];
+        ``fn``: :meth:`_normal_forces` if already read."""
         out = self._foot_force
         out[:] = 0.0
-        con = d.contact
-        if len(con.efc_address) == 0:
+        if fn is None:
+            fn = self._normal_forces()
+        if fn is None:
             return
-        fn = d.efc_force[con.efc_address[:, None] + self._edge_offsets].sum(axis=1)
+        con = self.data.contact
         foot = np.maximum(self._geom_foot[con.geom[:, 0]], self._geom_foot[con.geom[:, 1]])
         mine = foot >= 0
         np.add.at(out, foot[mine], fn[mine])
@@ -294,20 +326,20 @@ class HumanoidPlant:
         self.gait.update(time_s, self._foot_force, pos, np.arctan2(xm[:, 3], xm[:, 0]), self.qp.contacts.held, soles)
         self.qp.gait = self.gait
 
-    def measured_cop(self) -> np.ndarray:
+    def measured_cop(self, fn: np.ndarray | None = None) -> np.ndarray:
         """Ground CoP of MuJoCo's contact forces of the last step, in [m] (NaN without contact).
 
         With the pyramidal cone a contact's normal force is the sum of its
         ``2 (condim - 1)`` pyramid-edge forces (MuJoCo's ``mj_contactForce``
         does the same sum); every contact is a sphere on the floor, its
         normal vertical, its point on the floor plane, so the CoP is the
-        normal-force-weighted mean of the contact points.
+        normal-force-weighted mean of the contact points. ``fn``: :meth:`_normal_forces` if already read.
         """
-        d = self.data
-        con = d.contact
-        if len(con.efc_address) == 0:
+        if fn is None:
+            fn = self._normal_forces()
+        if fn is None:
             return np.full(2, np.nan)
-        fn = d.efc_force[con.efc_address[:, None] + self._edge_offsets].sum(axis=1)
+        con = self.data.contact
         total = float(fn.sum())
         if not total > 0.0:
             return np.full(2, np.nan)
@@ -315,27 +347,46 @@ class HumanoidPlant:
 
     def foot_tilt_rad(self) -> float:
         """The larger angle of the feet's soles from horizontal now, in [rad]."""
-        xmat = self.data.xmat  # a sole's tilt is acos of its normal's z (R[2, 2]); acos falls: the larger tilt
-        zz = min(float(xmat[b, 8]) for b in self.robot.foot_bodies)
+        # a sole's tilt is acos of its normal's z (R[2, 2]); acos falls: the larger tilt
+        zz = float(self.data.xmat[self._tilt_index, 8].min())
         return math.acos(min(1.0, max(-1.0, zz)))
 
-    def _disturbance_at(self, time_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """``(d at the CoM, push acceleration)`` at ``time_s``, evaluated 1024 MuJoCo steps at a time."""
+    def _disturbance_index(self, time_s: float) -> int:
+        """The sample of ``time_s`` in the disturbance's chunk, evaluated 1024 MuJoCo steps at a time: ``d`` at the
+        CoM, the push acceleration, the CoM's disturbance acceleration ``d + a_push m / M`` and whether a sample
+        equals the one before it (``xfrc_applied`` is then left as it is)."""
         h = self.settings.timestep_s
         k = round((time_s - self._dist_t0) / h)
         if not 0 <= k < 1024 or abs(self._dist_t0 + k * h - time_s) > 1e-6 * h:
             self._dist_t0, k = float(time_s), 0
             times = time_s + h * np.arange(1024)
-            self._dist_chunk = (self.disturbance_at_com.value(times), self.pushes.value(times))
+            d_com, a_push = self.disturbance_at_com.value(times), self.pushes.value(times)
+            same = np.zeros(1024, dtype=bool)
+            same[1:] = np.all((d_com[1:] == d_com[:-1]) & (a_push[1:] == a_push[:-1]), axis=1)
+            total = d_com + a_push * (self.params.mass_kg / self._mass_total)
+            self._dist_chunk = (d_com, a_push, total, same)
+            self._xfrc_sample = None  # a new chunk: its first sample is written
+        return k
+
+    def _disturbance_at(self, time_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(d at the CoM, push acceleration)`` at ``time_s``."""
+        k = self._disturbance_index(time_s)
         return self._dist_chunk[0][k], self._dist_chunk[1][k]
 
     def _apply_disturbance(self, time_s: float) -> np.ndarray:
-        """Set ``xfrc_applied`` for a step at ``time_s``; the disturbance acceleration of the CoM [m/s^2]."""
-        d_com, a_push = self._disturbance_at(time_s)
-        xfrc = self.data.xfrc_applied
-        np.multiply(self._body_mass[:, None], d_com, out=xfrc[:, :2])
-        xfrc[self.push_body, :2] += a_push * self.params.mass_kg
-        return d_com + a_push * (self.params.mass_kg / self._mass_total)
+        """Set ``xfrc_applied`` for a step at ``time_s``; the disturbance acceleration of the CoM [m/s^2].
+
+        A sample equal to the last one written (the common case: no push, or
+        a constant one) leaves ``xfrc_applied`` as it is."""
+        k = self._disturbance_index(time_s)
+        d_com, a_push, total, same = self._dist_chunk
+        last = self._xfrc_sample
+        if not (last is not None and (k == last or (k == last + 1 and same[k]))):
+            xfrc = self.data.xfrc_applied
+            np.multiply(self._body_mass[:, None], d_com[k], out=xfrc[:, :2])
+            xfrc[self.push_body, :2] += a_push[k] * self.params.mass_kg
+        self._xfrc_sample = k
+        return total[k]
 
     # -- the Plant protocol -------------------------------------------------------
 
@@ -361,10 +412,10 @@ class HumanoidPlant:
             xi = c[:2] + v[:2] / w
             self._wbc_step(xi + SETTLE_DCM_GAIN / w * (xi - target))
             mujoco.mj_step2(m, d)
-            mujoco.mj_step1(m, d)
+            self._step1()
             self._sync_nominal()
         d.time = 0.0
-        mujoco.mj_step1(m, d)
+        self._step1()
         self._sync_nominal()
         if self.gait is not None:
             # the swing lands the foot frame at the height it settled at (the contact's own compression)
@@ -402,34 +453,34 @@ class HumanoidPlant:
                 self._record_frame(time_s)
             if clock is not None:
                 t0, c0 = clock(), cpu()
-                self._sync_nominal()
-                self.qp.update(self.data_nominal, cop_demand)
-                t1, c1 = clock(), cpu()
-                self.data.ctrl[:] = self.qp.solve()
+                self._wbc_step(cop_demand, clock, cpu)
+                t1, c1 = self._t_built
                 t2, c2 = clock(), cpu()
+                mujoco.mj_step2(m, d)
+                t3, c3 = clock(), cpu()
             else:
                 self._wbc_step(cop_demand)
-            mujoco.mj_step2(m, d)
+                mujoco.mj_step2(m, d)
+            # this step's contact forces: the feet's (the gait's contact test), and at the start of the period the CoP
+            fn = self._normal_forces() if gait is not None or k == 0 else None
             if gait is not None:
-                self._foot_forces()
-            if k == 0:  # read at the start of the period: this step's contact forces
-                t3, c3 = (clock(), cpu()) if clock is not None else (0, 0)
-                cop = self.measured_cop()
+                self._foot_forces(fn)
+            if k == 0:
+                cop = self.measured_cop(fn)
                 acc = (d.qfrc_constraint[:2] + d.xfrc_applied[:, :2].sum(axis=0)) / self._mass_total
                 d_applied = dist
                 tilt = self.foot_tilt_rad()
                 if gait is None:
-                    self._foot_forces()
+                    self._foot_forces(fn)
                 feet = (self._foot_force.copy(), self.qp.contacts.held.astype(float))
-                t4, c4 = (clock(), cpu()) if clock is not None else (0, 0)
             if clock is not None:
-                mujoco.mj_step1(m, d)
+                t4, c4 = clock(), cpu()
+                self._step1()
                 t5, c5 = clock(), cpu()
-                mj = t5 - t2 - ((t4 - t3) if k == 0 else 0)
-                mj_cpu = c5 - c2 - ((c4 - c3) if k == 0 else 0)
-                self.timings_ns.append((t1 - t0, t2 - t1, mj, c1 - c0, c2 - c1, mj_cpu))
+                self.timings_ns.append((t1 - t0, t2 - t1, (t3 - t2) + (t5 - t4),
+                                        c1 - c0, c2 - c1, (c3 - c2) + (c5 - c4)))
             else:
-                mujoco.mj_step1(m, d)
+                self._step1()
         self._steps += self._n_sub
         if abs(d.time - self._steps * h) > 0.5 * h:
             self._diverged = True  # MuJoCo resets the state after a non-finite acceleration

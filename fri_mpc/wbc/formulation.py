@@ -153,8 +153,12 @@ class WholeBodyQP:
 
     # -- per step --------------------------------------------------------
 
-    def update(self, data: mujoco.MjData, cop_demand_m: np.ndarray) -> None:
-        """Fill the QP for the state in ``data`` (after ``mj_step1`` or ``mj_forward``) and the CoP demand."""
+    def update(self, data: mujoco.MjData, cop_demand_m: np.ndarray, com_m: np.ndarray | None = None,
+               com_vel_mps: np.ndarray | None = None) -> None:
+        """Fill the QP for the state in ``data`` (after ``mj_step1`` or ``mj_forward``) and the CoP demand.
+
+        ``com_m``, ``com_vel_mps``: the root's subtree CoM and its velocity at
+        this state if the caller has them already (else ``mj_subtreeVel``)."""
         m, r, nb, nv = self.model, self.robot, self.n_beta, self.nv
         mujoco.mj_fullM(m, data, self.M)
         h = data.qfrc_bias
@@ -219,9 +223,11 @@ class WholeBodyQP:
                     bu[6 + 6 * i : 12 + 6 * i] = rhs[6 * i : 6 * i + 6]
                     bl[6 + 6 * i : 12 + 6 * i] = rhs[6 * i : 6 * i + 6]
         # tasks
-        mujoco.mj_subtreeVel(m, data)
-        self.com_m[:] = data.subtree_com[r.root_body]
-        self.com_vel_mps[:] = data.subtree_linvel[r.root_body]
+        if com_m is None or com_vel_mps is None:
+            mujoco.mj_subtreeVel(m, data)
+            com_m, com_vel_mps = data.subtree_com[r.root_body], data.subtree_linvel[r.root_body]
+        self.com_m[:] = com_m
+        self.com_vel_mps[:] = com_vel_mps
         sl = self._slices
         self.cop.fill(self.T[sl[0]], self.t[sl[0]], self.points_w[:, :2], cop_demand_m)
         self.com.fill(self.T[sl[1]], self.t[sl[1]], self.omega2, self.com_m, self.com_vel_mps, cop_demand_m,
