@@ -149,6 +149,12 @@ class WholeBodyQP:
         self._tau_ready = False
         #: DAQP's last answer had an active inequality: the next step skips the KKT attempt
         self._binding = False
+        #: DAQP's last active set ``(betas, upper torque rows, lower torque rows)``, None while nothing binds or
+        #: after a contact change; the KKT system's layout is rebuilt when it is not ``_K_active``
+        self._active = None
+        self._K_active = None
+        #: KKT solves with DAQP's active set held (counted in kkt_solves too)
+        self.kkt_active_solves = 0
         self.iterations: list[int] = []
 
     # -- per step --------------------------------------------------------
@@ -192,6 +198,7 @@ class WholeBodyQP:
                     self.bu[s] = DAQP_INF
                     self.bl[s] = -DAQP_INF
             self._K_template = None  # the KKT system's equality rows change with the state
+            self._active = None  # and DAQP's active set is no longer this state's: DAQP next while one binds
         A = self.A
         # dynamics rows M_b qdd - B_b beta = -h_b, torque rows -effort <= M_a qdd + h_a - B_a beta <= effort
         np.negative(self.B[:6], out=A[:6, :nb])
@@ -264,13 +271,21 @@ class WholeBodyQP:
         the common case while both feet are flat and the CoP is inside the
         soles. Else DAQP solves the whole QP in its persistent workspace,
         warm-started from its last active set. While DAQP's last answer had
-        an inequality active (its multiplier nonzero), the next step goes to
-        DAQP directly: a binding inequality rarely frees itself within 1 ms,
-        and the KKT attempt would be wasted.
+        an inequality active (its multiplier nonzero), the next step solves
+        the KKT system with that active set held as equalities (the active
+        ``beta`` fixed at 0, the active torque rows at their limit): if the
+        answer satisfies the other inequalities and every active multiplier
+        has its sign (``<= 0`` on a lower bound, ``>= 0`` on an upper one), the
+        KKT conditions of the whole QP hold and it is the optimum DAQP would
+        return; else DAQP. A binding inequality rarely frees itself within
+        1 ms, so this replaces most of DAQP's solves during a push.
         """
         self.solves += 1
         if not self._binding and self._solve_kkt():
             self.kkt_solves += 1
+        elif self._binding and self._active is not None and self._solve_kkt():
+            self.kkt_solves += 1
+            self.kkt_active_solves += 1
         elif not self._solve_daqp():
             self.failures += 1
             return self.tau
@@ -280,25 +295,43 @@ class WholeBodyQP:
         np.matmul(self.z[: self.n_beta].reshape(self.n_points, EDGES), self.G.T, out=self.forces_N)
         return self.tau
 
-    def _kkt_structure(self) -> None:
-        """The equality rows and the fixed-at-zero betas of the current contact state (on a change only)."""
+    def _kkt_structure(self, active) -> None:
+        """The KKT system's layout for the contact state and an active set (on a change only).
+
+        Rows after the ``n`` of ``H``: the equality rows of ``A`` (dynamics,
+        held feet), then ``active``'s torque rows (upper, then lower), then
+        one row per fixed ``beta`` (points that do not touch, then ``active``'s
+        betas). ``active``: ``(betas, upper torque rows, lower torque rows)``
+        as indices, or None.
+        """
         nb, n = self.n_beta, self.n
         rows = np.flatnonzero(self.sense[nb:] == _EQ)
         off = np.flatnonzero(self.bu[:nb] <= 0.0)  # beta of points that do not touch: fixed at 0
-        self._eq_rows = slice(0, 18) if len(rows) == 18 else rows
-        self._n_eq_rows = len(rows)
-        ne = len(rows) + len(off)
+        if active is None:
+            self._eq_rows = slice(0, 18) if len(rows) == 18 else rows
+            self._n_base_rows = len(rows)
+            self._lower_at = None
+        else:
+            betas, up, lo = active
+            self._n_base_rows = len(rows)
+            self._eq_rows = np.concatenate([rows, 18 + up, 18 + lo])
+            self._lower_at = (n + len(rows) + len(up) + np.arange(len(lo)), 18 + lo)
+            off = np.concatenate([off, betas])
+        self._n_eq_rows = nr = len(self._eq_rows) if active is not None else len(rows)
+        ne = nr + len(off)
         self._ne = ne
         K = self._K_template = np.zeros((n + ne, n + ne))
-        K[n + len(rows) + np.arange(len(off)), off] = 1.0
-        K[off, n + len(rows) + np.arange(len(off))] = 1.0
+        K[n + nr + np.arange(len(off)), off] = 1.0
+        K[off, n + nr + np.arange(len(off))] = 1.0
         self._Kw = np.zeros((n + ne, n + ne), order="F")
         self._rhs_w = np.zeros(n + ne)
+        self._K_active = active
 
     def _solve_kkt(self) -> bool:
         nb, n = self.n_beta, self.n
-        if self._K_template is None:
-            self._kkt_structure()
+        active = self._active if self._binding else None
+        if self._K_template is None or self._K_active is not active:
+            self._kkt_structure(active)
         nr = self._n_eq_rows
         K = self._Kw  # Fortran order: dgesv factors it in place, no copy
         K[...] = self._K_template
@@ -309,6 +342,9 @@ class WholeBodyQP:
         rhs = self._rhs_w
         np.negative(self.f, out=rhs[:n])
         rhs[n : n + nr] = self.bu[nb:][self._eq_rows]
+        if self._lower_at is not None:
+            at, rows = self._lower_at
+            rhs[at] = self.bl[nb:][rows]
         rhs[n + nr :] = 0.0
         _, _, sol, info = lapack.dgesv(K, rhs, overwrite_a=1, overwrite_b=1)
         if info != 0:
@@ -324,6 +360,15 @@ class WholeBodyQP:
         np.abs(tau, out=self._abs_tau)
         if not (self._abs_tau <= self._effort_tol).all():
             return False
+        if active is not None:
+            # the active set's multipliers (H z + f + A^T y = 0, DAQP's sign convention): an upper bound's >= 0,
+            # a lower bound's (beta >= 0 and the lower torque rows) <= 0
+            betas, up, lo = active
+            y_rows = sol[n + self._n_base_rows : n + nr]
+            y_beta = sol[n + nr + (self._ne - nr - len(betas)) :]
+            if (len(up) and y_rows[: len(up)].min() < 0.0) or (len(lo) and y_rows[len(up):].max() > 0.0) or (
+                    len(betas) and y_beta.max() > 0.0):
+                return False
         self.z[:] = z
         self.tau[:] = tau
         self._tau_ready = True
@@ -353,6 +398,12 @@ class WholeBodyQP:
         nb = self.n_beta
         touching = self.bu[:nb] > 0.0
         self._binding = lam is not None and bool(np.any(lam[:nb][touching]) or np.any(lam[nb + 18 :]))
+        if self._binding:
+            lt = lam[nb + 18 :]
+            self._active = (np.flatnonzero(touching & (lam[:nb] != 0.0)), np.flatnonzero(lt > 0.0),
+                            np.flatnonzero(lt < 0.0))
+        else:
+            self._active = None
         self.z[:] = x
         return True
 

@@ -88,3 +88,54 @@ def test_hessian_is_the_tasks_gram_matrix_plus_the_diagonal():
     legs = np.array([("hip" in n or "knee" in n or "ankle" in n) for n in plant.robot.hinge_names])
     diag[nb + 6 :] += np.where(legs, s.posture_weight_legs, s.posture_weight_upper)
     np.testing.assert_allclose(qp.H, qp.T.T @ qp.T + np.diag(diag), rtol=1e-12, atol=1e-9)
+
+
+def test_kkt_with_daqps_active_set_is_daqps_optimum():
+    """Under a push that binds beta >= 0, the KKT system with DAQP's active set held gives DAQP's answer.
+
+    The QP is strictly convex, so the KKT point of the whole QP is unique:
+    DAQP's answer (an active set, multipliers of the right sign) and the KKT
+    system solved with that set as equalities must agree to DAQP's
+    tolerances; the multipliers the KKT check reads must have the signs
+    DAQP's own have (H z + f + A^T lam = 0).
+    """
+    from fri_mpc.disturbance import Push
+
+    from .conftest import dcm_drive
+
+    push = Push.from_force(80.0, 0.0, 0.05, 0.1, 33.34)
+    plant = HumanoidPlant(HumanoidSettings(settle_s=0.05), Disturbance(pushes=(push,)), 0.001)
+    qp = plant.qp
+    seen = []
+
+    def check(k, out):
+        if len(seen) >= 5:
+            return
+        if not qp._binding or qp._active is None:
+            return
+        # this step's QP again, through DAQP (its answer and active set), then through the KKT system
+        assert qp._solve_daqp()
+        if not qp._binding:
+            return
+        z_daqp = qp.z.copy()
+        assert qp._solve_kkt()
+        np.testing.assert_allclose(qp.z, z_daqp, atol=1e-5 * max(1.0, np.abs(z_daqp).max()))
+        seen.append(len(qp._active[0]) + len(qp._active[1]) + len(qp._active[2]))
+
+    dcm_drive(plant, 150, check)
+    assert len(seen) == 5 and min(seen) > 0  # an inequality bound in each compared step
+    assert qp.kkt_active_solves > 0
+
+
+def test_kkt_refuses_an_active_set_with_a_wrong_signed_multiplier():
+    """Standing, every beta of the KKT optimum is positive: holding one at 0 as if active needs a multiplier of the
+    wrong sign (the cost would fall if it rose), so the KKT route refuses it and DAQP would decide."""
+    plant = HumanoidPlant(HumanoidSettings(settle_s=0.05), Disturbance(), 0.001)
+    qp = plant.qp
+    qp.update(plant.data, np.zeros(2))
+    assert qp._solve_kkt()
+    i = int(np.argmax(qp.z[: qp.n_beta]))
+    assert qp.z[i] > 1.0  # a loaded edge
+    none = np.zeros(0, dtype=np.intp)
+    qp._binding, qp._active = True, (np.array([i]), none, none)
+    assert not qp._solve_kkt()
