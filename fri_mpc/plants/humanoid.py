@@ -194,6 +194,7 @@ class HumanoidPlant:
         self._body_mass = m.body_mass.copy()
         self._edge_offsets = np.arange(4)  # condim 3, pyramidal: 4 edges per contact
         self._dist_t0, self._dist_chunk = -1e30, None
+        self._xfrc_sum = np.zeros(2)
         #: the chunk's sample whose forces xfrc_applied holds (None: to be written)
         self._xfrc_sample: int | None = None
         self._clock = self._cpu_clock = None
@@ -212,7 +213,7 @@ class HumanoidPlant:
         self._kin = 0
         self._com_kin = -1
         self._com = (np.zeros(3), np.zeros(3))
-        self._tilt_index = np.array(self.robot.foot_bodies, dtype=np.intp)
+        self._tilt_index = tuple(int(b) for b in self.robot.foot_bodies)
         self._sole_local = self.nominal.contact_points_m.mean(axis=1)  # (2, 3): each foot's mean contact point
         self._geom_foot = np.full(m.ngeom, -1, dtype=np.intp)
         for i, b in enumerate(self.robot.foot_bodies):
@@ -296,10 +297,15 @@ class HumanoidPlant:
     def _normal_forces(self) -> np.ndarray | None:
         """Each contact's normal force of the last ``mj_step2`` (its pyramid edges summed), in [N]; None without
         contact."""
-        con = self.data.contact
-        if len(con.efc_address) == 0:
+        d = self.data
+        n = d.ncon
+        if n == 0:
             return None
-        return self.data.efc_force[con.efc_address[:, None] + self._edge_offsets].sum(axis=1)
+        adr = d.contact.efc_address
+        a0 = int(adr[0])
+        if int(adr[-1]) - a0 == 4 * (n - 1):  # MuJoCo lays the contacts' rows last, in order: one slice
+            return d.efc_force[a0 : a0 + 4 * n].reshape(n, 4).sum(axis=1)
+        return d.efc_force[adr[:, None] + self._edge_offsets].sum(axis=1)
 
     def _foot_forces(self, fn: np.ndarray | None = None) -> None:
         """Each foot's normal contact force of the last ``mj_step2`` (the pyramid edges summed), in [N];
@@ -310,10 +316,9 @@ class HumanoidPlant:
             fn = self._normal_forces()
         if fn is None:
             return
-        con = self.data.contact
-        foot = np.maximum(self._geom_foot[con.geom[:, 0]], self._geom_foot[con.geom[:, 1]])
-        mine = foot >= 0
-        np.add.at(out, foot[mine], fn[mine])
+        # a contact's foot (-1: none) shifted by one: bin 0 collects the contacts of no foot
+        foot = self._geom_foot[self.data.contact.geom].max(axis=1)
+        out[:] = np.bincount(foot + 1, fn, 3)[1:]
 
     def _gait_update(self, time_s: float) -> None:
         """The gait's modes at ``time_s``, from the feet's forces and the controller model's foot frames."""
@@ -348,7 +353,8 @@ class HumanoidPlant:
     def foot_tilt_rad(self) -> float:
         """The larger angle of the feet's soles from horizontal now, in [rad]."""
         # a sole's tilt is acos of its normal's z (R[2, 2]); acos falls: the larger tilt
-        zz = float(self.data.xmat[self._tilt_index, 8].min())
+        xmat = self.data.xmat
+        zz = float(min(xmat[self._tilt_index[0], 8], xmat[self._tilt_index[1], 8]))
         return math.acos(min(1.0, max(-1.0, zz)))
 
     def _disturbance_index(self, time_s: float) -> int:
@@ -385,6 +391,7 @@ class HumanoidPlant:
             xfrc = self.data.xfrc_applied
             np.multiply(self._body_mass[:, None], d_com[k], out=xfrc[:, :2])
             xfrc[self.push_body, :2] += a_push[k] * self.params.mass_kg
+            self._xfrc_sum = xfrc[:, :2].sum(axis=0)  # the applied force, for the CoM acceleration
         self._xfrc_sample = k
         return total[k]
 
@@ -439,9 +446,6 @@ class HumanoidPlant:
         cop_demand = -u / self.params.weight_N  # ground_cop_from_torque with h_a = 0
         h = self.settings.timestep_s
         x = self._measured_com()[0]
-        acc = np.zeros(2)
-        cop = np.full(2, np.nan)
-        d_applied = np.zeros(2)
         clock, cpu = self._clock, self._cpu_clock
         gait = self.gait
         for k in range(self._n_sub):
@@ -467,7 +471,7 @@ class HumanoidPlant:
                 self._foot_forces(fn)
             if k == 0:
                 cop = self.measured_cop(fn)
-                acc = (d.qfrc_constraint[:2] + d.xfrc_applied[:, :2].sum(axis=0)) / self._mass_total
+                acc = (d.qfrc_constraint[:2] + self._xfrc_sum) / self._mass_total
                 d_applied = dist
                 tilt = self.foot_tilt_rad()
                 if gait is None:
