@@ -7,7 +7,10 @@ seconds through the project's own build and simulator; printed per run:
 medians and p99 of the QP build (``WholeBodyQP.update``: MuJoCo's Jacobians,
 mass matrix and the task rows), the solve (the KKT system, or DAQP when an
 inequality binds), the MuJoCo step (``mj_step2`` + ``mj_step1``) and the
-controller's step, in [us], the share of solves DAQP took, and the
+controller's step, in [us], the whole loop's period (``step (all in)``:
+between the starts of successive control periods, the controller, sensors
+and log included) and what is left of it beside the phases and the
+controller (``rest``, medians), the share of solves DAQP took, and the
 real-time factor (simulated time over the loop's wall time, and over its
 CPU time, building and settling excluded). Each run prints two rows: wall
 time (``perf_counter_ns``) and CPU time (the thread's ``thread_time_ns``,
@@ -57,9 +60,11 @@ def measure(config: str, controller: str, duration_s: float, timed: bool = True)
     cpu = time.process_time() - c0 - reset_cpu_s
     tim = np.array(plant.timings_ns[-round(metrics["simulated_time_s"] / run.config.humanoid.timestep_s):]
                    if timed else np.zeros((1, 6)))
+    periods = np.array(plant.periods_ns if timed and plant.periods_ns else np.zeros((1, 2)))
     qp = plant.qp
     return {"config": config, "controller": controller, "simulated_s": metrics["simulated_time_s"],
             "wall_s": wall, "cpu_s": cpu, "timings": tim, "controller_us": log.signals["controller_step_us"],
+            "periods": periods,
             "daqp_share": qp.daqp_solves / max(qp.solves, 1), "fell": metrics["fell"]}
 
 
@@ -72,7 +77,7 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; phases in [us], median / p99")
     print(f"{'run':26s} {'clock':5s} {'build':>17s} {'solve':>17s} {'mujoco':>17s} {'QP+MuJoCo':>9s} "
-          f"{'controller':>17s} {'daqp':>6s} {'RTF':>6s}")
+          f"{'controller':>17s} {'step (all in)':>17s} {'rest':>6s} {'daqp':>6s} {'RTF':>6s}")
     for config in args.configs:
         for controller in args.controllers:
             r = measure(config, controller, args.duration, timed=not args.untimed)
@@ -82,14 +87,20 @@ def main(argv=None) -> None:
             for clock, offset, total in (("wall", 0, r["wall_s"]), ("cpu", 3, r["cpu_s"])):
                 rtf = r["simulated_s"] / total if total > 0 else float("nan")
                 if args.untimed:
-                    cols, qp_mj = ["-"] * 3, "-"
+                    cols, qp_mj, step, rest = ["-"] * 3, "-", "-", "-"
                 else:
                     cols = [_pct(tim[:, offset + i]) for i in range(3)]
-                    qp_mj = f"{np.median(tim[:, offset : offset + 3].sum(axis=1)) / 1e3:9.1f}"
+                    qp_mj_us = np.median(tim[:, offset : offset + 3].sum(axis=1)) / 1e3
+                    qp_mj = f"{qp_mj_us:9.1f}"
+                    period = r["periods"][:, offset // 3]
+                    step = _pct(period)
+                    # the rest of the loop: the period less the WBC step's phases and the controller (its wall
+                    # time: the simulator times it so), medians
+                    rest = f"{np.median(period) / 1e3 - qp_mj_us - (np.median(ctrl) / 1e3 if ctrl.size else 0.0):6.1f}"
                 name = config[:-5] + " " + controller if clock == "wall" else ""
                 ctl = _pct(ctrl) if clock == "wall" else "-"
                 print(f"{name:26s} {clock:5s} {cols[0]:>17s} {cols[1]:>17s} {cols[2]:>17s} {qp_mj:>9s} {ctl:>17s} "
-                      f"{100 * r['daqp_share']:5.1f}% {rtf:6.2f}{'  FELL' if r['fell'] else ''}")
+                      f"{step:>17s} {rest:>6s} {100 * r['daqp_share']:5.1f}% {rtf:6.2f}{'  FELL' if r['fell'] else ''}")
 
 if __name__ == "__main__":
     main()

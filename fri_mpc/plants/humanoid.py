@@ -201,6 +201,10 @@ class HumanoidPlant:
         #: with :meth:`time_phases` on: (QP build, QP solve, MuJoCo step) per WBC step, in [ns], wall time
         #: (``perf_counter_ns``) then the thread's CPU time (``thread_time_ns``)
         self.timings_ns: list[tuple[int, int, int]] = []
+        #: with :meth:`time_phases` on: the time between the starts of successive :meth:`advance` calls, the
+        #: whole loop's period (controller, sensors, log included), in [ns], (wall, thread CPU)
+        self.periods_ns: list[tuple[int, int]] = []
+        self._entered = None
         self._mass_total = float(np.sum(self._body_mass))
         self._pelvis_height = float(self.posture.qpos[2])
         self._residuals: list[np.ndarray] = []
@@ -445,8 +449,13 @@ class HumanoidPlant:
         u = np.array(torque_Nm, dtype=float)
         cop_demand = -u / self.params.weight_N  # ground_cop_from_torque with h_a = 0
         h = self.settings.timestep_s
-        x = self._measured_com()[0]
         clock, cpu = self._clock, self._cpu_clock
+        x = self._measured_com()[0]
+        if clock is not None:
+            entered = (clock(), cpu())
+            if self._entered is not None:
+                self.periods_ns.append((entered[0] - self._entered[0], entered[1] - self._entered[1]))
+            self._entered = entered
         gait = self.gait
         for k in range(self._n_sub):
             t = time_s + k * h
@@ -505,6 +514,8 @@ class HumanoidPlant:
         self._clock = time.perf_counter_ns if on else None
         self._cpu_clock = time.thread_time_ns
         self.timings_ns = []
+        self.periods_ns = []
+        self._entered = None
 
     def report(self) -> dict:
         """Plant figures for ``metrics.json``: QP counts and failures, contact changes, MuJoCo warnings."""
