@@ -116,18 +116,38 @@ class WholeBodyQP:
         # --- MuJoCo buffers ---
         self.M = np.zeros((nv, nv))
         self.h_a = np.zeros(na)
-        self.B = np.zeros((nv, nb))
         self.Jfoot = np.zeros((2, 6, nv))
         self.Jfoot_dot = np.zeros((2, 6, nv))
         self.points_w = np.zeros((self.n_points, 3))
         self._feet = np.array(robot.foot_bodies)
         self._points_local = np.ascontiguousarray(robot.contact_points_m)  # (2, k, 3), foot frames
         self._lever = np.zeros((2, k, 3))
+        #: minus each foot's wrench per unit beta, [-f; -(r x f)] (2, 6, k, edges): A holds -B, so -W is built
+        #: (negation is exact: -(a b - c d) is c d - a b bit for bit); the force rows are constant
         self._W = np.zeros((2, 6, k, EDGES))
-        self._W[:, :3] = self.G[:, None, :]  # the force rows: constant
+        self._W[:, :3] = -self.G[:, None, :]
+        # r x g, component a = r_i g_j - r_j g_i for (a, i, j) in (x, y, z), (y, z, x), (z, x, y): the six products
+        # r_i g_j in one multiply, (2, k, 6, edges), then one subtraction (the second product minus the first)
+        self._cross_r = np.array([2, 0, 1, 1, 2, 0])  # r_z, r_x, r_y | r_y, r_z, r_x
+        self._cross_g = self.G[[1, 2, 0, 2, 0, 1]]     # g_y, g_z, g_x | g_z, g_x, g_y
+        self._cross = np.zeros((2, k, 6, EDGES))
+        self._cross_lo = self._cross[:, :, :3].transpose(0, 2, 1, 3)  # (2, 3, k, edges) views
+        self._cross_hi = self._cross[:, :, 3:].transpose(0, 2, 1, 3)
         self._foot_rhs = np.zeros(12)
         self._neg_effort = -robot.effort_limit_Nm
-        self._Bf = np.zeros((2, nv, k * EDGES))
+        self._Bf = np.zeros((2, nv, k * EDGES))  # -B per foot
+        # -B's dynamics and torque rows written straight into A (views of A's beta columns, per foot)
+        self._A_dyn_beta = self.A[:6, :nb].reshape(6, 2, k * EDGES)
+        self._A_tau_beta = self.A[18:, :nb].reshape(na, 2, k * EDGES)
+        self._Bf_rows = self._Bf.transpose(1, 0, 2)  # (nv, 2, k edges)
+        # MuJoCo's Jacobian outputs, as views made once: (body, J_pos, J_rot, Jdot_pos, Jdot_rot)
+        self._jac_views = [(int(b), self.Jfoot[i, :3], self.Jfoot[i, 3:], self.Jfoot_dot[i, :3], self.Jfoot_dot[i, 3:])
+                           for i, b in enumerate(robot.foot_bodies)]
+        self._J12 = self.Jfoot.reshape(12, nv)
+        self._Jdot12 = self.Jfoot_dot.reshape(12, nv)
+        self._JfT = self.Jfoot.transpose(0, 2, 1)
+        self._W_flat = self._W.reshape(2, 6, -1)
+        self._points_w3 = self.points_w.reshape(2, k, 3)
         self.com_m = np.zeros(3)
         self.com_vel_mps = np.zeros(3)
         self._model_daqp = None
@@ -157,6 +177,11 @@ class WholeBodyQP:
         self.kkt_active_solves = 0
         self.iterations: list[int] = []
 
+    @property
+    def B(self) -> np.ndarray:
+        """The map from ``beta`` to generalised forces, ``sum_i J_i^T G`` (nv, n_beta): minus A's beta columns."""
+        return -np.vstack([self.A[:6, : self.n_beta], self.A[18:, : self.n_beta]])
+
     # -- per step --------------------------------------------------------
 
     def update(self, data: mujoco.MjData, cop_demand_m: np.ndarray, com_m: np.ndarray | None = None,
@@ -170,22 +195,21 @@ class WholeBodyQP:
         h = data.qfrc_bias
         qd = data.qvel
         # the feet's 6-D Jacobians (at the foot frames' origins) and the contact points in the world
-        for i, b in enumerate(r.foot_bodies):
-            J = self.Jfoot[i]
-            mujoco.mj_jacBody(m, data, J[:3], J[3:], b)
+        for b, jp, jr, _, _ in self._jac_views:
+            mujoco.mj_jacBody(m, data, jp, jr, b)
         np.matmul(self._points_local, data.xmat[self._feet].reshape(2, 3, 3).transpose(0, 2, 1), out=self._lever)
-        np.add(self._lever, data.xpos[self._feet][:, None, :], out=self.points_w.reshape(2, self.k, 3))
+        np.add(self._lever, data.xpos[self._feet][:, None, :], out=self._points_w3)
         # B = sum_i J_i^T G: per foot J6^T W, W the foot's wrench [f; r x f] per unit beta (r: point - origin);
-        # W's force rows are G's, constant (set in __init__); only the moment rows move
-        L = self._lever
-        rx, ry, rz = L[..., 0:1], L[..., 1:2], L[..., 2:3]  # (2, k, 1) views
-        gx, gy, gz = self.G
-        W = self._W  # (2, 6, k, edges)
-        np.subtract(ry * gz, rz * gy, out=W[:, 3])
-        np.subtract(rz * gx, rx * gz, out=W[:, 4])
-        np.subtract(rx * gy, ry * gx, out=W[:, 5])
-        np.matmul(self.Jfoot.transpose(0, 2, 1), W.reshape(2, 6, -1), out=self._Bf)  # (2, nv, k edges)
-        self.B.reshape(nv, 2, -1)[...] = self._Bf.transpose(1, 0, 2)
+        # W's force rows are G's, constant (set in __init__); only the moment rows move. -W is built, so the
+        # products give -B, which is what A's rows hold
+        cross = self._cross
+        np.multiply(self._lever[:, :, self._cross_r, None], self._cross_g, out=cross)
+        np.subtract(self._cross_lo, self._cross_hi, out=self._W[:, 3:])  # -(r x g) = r_j g_i - r_i g_j
+        np.matmul(self._JfT, self._W_flat, out=self._Bf)  # (2, nv, k edges): -B per foot
+        A = self.A
+        # dynamics rows M_b qdd - B_b beta = -h_b, torque rows -effort <= M_a qdd + h_a - B_a beta <= effort
+        self._A_dyn_beta[...] = self._Bf_rows[:6]
+        self._A_tau_beta[...] = self._Bf_rows[6:]
         # contact state: which points touch, which feet are held
         held = self.contacts.held
         gait = self.gait
@@ -199,11 +223,7 @@ class WholeBodyQP:
                     self.bl[s] = -DAQP_INF
             self._K_template = None  # the KKT system's equality rows change with the state
             self._active = None  # and DAQP's active set is no longer this state's: DAQP next while one binds
-        A = self.A
-        # dynamics rows M_b qdd - B_b beta = -h_b, torque rows -effort <= M_a qdd + h_a - B_a beta <= effort
-        np.negative(self.B[:6], out=A[:6, :nb])
         A[:6, nb:] = self.M[:6]
-        np.negative(self.B[6:], out=A[18:, :nb])
         A[18:, nb:] = self.M[6:]
         bu, bl = self.bu[nb:], self.bl[nb:]
         np.negative(h[:6], out=bu[:6])
@@ -212,15 +232,15 @@ class WholeBodyQP:
         np.subtract(self.effort, self.h_a, out=bu[18:])
         np.subtract(self._neg_effort, self.h_a, out=bl[18:])
         # held feet: J qdd = -Kd v - Jdot qd (both feet's 12 rows at once)
-        for i, b in enumerate(r.foot_bodies):
-            Jd = self.Jfoot_dot[i]
-            mujoco.mj_jacDot(m, data, Jd[:3], Jd[3:], data.xpos[b], b)
-        J12 = self.Jfoot.reshape(12, nv)
+        xpos = data.xpos
+        for b, _, _, jdp, jdr in self._jac_views:
+            mujoco.mj_jacDot(m, data, jdp, jdr, xpos[b], b)
+        J12 = self._J12
         A[6:18, nb:] = J12
         rhs = self._foot_rhs
         np.matmul(J12, qd, out=rhs)
         rhs *= -self.settings.foot_damping_radps
-        rhs -= self.Jfoot_dot.reshape(12, nv) @ qd
+        rhs -= self._Jdot12 @ qd
         if held[0] and held[1]:
             bu[6:18] = rhs
             bl[6:18] = rhs
@@ -258,7 +278,7 @@ class WholeBodyQP:
         self.H += self.H_const
         np.matmul(self.T.T, self.t, out=self.f)
         self.f *= -1.0
-        a_post = self.posture.target(data.qpos[self._hinge_qpos], qd[6:])
+        a_post = self.posture.target(data.qpos[7:], qd[6:])
         self.f[nb + 6 :] -= self._w_post * a_post
 
     def solve(self) -> np.ndarray:
