@@ -164,6 +164,7 @@ class WholeBodyQP:
         #: the KKT system's constant part for the current contact state (rebuilt when it changes)
         self._K_template = None
         self._tau_try = np.zeros(na)
+        self._z_try = np.zeros(n)
         self._abs_tau = np.zeros(na)
         self._effort_tol = self.effort + self.feasibility_tol
         self._tau_ready = False
@@ -318,33 +319,42 @@ class WholeBodyQP:
     def _kkt_structure(self, active) -> None:
         """The KKT system's layout for the contact state and an active set (on a change only).
 
-        Rows after the ``n`` of ``H``: the equality rows of ``A`` (dynamics,
-        held feet), then ``active``'s torque rows (upper, then lower), then
-        one row per fixed ``beta`` (points that do not touch, then ``active``'s
-        betas). ``active``: ``(betas, upper torque rows, lower torque rows)``
-        as indices, or None.
+        Rows after those of ``H``: the equality rows of ``A`` (dynamics, held
+        feet), then ``active``'s torque rows (upper, then lower). A ``beta``
+        fixed at 0 (a point that does not touch, an active bound) is not an
+        unknown of the system at all: the system is the free unknowns' (in
+        single support 16 betas fewer, a 63- instead of a 95-row system), and
+        an active bound's multiplier is read back from the stationarity of its
+        row. ``active``: ``(betas, upper torque rows, lower torque rows)`` as
+        indices, or None.
         """
         nb, n = self.n_beta, self.n
         rows = np.flatnonzero(self.sense[nb:] == _EQ)
         off = np.flatnonzero(self.bu[:nb] <= 0.0)  # beta of points that do not touch: fixed at 0
+        n_lo = 0
         if active is None:
             self._eq_rows = slice(0, 18) if len(rows) == 18 else rows
-            self._n_base_rows = len(rows)
-            self._lower_at = None
+            nr = len(rows)
         else:
             betas, up, lo = active
-            self._n_base_rows = len(rows)
             self._eq_rows = np.concatenate([rows, 18 + up, 18 + lo])
-            self._lower_at = (n + len(rows) + len(up) + np.arange(len(lo)), 18 + lo)
-            off = np.concatenate([off, betas])
-        self._n_eq_rows = nr = len(self._eq_rows) if active is not None else len(rows)
-        ne = nr + len(off)
-        self._ne = ne
-        K = self._K_template = np.zeros((n + ne, n + ne))
-        K[n + nr + np.arange(len(off)), off] = 1.0
-        K[off, n + nr + np.arange(len(off))] = 1.0
-        self._Kw = np.zeros((n + ne, n + ne), order="F")
-        self._rhs_w = np.zeros(n + ne)
+            nr = len(self._eq_rows)
+            off = np.union1d(off, betas)
+            n_lo = len(lo)
+        self._n_base_rows = len(rows)
+        self._n_eq_rows = nr
+        nf = n - len(off)
+        # the active lower torque rows' right-hand sides are bl's: their places in the system, their rows of A
+        self._lower_at = (nf + nr - n_lo + np.arange(n_lo), 18 + active[2]) if n_lo else None
+        if len(off):
+            self._free = np.setdiff1d(np.arange(n), off)
+            self._H_free = np.ix_(self._free, self._free)
+        else:
+            self._free = None
+        self._nf = nf
+        self._K_template = np.zeros((nf + nr, nf + nr))
+        self._Kw = np.zeros((nf + nr, nf + nr), order="F")
+        self._rhs_w = np.zeros(nf + nr)
         self._K_active = active
 
     def _solve_kkt(self) -> bool:
@@ -352,24 +362,36 @@ class WholeBodyQP:
         active = self._active if self._binding else None
         if self._K_template is None or self._K_active is not active:
             self._kkt_structure(active)
-        nr = self._n_eq_rows
+        nr, nf, free = self._n_eq_rows, self._nf, self._free
         K = self._Kw  # Fortran order: dgesv factors it in place, no copy
-        K[...] = self._K_template
-        K[:n, :n] = self.H
-        Ae = self.A[self._eq_rows]
-        K[n : n + nr, :n] = Ae
-        K[:n, n : n + nr] = Ae.T
         rhs = self._rhs_w
-        np.negative(self.f, out=rhs[:n])
-        rhs[n : n + nr] = self.bu[nb:][self._eq_rows]
+        Ae = self.A[self._eq_rows]
+        if free is None:
+            K[n:, n:] = 0.0
+            K[:n, :n] = self.H
+            K[n:, :n] = Ae
+            K[:n, n:] = Ae.T
+            np.negative(self.f, out=rhs[:n])
+        else:
+            K[nf:, nf:] = 0.0
+            K[:nf, :nf] = self.H[self._H_free]
+            Ae = Ae[:, free]
+            K[nf:, :nf] = Ae
+            K[:nf, nf:] = Ae.T
+            np.negative(self.f[free], out=rhs[:nf])
+        rhs[nf:] = self.bu[nb:][self._eq_rows]
         if self._lower_at is not None:
             at, rows = self._lower_at
             rhs[at] = self.bl[nb:][rows]
-        rhs[n + nr :] = 0.0
         _, _, sol, info = lapack.dgesv(K, rhs, overwrite_a=1, overwrite_b=1)
         if info != 0:
             return False
-        z = sol[:n]
+        if free is None:
+            z = sol[:n]
+        else:
+            z = self._z_try
+            z[:] = 0.0
+            z[free] = sol[:nf]
         tol = self.feasibility_tol
         if not (z[:nb].min() >= -tol):
             return False
@@ -382,13 +404,16 @@ class WholeBodyQP:
             return False
         if active is not None:
             # the active set's multipliers (H z + f + A^T y = 0, DAQP's sign convention): an upper bound's >= 0,
-            # a lower bound's (beta >= 0 and the lower torque rows) <= 0
+            # a lower bound's (beta >= 0 and the lower torque rows) <= 0; a fixed beta's from its row of H
             betas, up, lo = active
-            y_rows = sol[n + self._n_base_rows : n + nr]
-            y_beta = sol[n + nr + (self._ne - nr - len(betas)) :]
-            if (len(up) and y_rows[: len(up)].min() < 0.0) or (len(lo) and y_rows[len(up):].max() > 0.0) or (
-                    len(betas) and y_beta.max() > 0.0):
+            y = sol[nf:]
+            y_rows = y[self._n_base_rows :]
+            if (len(up) and y_rows[: len(up)].min() < 0.0) or (len(lo) and y_rows[len(up):].max() > 0.0):
                 return False
+            if len(betas):
+                y_beta = -(self.H[betas] @ z + self.f[betas] + self.A[self._eq_rows][:, betas].T @ y)
+                if y_beta.max() > 0.0:
+                    return False
         self.z[:] = z
         self.tau[:] = tau
         self._tau_ready = True
