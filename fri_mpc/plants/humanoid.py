@@ -218,6 +218,7 @@ class HumanoidPlant:
         self._com_kin = -1
         self._com = (np.zeros(3), np.zeros(3))
         self._tilt_index = tuple(int(b) for b in self.robot.foot_bodies)
+        self._feet_index = np.array(self.nominal.foot_bodies, dtype=np.intp)
         self._sole_local = self.nominal.contact_points_m.mean(axis=1)  # (2, 3): each foot's mean contact point
         self._geom_foot = np.full(m.ngeom, -1, dtype=np.intp)
         for i, b in enumerate(self.robot.foot_bodies):
@@ -327,9 +328,9 @@ class HumanoidPlant:
     def _gait_update(self, time_s: float) -> None:
         """The gait's modes at ``time_s``, from the feet's forces and the controller model's foot frames."""
         dn = self.data_nominal
-        feet = self.nominal.foot_bodies
-        pos = dn.xpos[list(feet)]
-        xm = dn.xmat[list(feet)]
+        feet = self._feet_index
+        pos = dn.xpos[feet]
+        xm = dn.xmat[feet]
         # the soles: the mean contact point of each foot (in its frame, then the world), xy
         soles = pos[:, :2] + np.einsum("fij,fj->fi", xm.reshape(2, 3, 3)[:, :2, :], self._sole_local)
         self.gait.update(time_s, self._foot_force, pos, np.arctan2(xm[:, 3], xm[:, 0]), self.qp.contacts.held, soles)

@@ -55,18 +55,17 @@ class ContactState:
         """``enabled``: per foot, whether it may carry force (a walk's swing foot may not: its points never touch)."""
         touching = self._touching_now
         np.less(point_heights_m, self.touch_height_m, out=touching)
-        if enabled is not None and not enabled.all():
+        if enabled is not None and not (enabled[0] and enabled[1]):
             touching.reshape(2, self.k)[~enabled] = False
-        all_touch = bool(touching.all())
-        if all_touch and self._all_touching:  # the common case, settled in two calls
+        if self._all_touching and touching.all():  # the common case, settled in two calls
             return False
-        held = touching.reshape(2, self.k).all(axis=1)
-        changed = not (np.array_equal(touching, self.touching) and np.array_equal(held, self.held))
+        # held is a function of touching: the state changed exactly when touching did (compared as bytes: cheap)
+        changed = touching.tobytes() != self.touching.tobytes()
         if changed:
             self.touching[:] = touching
-            self.held[:] = held
-            self._all_touching = all_touch
+            self.held[:] = touching.reshape(2, self.k).all(axis=1)
+            self._all_touching = bool(touching.all())
             self.changes += 1
-        if not held.all():
+        if not (self.held[0] and self.held[1]):
             self.unheld_steps += 1
         return changed

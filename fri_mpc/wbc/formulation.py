@@ -198,7 +198,8 @@ class WholeBodyQP:
         # the feet's 6-D Jacobians (at the foot frames' origins) and the contact points in the world
         for b, jp, jr, _, _ in self._jac_views:
             mujoco.mj_jacBody(m, data, jp, jr, b)
-        np.matmul(self._points_local, data.xmat[self._feet].reshape(2, 3, 3).transpose(0, 2, 1), out=self._lever)
+        xm_feet = data.xmat[self._feet]
+        np.matmul(self._points_local, xm_feet.reshape(2, 3, 3).transpose(0, 2, 1), out=self._lever)
         np.add(self._lever, data.xpos[self._feet][:, None, :], out=self._points_w3)
         # B = sum_i J_i^T G: per foot J6^T W, W the foot's wrench [f; r x f] per unit beta (r: point - origin);
         # W's force rows are G's, constant (set in __init__); only the moment rows move. -W is built, so the
@@ -261,8 +262,7 @@ class WholeBodyQP:
         self.com.fill(self.T[sl[1]], self.t[sl[1]], self.omega2, self.com_m, self.com_vel_mps, cop_demand_m,
                       self.height_m)
         if gait is not None:
-            xm = data.xmat[self._feet]
-            heading = gait.heading_rad(np.arctan2(xm[:, 3], xm[:, 0]))
+            heading = gait.heading_rad(np.arctan2(xm_feet[:, 3], xm_feet[:, 0]))
             for task in self.orient:
                 task.ref[:] = (np.cos(0.5 * heading), 0.0, 0.0, np.sin(0.5 * heading))
         for task, s in zip(self.orient, sl[2:-1]):
