@@ -299,22 +299,22 @@ class HumanoidPlant:
             self._com_kin = self._kin
         return self._com
 
-    def _normal_forces(self) -> np.ndarray | None:
+    def _normal_forces(self, con=None) -> np.ndarray | None:
         """Each contact's normal force of the last ``mj_step2`` (its pyramid edges summed), in [N]; None without
-        contact."""
+        contact. ``con``: ``data.contact`` if already read (each read builds its arrays anew)."""
         d = self.data
         n = d.ncon
         if n == 0:
             return None
-        adr = d.contact.efc_address
+        adr = (d.contact if con is None else con).efc_address
         a0 = int(adr[0])
         if int(adr[-1]) - a0 == 4 * (n - 1):  # MuJoCo lays the contacts' rows last, in order: one slice
             return d.efc_force[a0 : a0 + 4 * n].reshape(n, 4).sum(axis=1)
         return d.efc_force[adr[:, None] + self._edge_offsets].sum(axis=1)
 
-    def _foot_forces(self, fn: np.ndarray | None = None) -> None:
+    def _foot_forces(self, fn: np.ndarray | None = None, con=None) -> None:
         """Each foot's normal contact force of the last ``mj_step2`` (the pyramid edges summed), in [N];
-        ``fn``: :meth:`_normal_forces` if already read."""
+        ``fn``: :meth:`_normal_forces` if already read, ``con``: ``data.contact`` if already read."""
         out = self._foot_force
         out[:] = 0.0
         if fn is None:
@@ -322,7 +322,7 @@ class HumanoidPlant:
         if fn is None:
             return
         # a contact's foot (-1: none) shifted by one: bin 0 collects the contacts of no foot
-        foot = self._geom_foot[self.data.contact.geom].max(axis=1)
+        foot = self._geom_foot[(self.data.contact if con is None else con).geom].max(axis=1)
         out[:] = np.bincount(foot + 1, fn, 3)[1:]
 
     def _gait_update(self, time_s: float) -> None:
@@ -336,20 +336,22 @@ class HumanoidPlant:
         self.gait.update(time_s, self._foot_force, pos, np.arctan2(xm[:, 3], xm[:, 0]), self.qp.contacts.held, soles)
         self.qp.gait = self.gait
 
-    def measured_cop(self, fn: np.ndarray | None = None) -> np.ndarray:
+    def measured_cop(self, fn: np.ndarray | None = None, con=None) -> np.ndarray:
         """Ground CoP of MuJoCo's contact forces of the last step, in [m] (NaN without contact).
 
         With the pyramidal cone a contact's normal force is the sum of its
         ``2 (condim - 1)`` pyramid-edge forces (MuJoCo's ``mj_contactForce``
         does the same sum); every contact is a sphere on the floor, its
         normal vertical, its point on the floor plane, so the CoP is the
-        normal-force-weighted mean of the contact points. ``fn``: :meth:`_normal_forces` if already read.
+        normal-force-weighted mean of the contact points. ``fn``: :meth:`_normal_forces` if already read,
+        ``con``: ``data.contact`` if already read.
         """
         if fn is None:
             fn = self._normal_forces()
         if fn is None:
             return np.full(2, np.nan)
-        con = self.data.contact
+        if con is None:
+            con = self.data.contact
         total = float(fn.sum())
         if not total > 0.0:
             return np.full(2, np.nan)
@@ -476,16 +478,17 @@ class HumanoidPlant:
                 self._wbc_step(cop_demand)
                 mujoco.mj_step2(m, d)
             # this step's contact forces: the feet's (the gait's contact test), and at the start of the period the CoP
-            fn = self._normal_forces() if gait is not None or k == 0 else None
+            con = d.contact if (gait is not None or k == 0) and d.ncon else None
+            fn = self._normal_forces(con) if con is not None else None
             if gait is not None:
-                self._foot_forces(fn)
+                self._foot_forces(fn, con)
             if k == 0:
-                cop = self.measured_cop(fn)
+                cop = self.measured_cop(fn, con)
                 acc = (d.qfrc_constraint[:2] + self._xfrc_sum) / self._mass_total
                 d_applied = dist
                 tilt = self.foot_tilt_rad()
                 if gait is None:
-                    self._foot_forces(fn)
+                    self._foot_forces(fn, con)
                 feet = (self._foot_force.copy(), self.qp.contacts.held.astype(float))
             if clock is not None:
                 t4, c4 = clock(), cpu()
