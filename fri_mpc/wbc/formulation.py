@@ -96,6 +96,8 @@ class WholeBodyQP:
                 SwingFootTask.rows,):
             self._slices.append(slice(r, r + rows))
             r += rows
+        # the CoM task's rows are constant (the total force per unit beta): filled once, its target every step
+        self.T[self._slices[1], : nb] = self.com.rows_const
         self.H_const = np.zeros((n, n))
         diag = np.full(n, settings.regularisation_qdd)
         diag[:nb] = settings.regularisation_force
@@ -259,8 +261,7 @@ class WholeBodyQP:
         self.com_vel_mps[:] = com_vel_mps
         sl = self._slices
         self.cop.fill(self.T[sl[0]], self.t[sl[0]], self.points_w[:, :2], cop_demand_m)
-        self.com.fill(self.T[sl[1]], self.t[sl[1]], self.omega2, self.com_m, self.com_vel_mps, cop_demand_m,
-                      self.height_m)
+        self.com.target(self.t[sl[1]], self.omega2, self.com_m, self.com_vel_mps, cop_demand_m, self.height_m)
         if gait is not None:
             heading = gait.heading_rad(np.arctan2(xm_feet[:, 3], xm_feet[:, 0]))
             for task in self.orient:

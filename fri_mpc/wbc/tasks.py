@@ -73,6 +73,11 @@ class CoMForceTask:
              cop_demand_m: np.ndarray, height_m: float) -> None:
         n = self.rows_const.shape[1]
         T[:, :n] = self.rows_const
+        self.target(t, omega2, com_m, com_vel_mps, cop_demand_m, height_m)
+
+    def target(self, t: np.ndarray, omega2: float, com_m: np.ndarray, com_vel_mps: np.ndarray,
+               cop_demand_m: np.ndarray, height_m: float) -> None:
+        """The right-hand side alone (the rows are constant: a caller that keeps them filled calls this)."""
         t[0] = omega2 * (com_m[0] - cop_demand_m[0])
         t[1] = omega2 * (com_m[1] - cop_demand_m[1])
         t[2] = self.kp * (height_m - com_m[2]) - self.kd * com_vel_mps[2] + self.g
@@ -94,21 +99,26 @@ class OrientationTask:
         self.jacr = np.zeros((3, model.nv))
         self.jacr_dot = np.zeros((3, model.nv))
         self._err = np.zeros(3)
+        self._w_kd = np.zeros(3)
+        self._views = None  # (data, R, quat, root angular velocity) of the MjData last filled from
         #: the root of a floating base: its angular velocity is R qd[3:6] (MuJoCo's free joint turns in the body
         #: frame), so its Jacobian is R on those dofs and Jdot qd = R [w]x w = 0; no mj_jacBody / mj_jacDot needed
         self.is_root = int(model.jnt_type[model.body_jntadr[body]]) == int(mujoco.mjtJoint.mjJNT_FREE)
 
     def fill(self, T: np.ndarray, t: np.ndarray, data: mujoco.MjData) -> None:
         m, b = self.model, self.body
-        R = data.xmat[b].reshape(3, 3)
+        views = self._views
+        if views is None or views[0] is not data:  # MjData's arrays are views of its memory: made once
+            views = self._views = (data, data.xmat[b].reshape(3, 3), data.xquat[b], data.qvel[3:6])
+        _, R, quat, w_root = views
         err = self._err
-        mujoco.mju_subQuat(err, self.ref, data.xquat[b])  # body frame: rotate by err to reach ref
-        qd = data.qvel
+        mujoco.mju_subQuat(err, self.ref, quat)  # body frame: rotate by err to reach ref
         nb = self.n_beta
         if self.is_root:
             # omega = R qd[3:6]: t = s R (kp err - kd qd[3:6]), all in the body frame first
             err *= self.kp
-            err -= self.kd * qd[3:6]
+            np.multiply(w_root, self.kd, out=self._w_kd)
+            err -= self._w_kd
             err *= self.scale
             np.matmul(R, err, out=t)
             np.multiply(R, self.scale, out=T[:, nb + 3 : nb + 6])  # the other columns stay zero
@@ -120,7 +130,7 @@ class OrientationTask:
         jd += self.kd * self.jacr
         np.matmul(R, err, out=t)
         t *= self.kp
-        t -= jd @ qd
+        t -= jd @ data.qvel
         t *= self.scale
         np.multiply(self.jacr, self.scale, out=T[:, nb:])  # no beta part: T's zeros there stay
 
