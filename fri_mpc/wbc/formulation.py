@@ -163,8 +163,8 @@ class WholeBodyQP:
         self.daqp_solves = 0
         #: an inequality this far violated sends the QP to DAQP (its own primal tolerance is 1e-6)
         self.feasibility_tol = 1e-7
-        #: the KKT system's constant part for the current contact state (rebuilt when it changes)
-        self._K_template = None
+        #: the KKT system's layout is the current contact state's (rebuilt when it changes)
+        self._kkt_ready = False
         self._tau_try = np.zeros(na)
         self._z_try = np.zeros(n)
         self._abs_tau = np.zeros(na)
@@ -193,7 +193,7 @@ class WholeBodyQP:
 
         ``com_m``, ``com_vel_mps``: the root's subtree CoM and its velocity at
         this state if the caller has them already (else ``mj_subtreeVel``)."""
-        m, r, nb, nv = self.model, self.robot, self.n_beta, self.nv
+        m, r, nb = self.model, self.robot, self.n_beta
         mujoco.mj_fullM(m, data, self.M)
         h = data.qfrc_bias
         qd = data.qvel
@@ -225,7 +225,7 @@ class WholeBodyQP:
                 if not held[i]:
                     self.bu[s] = DAQP_INF
                     self.bl[s] = -DAQP_INF
-            self._K_template = None  # the KKT system's equality rows change with the state
+            self._kkt_ready = False  # the KKT system's equality rows change with the state
             self._active = None  # and DAQP's active set is no longer this state's: DAQP next while one binds
         A[:6, nb:] = self.M[:6]
         A[18:, nb:] = self.M[6:]
@@ -353,7 +353,7 @@ class WholeBodyQP:
         else:
             self._free = None
         self._nf = nf
-        self._K_template = np.zeros((nf + nr, nf + nr))
+        self._kkt_ready = True
         self._Kw = np.zeros((nf + nr, nf + nr), order="F")
         self._rhs_w = np.zeros(nf + nr)
         self._K_active = active
@@ -361,9 +361,9 @@ class WholeBodyQP:
     def _solve_kkt(self) -> bool:
         nb, n = self.n_beta, self.n
         active = self._active if self._binding else None
-        if self._K_template is None or self._K_active is not active:
+        if not self._kkt_ready or self._K_active is not active:
             self._kkt_structure(active)
-        nr, nf, free = self._n_eq_rows, self._nf, self._free
+        nf, free = self._nf, self._free
         K = self._Kw  # Fortran order: dgesv factors it in place, no copy
         rhs = self._rhs_w
         Ae = self.A[self._eq_rows]
