@@ -527,6 +527,7 @@ class HumanoidPlant:
         n = int(sum(int(w.number) for w in self.data.warning))
         out = {"faults": {"mujoco_warnings": n, "wbc_qp_failures": int(qp.failures)},
                "wbc": {"solves": int(qp.solves), "kkt_solves": int(qp.kkt_solves), "daqp_solves": int(qp.daqp_solves),
+                       "kkt_active_set_solves": int(qp.kkt_active_solves),
                        "daqp_iterations_max": int(max(qp.iterations, default=0)),
                        "contact_changes": int(qp.contacts.changes), "unheld_steps": int(qp.contacts.unheld_steps)}}
         if self.gait is not None:

@@ -44,9 +44,12 @@ def test_every_qp_satisfies_its_constraints_under_a_push():
     assert worst["torque_limit_Nm"] <= 1e-6
     # the equalities hold to DAQP's / LAPACK's precision relative to forces of ~300 N
     assert worst["dynamics_residual"] < 1e-6 and worst["held_foot_residual"] < 1e-6
-    # both solution paths were exercised: the push drives the CoP to the soles' edge, where beta >= 0 binds
+    # every solution path was exercised: the push drives the CoP to the soles' edge, where beta >= 0 binds;
+    # DAQP finds the active set, the KKT system holding it answers most of the binding steps after
     qp = plant.qp
     assert qp.kkt_solves > 0 and qp.daqp_solves > 0 and qp.failures == 0
+    assert qp.kkt_active_solves > qp.daqp_solves
+    assert plant.report()["wbc"]["kkt_active_set_solves"] == qp.kkt_active_solves
     # the push pitches the body: the LIPM residual is no longer negligible (the prototype: ~0.25 m/s^2 RMS)
     res = plant.residual_figures()
     assert 0.01 < res["rms_mps2"] < 2.0
