@@ -98,6 +98,7 @@ class WholeBodyQP:
             r += rows
         # the CoM task's rows are constant (the total force per unit beta): filled once, its target every step
         self.T[self._slices[1], : nb] = self.com.rows_const
+        self._cop_rows = self.T[self._slices[0], :nb].reshape(2, self.n_points, EDGES)  # the CoP rows' view
         self.H_const = np.zeros((n, n))
         diag = np.full(n, settings.regularisation_qdd)
         diag[:nb] = settings.regularisation_force
@@ -150,13 +151,13 @@ class WholeBodyQP:
         self._JfT = self.Jfoot.transpose(0, 2, 1)
         self._W_flat = self._W.reshape(2, 6, -1)
         self._points_w3 = self.points_w.reshape(2, k, 3)
+        self._points_xy = self.points_w[:, :2]
         self.com_m = np.zeros(3)
         self.com_vel_mps = np.zeros(3)
         self._model_daqp = None
-        #: last solution: torques [N m], accelerations, point forces (n_points, 3) [N]
+        #: last solution: torques [N m], the unknowns (:attr:`forces_N` has the point forces)
         self.tau = np.zeros(na)
         self.z = np.zeros(n)
-        self.forces_N = np.zeros((self.n_points, 3))
         self.failures = 0
         self.solves = 0
         self.kkt_solves = 0
@@ -179,6 +180,12 @@ class WholeBodyQP:
         #: KKT solves with DAQP's active set held (counted in kkt_solves too)
         self.kkt_active_solves = 0
         self.iterations: list[int] = []
+
+    @property
+    def forces_N(self) -> np.ndarray:
+        """The contact points' forces of the last solution, (n_points, 3) [N] (``f = G beta``; on demand: the
+        control loop does not need them)."""
+        return self.z[: self.n_beta].reshape(self.n_points, EDGES) @ self.G.T
 
     @property
     def B(self) -> np.ndarray:
@@ -260,7 +267,7 @@ class WholeBodyQP:
         self.com_m[:] = com_m
         self.com_vel_mps[:] = com_vel_mps
         sl = self._slices
-        self.cop.fill(self.T[sl[0]], self.t[sl[0]], self.points_w[:, :2], cop_demand_m)
+        self.cop.fill_rows(self._cop_rows, self._points_xy, cop_demand_m)  # its target stays 0
         self.com.target(self.t[sl[1]], self.omega2, self.com_m, self.com_vel_mps, cop_demand_m, self.height_m)
         if gait is not None:
             heading = gait.heading_rad(np.arctan2(xm_feet[:, 3], xm_feet[:, 0]))
@@ -314,7 +321,6 @@ class WholeBodyQP:
         if not self._tau_ready:
             np.matmul(self.A[18:], self.z, out=self.tau)
             self.tau += self.h_a
-        np.matmul(self.z[: self.n_beta].reshape(self.n_points, EDGES), self.G.T, out=self.forces_N)
         return self.tau
 
     def _kkt_structure(self, active) -> None:

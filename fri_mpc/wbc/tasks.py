@@ -50,10 +50,14 @@ class CoPTask:
     def fill(self, T: np.ndarray, t: np.ndarray, points_xy: np.ndarray, cop_demand_m: np.ndarray) -> None:
         """``points_xy``: the contact points' world x, y, shape (n_points, 2)."""
         n_points = points_xy.shape[0]
-        rows = T[:, : self.n_beta].reshape(2, n_points, self.edges)  # a view: T's rows are contiguous
+        self.fill_rows(T[:, : self.n_beta].reshape(2, n_points, self.edges), points_xy, cop_demand_m)  # a view
+        t[:] = 0.0
+
+    def fill_rows(self, rows: np.ndarray, points_xy: np.ndarray, cop_demand_m: np.ndarray) -> None:
+        """The rows alone, into ``rows`` (2, n_points, edges), a view of the beta columns (the target is 0: a
+        caller that keeps it zero calls this)."""
         np.subtract(points_xy.T[:, :, None], cop_demand_m[:, None, None], out=rows)  # every edge alike
         rows *= self.scale
-        t[:] = 0.0
 
 
 class CoMForceTask:
