@@ -171,7 +171,7 @@ class WholeBodyQP:
         self._abs_tau = np.zeros(na)
         self._effort_tol = self.effort + self.feasibility_tol
         self._tau_ready = False
-        #: DAQP's last answer had an active inequality: the next step skips the KKT attempt
+        #: DAQP's last answer had an active inequality: the next step solves the KKT system with that active set held
         self._binding = False
         #: DAQP's last active set ``(betas, upper torque rows, lower torque rows)``, None while nothing binds or
         #: after a contact change; the KKT system's layout is rebuilt when it is not ``_K_active``
