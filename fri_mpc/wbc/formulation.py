@@ -100,6 +100,9 @@ class WholeBodyQP:
                 SwingFootTask.rows,):
             self._slices.append(slice(r, r + rows))
             r += rows
+        # the CoM task's rows are constant (the total force per unit beta): filled once, its target every step
+        self.T[self._slices[1], : nb] = self.com.rows_const
+        self._cop_rows = self.T[self._slices[0], :nb].reshape(2, self.n_points, EDGES)  # the CoP rows' view
         self.H_const = np.zeros((n, n))
         diag = np.full(n, settings.regularisation_qdd)
         diag[:nb] = settings.regularisation_force
@@ -127,66 +130,108 @@ class WholeBodyQP:
         # --- MuJoCo buffers ---
         self.M = np.zeros((nv, nv))
         self.h_a = np.zeros(na)
-        self.B = np.zeros((nv, nb))
         self.Jfoot = np.zeros((2, 6, nv))
         self.Jfoot_dot = np.zeros((2, 6, nv))
         self.points_w = np.zeros((self.n_points, 3))
         self._feet = np.array(robot.foot_bodies)
         self._points_local = np.ascontiguousarray(robot.contact_points_m)  # (2, k, 3), foot frames
         self._lever = np.zeros((2, k, 3))
+        #: minus each foot's wrench per unit beta, [-f; -(r x f)] (2, 6, k, edges): A holds -B, so -W is built
+        #: (negation is exact: -(a b - c d) is c d - a b bit for bit); the force rows are constant
         self._W = np.zeros((2, 6, k, EDGES))
-        self._W[:, :3] = self.G[:, None, :]  # the force rows: constant
+        self._W[:, :3] = -self.G[:, None, :]
+        # r x g, component a = r_i g_j - r_j g_i for (a, i, j) in (x, y, z), (y, z, x), (z, x, y): the six products
+        # r_i g_j in one multiply, (2, k, 6, edges), then one subtraction (the second product minus the first)
+        self._cross_r = np.array([2, 0, 1, 1, 2, 0])  # r_z, r_x, r_y | r_y, r_z, r_x
+        self._cross_g = self.G[[1, 2, 0, 2, 0, 1]]     # g_y, g_z, g_x | g_z, g_x, g_y
+        self._cross = np.zeros((2, k, 6, EDGES))
+        self._cross_lo = self._cross[:, :, :3].transpose(0, 2, 1, 3)  # (2, 3, k, edges) views
+        self._cross_hi = self._cross[:, :, 3:].transpose(0, 2, 1, 3)
         self._foot_rhs = np.zeros(12)
         self._neg_effort = -robot.effort_limit_Nm
-        self._Bf = np.zeros((2, nv, k * EDGES))
+        self._Bf = np.zeros((2, nv, k * EDGES))  # -B per foot
+        # -B's dynamics and torque rows written straight into A (views of A's beta columns, per foot)
+        self._A_dyn_beta = self.A[:6, :nb].reshape(6, 2, k * EDGES)
+        self._A_tau_beta = self.A[18:, :nb].reshape(na, 2, k * EDGES)
+        self._Bf_rows = self._Bf.transpose(1, 0, 2)  # (nv, 2, k edges)
+        # MuJoCo's Jacobian outputs, as views made once: (body, J_pos, J_rot, Jdot_pos, Jdot_rot)
+        self._jac_views = [(int(b), self.Jfoot[i, :3], self.Jfoot[i, 3:], self.Jfoot_dot[i, :3], self.Jfoot_dot[i, 3:])
+                           for i, b in enumerate(robot.foot_bodies)]
+        self._J12 = self.Jfoot.reshape(12, nv)
+        self._Jdot12 = self.Jfoot_dot.reshape(12, nv)
+        self._JfT = self.Jfoot.transpose(0, 2, 1)
+        self._W_flat = self._W.reshape(2, 6, -1)
+        self._points_w3 = self.points_w.reshape(2, k, 3)
+        self._points_xy = self.points_w[:, :2]
         self.com_m = np.zeros(3)
         self.com_vel_mps = np.zeros(3)
         self._model_daqp = None
-        #: last solution: torques [N m], accelerations, point forces (n_points, 3) [N]
+        #: last solution: torques [N m], the unknowns (:attr:`forces_N` has the point forces)
         self.tau = np.zeros(na)
         self.z = np.zeros(n)
-        self.forces_N = np.zeros((self.n_points, 3))
         self.failures = 0
         self.solves = 0
         self.kkt_solves = 0
         self.daqp_solves = 0
         #: an inequality this far violated sends the QP to DAQP (its own primal tolerance is 1e-6)
         self.feasibility_tol = 1e-7
-        #: the KKT system's constant part for the current contact state (rebuilt when it changes)
-        self._K_template = None
+        #: the KKT system's layout is the current contact state's (rebuilt when it changes)
+        self._kkt_ready = False
         self._tau_try = np.zeros(na)
+        self._z_try = np.zeros(n)
         self._abs_tau = np.zeros(na)
         self._effort_tol = self.effort + self.feasibility_tol
         self._tau_ready = False
-        #: DAQP's last answer had an active inequality: the next step skips the KKT attempt
+        #: DAQP's last answer had an active inequality: the next step solves the KKT system with that active set held
         self._binding = False
+        #: DAQP's last active set ``(betas, upper torque rows, lower torque rows)``, None while nothing binds or
+        #: after a contact change; the KKT system's layout is rebuilt when it is not ``_K_active``
+        self._active = None
+        self._K_active = None
+        #: KKT solves with DAQP's active set held (counted in kkt_solves too)
+        self.kkt_active_solves = 0
         self.iterations: list[int] = []
+
+    @property
+    def forces_N(self) -> np.ndarray:
+        """The contact points' forces of the last solution, (n_points, 3) [N] (``f = G beta``; on demand: the
+        control loop does not need them)."""
+        return self.z[: self.n_beta].reshape(self.n_points, EDGES) @ self.G.T
+
+    @property
+    def B(self) -> np.ndarray:
+        """The map from ``beta`` to generalised forces, ``sum_i J_i^T G`` (nv, n_beta): minus A's beta columns."""
+        return -np.vstack([self.A[:6, : self.n_beta], self.A[18:, : self.n_beta]])
 
     # -- per step --------------------------------------------------------
 
-    def update(self, data: mujoco.MjData, cop_demand_m: np.ndarray) -> None:
-        """Fill the QP for the state in ``data`` (after ``mj_step1`` or ``mj_forward``) and the CoP demand."""
-        m, r, nb, nv = self.model, self.robot, self.n_beta, self.nv
+    def update(self, data: mujoco.MjData, cop_demand_m: np.ndarray, com_m: np.ndarray | None = None,
+               com_vel_mps: np.ndarray | None = None) -> None:
+        """Fill the QP for the state in ``data`` (after ``mj_step1`` or ``mj_forward``) and the CoP demand.
+
+        ``com_m``, ``com_vel_mps``: the root's subtree CoM and its velocity at
+        this state if the caller has them already (else ``mj_subtreeVel``)."""
+        m, r, nb = self.model, self.robot, self.n_beta
         mujoco.mj_fullM(m, data, self.M)
         h = data.qfrc_bias
         qd = data.qvel
         # the feet's 6-D Jacobians (at the foot frames' origins) and the contact points in the world
-        for i, b in enumerate(r.foot_bodies):
-            J = self.Jfoot[i]
-            mujoco.mj_jacBody(m, data, J[:3], J[3:], b)
-        np.matmul(self._points_local, data.xmat[self._feet].reshape(2, 3, 3).transpose(0, 2, 1), out=self._lever)
-        np.add(self._lever, data.xpos[self._feet][:, None, :], out=self.points_w.reshape(2, self.k, 3))
+        for b, jp, jr, _, _ in self._jac_views:
+            mujoco.mj_jacBody(m, data, jp, jr, b)
+        xm_feet = data.xmat[self._feet]
+        np.matmul(self._points_local, xm_feet.reshape(2, 3, 3).transpose(0, 2, 1), out=self._lever)
+        np.add(self._lever, data.xpos[self._feet][:, None, :], out=self._points_w3)
         # B = sum_i J_i^T G: per foot J6^T W, W the foot's wrench [f; r x f] per unit beta (r: point - origin);
-        # W's force rows are G's, constant (set in __init__); only the moment rows move
-        L = self._lever
-        rx, ry, rz = L[..., 0:1], L[..., 1:2], L[..., 2:3]  # (2, k, 1) views
-        gx, gy, gz = self.G
-        W = self._W  # (2, 6, k, edges)
-        np.subtract(ry * gz, rz * gy, out=W[:, 3])
-        np.subtract(rz * gx, rx * gz, out=W[:, 4])
-        np.subtract(rx * gy, ry * gx, out=W[:, 5])
-        np.matmul(self.Jfoot.transpose(0, 2, 1), W.reshape(2, 6, -1), out=self._Bf)  # (2, nv, k edges)
-        self.B.reshape(nv, 2, -1)[...] = self._Bf.transpose(1, 0, 2)
+        # W's force rows are G's, constant (set in __init__); only the moment rows move. -W is built, so the
+        # products give -B, which is what A's rows hold
+        cross = self._cross
+        np.multiply(self._lever[:, :, self._cross_r, None], self._cross_g, out=cross)
+        np.subtract(self._cross_lo, self._cross_hi, out=self._W[:, 3:])  # -(r x g) = r_j g_i - r_i g_j
+        np.matmul(self._JfT, self._W_flat, out=self._Bf)  # (2, nv, k edges): -B per foot
+        A = self.A
+        # dynamics rows M_b qdd - B_b beta = -h_b, torque rows -effort <= M_a qdd + h_a - B_a beta <= effort
+        self._A_dyn_beta[...] = self._Bf_rows[:6]
+        self._A_tau_beta[...] = self._Bf_rows[6:]
         # contact state: which points touch, which feet are held
         held = self.contacts.held
         gait = self.gait
@@ -203,12 +248,9 @@ class WholeBodyQP:
                 if not held[i]:
                     self.bu[s] = DAQP_INF
                     self.bl[s] = -DAQP_INF
-            self._K_template = None  # the KKT system's equality rows change with the state
-        A = self.A
-        # dynamics rows M_b qdd - B_b beta = -h_b, torque rows -effort <= M_a qdd + h_a - B_a beta <= effort
-        np.negative(self.B[:6], out=A[:6, :nb])
+            self._kkt_ready = False  # the KKT system's equality rows change with the state
+            self._active = None  # and DAQP's active set is no longer this state's: DAQP next while one binds
         A[:6, nb:] = self.M[:6]
-        np.negative(self.B[6:], out=A[18:, :nb])
         A[18:, nb:] = self.M[6:]
         bu, bl = self.bu[nb:], self.bl[nb:]
         np.negative(h[:6], out=bu[:6])
@@ -217,15 +259,15 @@ class WholeBodyQP:
         np.subtract(self.effort, self.h_a, out=bu[18:])
         np.subtract(self._neg_effort, self.h_a, out=bl[18:])
         # held feet: J qdd = -Kd v - Jdot qd (both feet's 12 rows at once)
-        for i, b in enumerate(r.foot_bodies):
-            Jd = self.Jfoot_dot[i]
-            mujoco.mj_jacDot(m, data, Jd[:3], Jd[3:], data.xpos[b], b)
-        J12 = self.Jfoot.reshape(12, nv)
+        xpos = data.xpos
+        for b, _, _, jdp, jdr in self._jac_views:
+            mujoco.mj_jacDot(m, data, jdp, jdr, xpos[b], b)
+        J12 = self._J12
         A[6:18, nb:] = J12
         rhs = self._foot_rhs
         np.matmul(J12, qd, out=rhs)
         rhs *= -self.settings.foot_damping_radps
-        rhs -= self.Jfoot_dot.reshape(12, nv) @ qd
+        rhs -= self._Jdot12 @ qd
         if held[0] and held[1]:
             bu[6:18] = rhs
             bl[6:18] = rhs
@@ -235,16 +277,16 @@ class WholeBodyQP:
                     bu[6 + 6 * i : 12 + 6 * i] = rhs[6 * i : 6 * i + 6]
                     bl[6 + 6 * i : 12 + 6 * i] = rhs[6 * i : 6 * i + 6]
         # tasks
-        mujoco.mj_subtreeVel(m, data)
-        self.com_m[:] = data.subtree_com[r.root_body]
-        self.com_vel_mps[:] = data.subtree_linvel[r.root_body]
+        if com_m is None or com_vel_mps is None:
+            mujoco.mj_subtreeVel(m, data)
+            com_m, com_vel_mps = data.subtree_com[r.root_body], data.subtree_linvel[r.root_body]
+        self.com_m[:] = com_m
+        self.com_vel_mps[:] = com_vel_mps
         sl = self._slices
-        self.cop.fill(self.T[sl[0]], self.t[sl[0]], self.points_w[:, :2], cop_demand_m)
-        self.com.fill(self.T[sl[1]], self.t[sl[1]], self.omega2, self.com_m, self.com_vel_mps, cop_demand_m,
-                      self.height_m)
+        self.cop.fill_rows(self._cop_rows, self._points_xy, cop_demand_m)  # its target stays 0
+        self.com.target(self.t[sl[1]], self.omega2, self.com_m, self.com_vel_mps, cop_demand_m, self.height_m)
         if gait is not None:
-            xm = data.xmat[self._feet]
-            heading = gait.heading_rad(np.arctan2(xm[:, 3], xm[:, 0]))
+            heading = gait.heading_rad(np.arctan2(xm_feet[:, 3], xm_feet[:, 0]))
             for task in self.orient:
                 task.ref[:] = (np.cos(0.5 * heading), 0.0, 0.0, np.sin(0.5 * heading))
         for task, s in zip(self.orient, sl[2:-1]):
@@ -261,7 +303,7 @@ class WholeBodyQP:
         self.H += self.H_const
         np.matmul(self.T.T, self.t, out=self.f)
         self.f *= -1.0
-        a_post = self.posture.target(data.qpos[self._hinge_qpos], qd[6:])
+        a_post = self.posture.target(data.qpos[7:], qd[6:])
         self.f[nb + 6 :] -= self._w_post * a_post
 
     def solve(self) -> np.ndarray:
@@ -274,56 +316,105 @@ class WholeBodyQP:
         the common case while both feet are flat and the CoP is inside the
         soles. Else DAQP solves the whole QP in its persistent workspace,
         warm-started from its last active set. While DAQP's last answer had
-        an inequality active (its multiplier nonzero), the next step goes to
-        DAQP directly: a binding inequality rarely frees itself within 1 ms,
-        and the KKT attempt would be wasted.
+        an inequality active (its multiplier nonzero), the next step solves
+        the KKT system with that active set held as equalities (the active
+        ``beta`` fixed at 0, the active torque rows at their limit): if the
+        answer satisfies the other inequalities and every active multiplier
+        has its sign (``<= 0`` on a lower bound, ``>= 0`` on an upper one), the
+        KKT conditions of the whole QP hold and it is the optimum DAQP would
+        return; else DAQP. A binding inequality rarely frees itself within
+        1 ms, so this replaces most of DAQP's solves during a push.
         """
         self.solves += 1
         if not self._binding and self._solve_kkt():
             self.kkt_solves += 1
+        elif self._binding and self._active is not None and self._solve_kkt():
+            self.kkt_solves += 1
+            self.kkt_active_solves += 1
         elif not self._solve_daqp():
             self.failures += 1
             return self.tau
         if not self._tau_ready:
             np.matmul(self.A[18:], self.z, out=self.tau)
             self.tau += self.h_a
-        np.matmul(self.z[: self.n_beta].reshape(self.n_points, EDGES), self.G.T, out=self.forces_N)
         return self.tau
 
-    def _kkt_structure(self) -> None:
-        """The equality rows and the fixed-at-zero betas of the current contact state (on a change only)."""
+    def _kkt_structure(self, active) -> None:
+        """The KKT system's layout for the contact state and an active set (on a change only).
+
+        Rows after those of ``H``: the equality rows of ``A`` (dynamics, held
+        feet), then ``active``'s torque rows (upper, then lower). A ``beta``
+        fixed at 0 (a point that does not touch, an active bound) is not an
+        unknown of the system at all: the system is the free unknowns' (in
+        single support 16 betas fewer, a 63- instead of a 95-row system), and
+        an active bound's multiplier is read back from the stationarity of its
+        row. ``active``: ``(betas, upper torque rows, lower torque rows)`` as
+        indices, or None.
+        """
         nb, n = self.n_beta, self.n
         rows = np.flatnonzero(self.sense[nb:] == _EQ)
         off = np.flatnonzero(self.bu[:nb] <= 0.0)  # beta of points that do not touch: fixed at 0
-        self._eq_rows = slice(0, 18) if len(rows) == 18 else rows
-        self._n_eq_rows = len(rows)
-        ne = len(rows) + len(off)
-        self._ne = ne
-        K = self._K_template = np.zeros((n + ne, n + ne))
-        K[n + len(rows) + np.arange(len(off)), off] = 1.0
-        K[off, n + len(rows) + np.arange(len(off))] = 1.0
-        self._Kw = np.zeros((n + ne, n + ne), order="F")
-        self._rhs_w = np.zeros(n + ne)
+        n_lo = 0
+        if active is None:
+            self._eq_rows = slice(0, 18) if len(rows) == 18 else rows
+            nr = len(rows)
+        else:
+            betas, up, lo = active
+            self._eq_rows = np.concatenate([rows, 18 + up, 18 + lo])
+            nr = len(self._eq_rows)
+            off = np.union1d(off, betas)
+            n_lo = len(lo)
+        self._n_base_rows = len(rows)
+        self._n_eq_rows = nr
+        nf = n - len(off)
+        # the active lower torque rows' right-hand sides are bl's: their places in the system, their rows of A
+        self._lower_at = (nf + nr - n_lo + np.arange(n_lo), 18 + active[2]) if n_lo else None
+        if len(off):
+            self._free = np.setdiff1d(np.arange(n), off)
+            self._H_free = np.ix_(self._free, self._free)
+        else:
+            self._free = None
+        self._nf = nf
+        self._kkt_ready = True
+        self._Kw = np.zeros((nf + nr, nf + nr), order="F")
+        self._rhs_w = np.zeros(nf + nr)
+        self._K_active = active
 
     def _solve_kkt(self) -> bool:
         nb, n = self.n_beta, self.n
-        if self._K_template is None:
-            self._kkt_structure()
-        nr = self._n_eq_rows
+        active = self._active if self._binding else None
+        if not self._kkt_ready or self._K_active is not active:
+            self._kkt_structure(active)
+        nf, free = self._nf, self._free
         K = self._Kw  # Fortran order: dgesv factors it in place, no copy
-        K[...] = self._K_template
-        K[:n, :n] = self.H
-        Ae = self.A[self._eq_rows]
-        K[n : n + nr, :n] = Ae
-        K[:n, n : n + nr] = Ae.T
         rhs = self._rhs_w
-        np.negative(self.f, out=rhs[:n])
-        rhs[n : n + nr] = self.bu[nb:][self._eq_rows]
-        rhs[n + nr :] = 0.0
+        Ae = self.A[self._eq_rows]
+        if free is None:
+            K[n:, n:] = 0.0
+            K[:n, :n] = self.H
+            K[n:, :n] = Ae
+            K[:n, n:] = Ae.T
+            np.negative(self.f, out=rhs[:n])
+        else:
+            K[nf:, nf:] = 0.0
+            K[:nf, :nf] = self.H[self._H_free]
+            Ae = Ae[:, free]
+            K[nf:, :nf] = Ae
+            K[:nf, nf:] = Ae.T
+            np.negative(self.f[free], out=rhs[:nf])
+        rhs[nf:] = self.bu[nb:][self._eq_rows]
+        if self._lower_at is not None:
+            at, rows = self._lower_at
+            rhs[at] = self.bl[nb:][rows]
         _, _, sol, info = lapack.dgesv(K, rhs, overwrite_a=1, overwrite_b=1)
         if info != 0:
             return False
-        z = sol[:n]
+        if free is None:
+            z = sol[:n]
+        else:
+            z = self._z_try
+            z[:] = 0.0
+            z[free] = sol[:nf]
         tol = self.feasibility_tol
         if not ((z[:nb] - self.bl[:nb]).min() >= -tol):
             return False
@@ -334,6 +425,18 @@ class WholeBodyQP:
         np.abs(tau, out=self._abs_tau)
         if not (self._abs_tau <= self._effort_tol).all():
             return False
+        if active is not None:
+            # the active set's multipliers (H z + f + A^T y = 0, DAQP's sign convention): an upper bound's >= 0,
+            # a lower bound's (beta >= 0 and the lower torque rows) <= 0; a fixed beta's from its row of H
+            betas, up, lo = active
+            y = sol[nf:]
+            y_rows = y[self._n_base_rows :]
+            if (len(up) and y_rows[: len(up)].min() < 0.0) or (len(lo) and y_rows[len(up):].max() > 0.0):
+                return False
+            if len(betas):
+                y_beta = -(self.H[betas] @ z + self.f[betas] + self.A[self._eq_rows][:, betas].T @ y)
+                if y_beta.max() > 0.0:
+                    return False
         self.z[:] = z
         self.tau[:] = tau
         self._tau_ready = True
@@ -363,6 +466,12 @@ class WholeBodyQP:
         nb = self.n_beta
         touching = self.bu[:nb] > 0.0
         self._binding = lam is not None and bool(np.any(lam[:nb][touching]) or np.any(lam[nb + 18 :]))
+        if self._binding:
+            lt = lam[nb + 18 :]
+            self._active = (np.flatnonzero(touching & (lam[:nb] != 0.0)), np.flatnonzero(lt > 0.0),
+                            np.flatnonzero(lt < 0.0))
+        else:
+            self._active = None
         self.z[:] = x
         return True
 
