@@ -318,7 +318,7 @@ class WholeBodyQP:
         warm-started from its last active set. While DAQP's last answer had
         an inequality active (its multiplier nonzero), the next step solves
         the KKT system with that active set held as equalities (the active
-        ``beta`` fixed at 0, the active torque rows at their limit): if the
+        ``beta`` fixed at their lower bound, the active torque rows at their limit): if the
         answer satisfies the other inequalities and every active multiplier
         has its sign (``<= 0`` on a lower bound, ``>= 0`` on an upper one), the
         KKT conditions of the whole QP hold and it is the optimum DAQP would
@@ -344,7 +344,7 @@ class WholeBodyQP:
 
         Rows after those of ``H``: the equality rows of ``A`` (dynamics, held
         feet), then ``active``'s torque rows (upper, then lower). A ``beta``
-        fixed at 0 (a point that does not touch, an active bound) is not an
+        fixed at its lower bound (0 off the floor; an active bound, f_min / 4 at a pressed point) is not an
         unknown of the system at all: the system is the free unknowns' (in
         single support 16 betas fewer, a 63- instead of a 95-row system), and
         an active bound's multiplier is read back from the stationarity of its
@@ -372,6 +372,11 @@ class WholeBodyQP:
         if len(off):
             self._free = np.setdiff1d(np.arange(n), off)
             self._H_free = np.ix_(self._free, self._free)
+            # a fixed beta sits at its lower bound: 0 off the floor, f_min / 4 at an active bound while standing
+            self._off = off
+            self._off_value = self.bl[:nb][off].copy()
+            self._off_pressed = bool(np.any(self._off_value))
+            self._H_free_off = np.ix_(self._free, off)
         else:
             self._free = None
         self._nf = nf
@@ -406,6 +411,11 @@ class WholeBodyQP:
         if self._lower_at is not None:
             at, rows = self._lower_at
             rhs[at] = self.bl[nb:][rows]
+        pressed = free is not None and self._off_pressed
+        if pressed:  # the fixed betas' share moves to the right-hand side: H_fo v and A_eo v
+            v = self._off_value
+            rhs[:nf] -= self.H[self._H_free_off] @ v
+            rhs[nf:] -= self.A[self._eq_rows][:, self._off] @ v
         _, _, sol, info = lapack.dgesv(K, rhs, overwrite_a=1, overwrite_b=1)
         if info != 0:
             return False
@@ -415,6 +425,8 @@ class WholeBodyQP:
             z = self._z_try
             z[:] = 0.0
             z[free] = sol[:nf]
+            if pressed:
+                z[self._off] = self._off_value
         tol = self.feasibility_tol
         if not ((z[:nb] - self.bl[:nb]).min() >= -tol):
             return False
