@@ -59,9 +59,14 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=3.0, help="simulated seconds per run (the push ends at 1.1 s)")
     ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
     args = ap.parse_args(argv)
-    if not (args.high > 0 and args.tol > 0 and args.duration > 1.1):
-        print("humanoid_step_push.py: --high and --tol must be > 0 N and --duration > 1.1 s (the push ends at 1.1 s)",
-              file=sys.stderr)
+    from fri_mpc.arguments import check_number
+
+    try:  # one line naming the option, its value and the range
+        check_number("--high", args.high, 1e-9, 1e6, "a force in N")
+        check_number("--tol", args.tol, 1e-9, 1e6, "a force in N")
+        check_number("--duration", args.duration, 1.1 + 1e-9, 3600.0, "simulated seconds past the push's end at 1.1 s")
+    except ConfigError as exc:
+        print(f"humanoid_step_push.py: {exc}", file=sys.stderr)
         return 2
     print("| mode | engine | largest push survived [N] | felled at [N] | runs | wall [s] |")
     print("|---|---|---|---|---|---|")
