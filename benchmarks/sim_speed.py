@@ -99,8 +99,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sim_speed: --repeats = {args.repeats}: expected an integer in [1, 100]", file=sys.stderr)
         return 2
     here = Path(__file__).resolve().parents[1]
+    from fri_mpc.errors import ConfigError
+    from fri_mpc.paths import path_kind
+
     base = Path(args.baseline).resolve() if args.baseline else None
-    if base is not None and not (base / "fri_mpc" / "__init__.py").is_file():
+    try:
+        checkout = base is None or path_kind(base / "fri_mpc" / "__init__.py", "--baseline") == "file"
+    except ConfigError as exc:
+        print(f"sim_speed: {exc}", file=sys.stderr)
+        return 2
+    if not checkout:
         print(f"sim_speed: --baseline = {args.baseline!r}: expected a checkout of fri-mpc (a folder with fri_mpc/)",
               file=sys.stderr)
         return 2

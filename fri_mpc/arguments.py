@@ -14,6 +14,7 @@ from pathlib import Path
 
 from .errors import ConfigError
 from .io import check_output_dir
+from .paths import path_kind
 
 #: the exit code of every refusal
 EXIT_REFUSED = 2
@@ -32,7 +33,7 @@ class OneLineParser(argparse.ArgumentParser):
 def check_output_file(path: str | Path, key: str = "--json") -> Path:
     """Refuse an output file that cannot be written (a folder, a parent that cannot be made), creating nothing."""
     p = Path(path)
-    if not str(path).strip() or p.is_dir():
+    if not str(path).strip() or path_kind(p, key) == "dir":
         raise ConfigError(key, str(path), "a file name (not a folder)")
     try:
         check_output_dir(p.parent, key)

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ConfigError
+from .paths import path_kind
 from .simulation import SIGNALS, SimulationLog
 
 _UMASK_LOCK = threading.Lock()
@@ -59,16 +60,18 @@ def check_output_dir(path: str | Path, key: str = "--out") -> Path:
     if not str(path).strip():  # Path("") is ".": an empty --out must not fall back to some folder silently
         raise ConfigError(key, str(path), "a folder name (empty given)")
     p = Path(path)
-    if p.exists() and not p.is_dir():
+    found = path_kind(p, key)
+    if found not in ("dir", "missing"):
         raise ConfigError(key, str(path), "an output folder, not an existing file")
-    parent = p.absolute()
-    while not parent.exists() and parent != parent.parent:
+    parent, kind = p.absolute(), found
+    while kind == "missing" and parent != parent.parent:  # the nearest ancestor that is there
         parent = parent.parent
-    if not parent.is_dir():
+        kind = path_kind(parent, key)
+    if kind != "dir":
         raise ConfigError(key, str(path), f"a folder that can be created ({parent} is a file)")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise ConfigError(key, str(path), f"a folder where files can be written ({parent} is not writable)")
-    if not p.exists():  # prove the folder can be made there (/proc refuses though root may write), leaving nothing
+    if found == "missing":  # prove the folder can be made there (/proc refuses though root may write), leaving nothing
         try:
             os.rmdir(tempfile.mkdtemp(prefix=".fri-mpc-probe.", dir=parent))
         except OSError as exc:

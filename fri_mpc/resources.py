@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from .errors import ConfigError
+from .paths import path_kind
 
 #: packages that hold packaged TOML files, searched in this order
 _CONFIG_PACKAGES = ("fri_mpc.configs", "fri_mpc.scenarios")
@@ -97,9 +98,10 @@ def resolve_file(path_or_name: str | Path, key: str, kind: str, packaged: str,
     name (``"an existing <kind> or <packaged>: <names>"``). A bare name has no folder and no ``.toml``.
     """
     p = Path(path_or_name)
-    if p.is_dir():
+    found = path_kind(p, key)
+    if found == "dir":
         raise ConfigError(key, str(p), f"a {kind}, not a directory")
-    if p.is_file():
+    if found == "file":
         return p
     text = str(path_or_name)
     if "/" not in text and "\\" not in text and not text.endswith(".toml") and text in names():

@@ -116,12 +116,23 @@ def _exit_code(argv) -> int:
     (["ude-response", "--corner", "x"], ["--corner", "'x'", "invalid float value"]),
     (["controllers", "extra"], ["unrecognized arguments", "extra"]),
     (["no_such_command"], ["invalid choice", "no_such_command"]),
+    # paths the system refuses outright, and a folder where a file is expected
+    (["run", "paper", "--out", "/proc/no/such/dir"], ["--out", "/proc/no/such/dir", "a folder that can be created"]),
+    (["campaign", "{folder}"], ["campaign", "dir.toml", "not a directory"]),
+    # a name longer than the file system allows (255 bytes): Path.exists() raises OSError there, not False
+    (["run", "{long}.toml"], ["config", "aaaa", "File name too long"]),
+    (["campaign", "{long}.toml"], ["campaign", "aaaa", "File name too long"]),
+    (["run", "paper", "--out", "{long}"], ["--out", "aaaa", "File name too long"]),
+    (["bench", "--scenario-dir", "{long}"], ["--scenario-dir", "aaaa", "File name too long"]),
+    (["run", "g1_stand", "--set", "humanoid.urdf={long}.urdf"], ["humanoid.urdf", "aaaa", "File name too long"]),
 ])
 def test_bad_files_and_argument_types_are_refused_in_one_line(tmp_path, capsys, monkeypatch, argv, words):
     """Exit 2 and one line naming the option or file, the value and what was expected; nothing ran."""
     _no_work(monkeypatch)
     (tmp_path / "empty.toml").write_text("")
-    assert _exit_code([a.format(empty=tmp_path / "empty.toml") for a in argv]) == 2
+    (tmp_path / "dir.toml").mkdir()
+    subs = {"empty": tmp_path / "empty.toml", "folder": tmp_path / "dir.toml", "long": tmp_path / ("a" * 300)}
+    assert _exit_code([a.format(**subs) for a in argv]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "Traceback" not in err[0] and "usage:" not in err[0], err
     assert all(w in err[0] for w in words), err[0]

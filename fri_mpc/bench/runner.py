@@ -29,6 +29,7 @@ import numpy as np
 from ..build import build_run
 from ..config import load_config
 from ..errors import ConfigError
+from ..paths import path_kind
 
 #: log signals kept for the benchmark's plots, and the decimation
 PLOT_SIGNALS = (
@@ -104,7 +105,7 @@ def discover_scenarios(directory: Path | None = None, names: Sequence[str] | Non
         where = "the packaged scenarios"
     else:
         directory = Path(directory) if directory else default_scenario_dir()
-        if not directory.is_dir():
+        if path_kind(directory, "--scenario-dir") != "dir":
             raise ConfigError("--scenario-dir", str(directory), "a folder with scenario .toml files")
         paths = [(p.stem, p) for p in sorted(directory.glob("*.toml"))]
         where = str(directory)

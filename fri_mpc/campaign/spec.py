@@ -45,6 +45,7 @@ from typing import Any, Mapping, Sequence
 
 from ..config import resolve_config
 from ..errors import ConfigError, UnknownNameError
+from ..paths import path_kind
 
 #: the distribution kinds of [campaign.sample]
 KINDS = ("uniform", "loguniform", "choice", "normal")
@@ -235,7 +236,7 @@ def _resolve_base(name_or_path: str, relative_to: Path) -> Path:
     if not isinstance(name_or_path, str) or not name_or_path:
         raise ConfigError("campaign.base", name_or_path, "a configuration file or a packaged name, e.g. 'push'")
     beside = relative_to / name_or_path
-    if not Path(name_or_path).is_absolute() and beside.is_file():
+    if not Path(name_or_path).is_absolute() and path_kind(beside, "campaign.base") == "file":
         return beside
     try:
         return resolve_config(name_or_path)
@@ -395,9 +396,9 @@ def check_file(name: str, value: Any, relative_to: Path | None = None) -> str:
     if not isinstance(value, str) or not value:
         raise ConfigError(name, value, "a file path")
     p = Path(value)
-    if relative_to is not None and not p.is_absolute() and (relative_to / p).is_file():
+    if relative_to is not None and not p.is_absolute() and path_kind(relative_to / p, name) == "file":
         p = relative_to / p
-    if not p.is_file():
+    if path_kind(p, name) != "file":
         raise ConfigError(name, value, "an existing file")
     return str(p.resolve())
 

@@ -51,6 +51,7 @@ from ..humanoid.robot import (
     locate_packaged_urdf,
 )
 from ..model import LIPMParameters
+from ..paths import path_kind
 from ..render.frames import FrameRecorder, VideoFrames
 from ..stepping.support import SteppingSupport
 from ..walking.feet import SoleFootstep
@@ -74,9 +75,7 @@ def robot_from_settings(settings, payload: bool = True) -> RobotDescription:
     """The robot of ``[humanoid]`` (ConfigError naming the key for a bad model, URDF or link)."""
     if settings.urdf:
         path = settings.urdf
-        from pathlib import Path
-
-        if not Path(path).is_file():
+        if path_kind(path, "humanoid.urdf") != "file":
             raise ConfigError("humanoid.urdf", path, "the path of an existing URDF file")
         feet, torso = (settings.left_foot_link, settings.right_foot_link), settings.torso_link
     else:
