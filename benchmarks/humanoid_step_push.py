@@ -22,13 +22,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
-from fri_mpc.bench.bisection import bisect_survival
+from fri_mpc.bench.bisection import Bracket, bisect_survival, force_table
 from fri_mpc.build import build_run
 from fri_mpc.config import load_config
-from fri_mpc.errors import ConfigError
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "g1_push_step.toml"
 MODES = {"ankle": "false", "step": "true"}
@@ -43,11 +41,10 @@ def outcome(mode: str, engine: str, force_N: float, duration_s: float, overrides
     return m
 
 
-def largest_push(mode: str, engine: str, high_N: float, tol_N: float, duration_s: float, overrides=()):
-    """``(largest survived, smallest felled, runs)`` in [N] (``inf`` felled: it survived ``high_N``), by the
-    benchmark's one bisection rule (fri_mpc.bench.bisection.bisect_survival)."""
-    b = bisect_survival(lambda f: not outcome(mode, engine, f, duration_s, overrides)["fell"], high_N, tol_N)
-    return b.low, b.high, b.runs
+def largest_push(mode: str, engine: str, high_N: float, tol_N: float, duration_s: float, overrides=()) -> Bracket:
+    """The bracket of the largest push survived, in [N] (``high`` inf: it survived ``high_N``), by the benchmark's one
+    bisection rule (fri_mpc.bench.bisection.bisect_survival)."""
+    return bisect_survival(lambda f: not outcome(mode, engine, f, duration_s, overrides)["fell"], high_N, tol_N)
 
 
 def main(argv=None) -> int:
@@ -59,28 +56,9 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=3.0, help="simulated seconds per run (the push ends at 1.1 s)")
     ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
     args = ap.parse_args(argv)
-    from fri_mpc.arguments import check_number
-
-    try:  # one line naming the option, its value and the range
-        check_number("--high", args.high, 1e-9, 1e6, "a force in N")
-        check_number("--tol", args.tol, 1e-9, 1e6, "a force in N")
-        check_number("--duration", args.duration, 1.1 + 1e-9, 3600.0, "simulated seconds past the push's end at 1.1 s")
-    except ConfigError as exc:
-        print(f"humanoid_step_push.py: {exc}", file=sys.stderr)
-        return 2
-    print("| mode | engine | largest push survived [N] | felled at [N] | runs | wall [s] |")
-    print("|---|---|---|---|---|---|")
-    for mode in args.modes:
-        for engine in args.engines:
-            t0 = time.perf_counter()
-            try:
-                lo, hi, runs = largest_push(mode, engine, args.high, args.tol, args.duration, args.set)
-            except ConfigError as exc:
-                print(f"humanoid_step_push.py: {exc}", file=sys.stderr)
-                return 2
-            print(f"| {mode} | {engine} | {lo:.0f} | {hi:.0f} | {runs} | {time.perf_counter() - t0:.0f} |",
-                  flush=True)
-    return 0
+    return force_table("humanoid_step_push.py", "mode", args.modes, args.engines,
+                       lambda mode, engine: largest_push(mode, engine, args.high, args.tol, args.duration, args.set),
+                       args.high, args.tol, args.duration, push_end_s=1.1)
 
 
 if __name__ == "__main__":

@@ -17,29 +17,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
-from pathlib import Path
 
-from fri_mpc.bench.bisection import bisect_survival
-from fri_mpc.build import build_run
-from fri_mpc.config import load_config
-from fri_mpc.errors import ConfigError
-
-CONFIG = Path(__file__).resolve().parents[1] / "configs" / "g1_walk_push.toml"
-
-
-def survives(controller: str, engine: str, force_N: float, duration_s: float) -> bool:
-    cfg = load_config(CONFIG, [f"controller.name={controller}", f"plant.engine=\"{engine}\"",
-                               f"disturbance.push_force_N={force_N}", f"simulation.duration_s={duration_s}"])
-    _, m = build_run(cfg).simulate()
-    return not m["fell"]
-
-
-def largest_push(controller: str, engine: str, high_N: float, tol_N: float, duration_s: float):
-    """``(largest survived, smallest felled, runs)`` in [N] (``inf`` felled: it survived ``high_N``), by the
-    benchmark's one bisection rule (fri_mpc.bench.bisection.bisect_survival)."""
-    b = bisect_survival(lambda f: survives(controller, engine, f, duration_s), high_N, tol_N)
-    return b.low, b.high, b.runs
+from fri_mpc.bench.bisection import bisect_survival, force_table
+from fri_mpc.bench.walking import PUSH_AFTER_S, push_run_s, walk_push_survives
 
 
 def main(argv=None) -> int:
@@ -48,25 +28,15 @@ def main(argv=None) -> int:
     ap.add_argument("--engines", nargs="+", default=["humanoid", "lipm"])
     ap.add_argument("--high", type=float, default=160.0, help="top of the bracket, in [N]")
     ap.add_argument("--tol", type=float, default=5.0, help="bisection tolerance, in [N]")
-    ap.add_argument("--duration", type=float, default=6.5, help="simulated seconds per run (the push ends at 5 s)")
+    ap.add_argument("--duration", type=float, default=push_run_s(),
+                    help=f"simulated seconds per run (default: {PUSH_AFTER_S:g} s after the push, which ends at 5 s)")
     args = ap.parse_args(argv)
-    if not (args.high > 0 and args.tol > 0 and args.duration > 5.0):
-        print("humanoid_walk_push.py: --high and --tol must be > 0 N and --duration > 5 s (the push ends at 5 s)",
-              file=sys.stderr)
-        return 2
-    print("| controller | engine | largest push survived [N] | felled at [N] | runs | wall [s] |")
-    print("|---|---|---|---|---|---|")
-    for controller in args.controllers:
-        for engine in args.engines:
-            t0 = time.perf_counter()
-            try:
-                lo, hi, runs = largest_push(controller, engine, args.high, args.tol, args.duration)
-            except ConfigError as exc:
-                print(f"humanoid_walk_push.py: {exc}", file=sys.stderr)
-                return 2
-            print(f"| {controller} | {engine} | {lo:.0f} | {hi:.0f} | {runs} | {time.perf_counter() - t0:.0f} |",
-                  flush=True)
-    return 0
+    # the bench's own survival test (fri_mpc/bench/walking.py), on runs of --duration
+    length = (f"simulation.duration_s={args.duration!r}",)
+    return force_table("humanoid_walk_push.py", "controller", args.controllers, args.engines,
+                       lambda c, engine: bisect_survival(lambda f: walk_push_survives(c, engine, f, length),
+                                                         args.high, args.tol),
+                       args.high, args.tol, args.duration, push_end_s=push_run_s() - PUSH_AFTER_S)
 
 
 if __name__ == "__main__":

@@ -38,8 +38,10 @@ guided and a plain search can find different crossings there.
 from __future__ import annotations
 
 import math
+import sys
+import time
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Sequence
 
 from ..errors import ConfigError
 
@@ -120,3 +122,36 @@ def bisect_survival(
     if progress is not None:
         progress(1.0)
     return Bracket(lo, hi, runs, False)
+
+
+def force_table(prog: str, first: str, items: Sequence[str], engines: Sequence[str],
+                largest: Callable[[str, str], Bracket], high_N: float, tol_N: float, duration_s: float,
+                push_end_s: float) -> int:
+    """The command line of a push-force search (``benchmarks/humanoid_step_push.py``, ``humanoid_walk_push.py``).
+
+    Refuses ``--high``, ``--tol`` and a ``--duration`` that ends before the
+    push (``push_end_s``) in one line; then prints one Markdown row per
+    ``(item, engine)`` of ``largest(item, engine)``'s bracket (survived, felled,
+    runs) and its wall time, the first column headed ``first``. Returns the
+    exit code: 0, or 2 after a one-line refusal (a ``ConfigError`` of a run's
+    configuration included).
+    """
+    from ..arguments import check_number
+
+    try:
+        check_number("--high", high_N, 1e-9, 1e6, "a force in N")
+        check_number("--tol", tol_N, 1e-9, 1e6, "a force in N")
+        check_number("--duration", duration_s, push_end_s + 1e-9, 3600.0,
+                     f"simulated seconds past the push's end at {push_end_s:g} s")
+        print(f"| {first} | engine | largest push survived [N] | felled at [N] | runs | wall [s] |")
+        print("|---|---|---|---|---|---|")
+        for item in items:
+            for engine in engines:
+                t0 = time.perf_counter()
+                b = largest(item, engine)
+                wall_s = time.perf_counter() - t0
+                print(f"| {item} | {engine} | {b.low:.0f} | {b.high:.0f} | {b.runs} | {wall_s:.0f} |", flush=True)
+    except ConfigError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 2
+    return 0
