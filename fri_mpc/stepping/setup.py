@@ -85,10 +85,11 @@ def _check_humanoid_step(cfg: Any) -> None:
     if st.max_step_length_m > feet.max_step_length_m:
         raise ConfigError("stepping.max_step_length_m", st.max_step_length_m,
                           f"at most the legs' reach {feet.max_step_length_m:.3f} m (posture.reach_limit_m)")
-    if st.min_step_width_m < SOLE_GAP_M + 2 * float(np.max(np.abs(feet.left_sole.vertices_m[:, 1]))):
+    side_by_side_m = SOLE_GAP_M + 2 * float(np.max(np.abs(feet.left_sole.vertices_m[:, 1])))
+    if st.min_step_width_m < side_by_side_m:
         raise ConfigError("stepping.min_step_width_m", st.min_step_width_m,
-                          f"at least {SOLE_GAP_M + 2 * float(np.max(np.abs(feet.left_sole.vertices_m[:, 1]))):.3f} m "
-                          "(the soles side by side, apart by a gap so the feet never touch)")
+                          f"at least {side_by_side_m:.3f} m (the soles side by side, apart by a gap so the feet "
+                          "never touch)")
     shortest = _travel_m(st, feet.width_m) * feet.swing_time_per_m_s
     if st.min_swing_time_s < shortest:
         raise ConfigError("stepping.min_swing_time_s", st.min_swing_time_s,
