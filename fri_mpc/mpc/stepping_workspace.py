@@ -37,6 +37,7 @@ import numpy as np
 
 from ..errors import SolverError
 from ..support import SupportPolygon
+from .backends.daqp_ import DAQP_INF, DAQP_TIME_LIMIT, rounded_time_limit_s
 from .stepping import SAMPLES_AFTER_TOUCHDOWN, STEP_QP_PERIOD_S, SteppingWeights, StepPlan, capture_matrices
 
 try:
@@ -44,14 +45,8 @@ try:
 except ImportError:  # pragma: no cover - daqp is a core dependency
     daqp = None
 
-#: DAQP's infinity
-DAQP_INF = 1e30
 #: touchdown times within this of a sample start are on it, in [s] (as in fri_mpc/mpc/stepping.py)
 TIME_TOL_S = 1e-9
-#: DAQP's exit flag for a solve stopped by its time limit
-DAQP_TIME_LIMIT = -7
-#: granularity of the time limit handed to DAQP, in [s] (as fri_mpc/mpc/backends/daqp_.py's)
-TIME_LIMIT_STEP_S = 50e-6
 #: shapes kept at most (a run's swings use a handful; a bound in case a caller varies the polygons)
 MAX_SHAPES = 64
 
@@ -222,8 +217,7 @@ class SteppingQP:
         """
         shape = self._get(samples_before_touchdown(self.first_period_s, time_to_touchdown_s), stance_rel, landed_rel,
                           region_rel)
-        if time_limit_s > 0:
-            time_limit_s = max(math.floor(time_limit_s / TIME_LIMIT_STEP_S) * TIME_LIMIT_STEP_S, TIME_LIMIT_STEP_S)
+        time_limit_s = rounded_time_limit_s(time_limit_s)
         if time_limit_s != shape.time_limit_s:  # settings are rewritten only when the rounded limit changes
             shape.time_limit_s = float(time_limit_s)
             shape.model.settings = {"time_limit": shape.time_limit_s}

@@ -96,6 +96,16 @@ def split_polygon(A_k: np.ndarray, b_k: np.ndarray):
 
 #: granularity of the time limit handed to DAQP, in [s] (:meth:`DAQPBackend.set_time_limit`)
 TIME_LIMIT_STEP_S = 50e-6
+#: DAQP's exit flag for a solve stopped by its time limit
+DAQP_TIME_LIMIT = -7
+
+
+def rounded_time_limit_s(time_limit_s: float) -> float:
+    """A time limit for DAQP's settings, in [s]: rounded down to :data:`TIME_LIMIT_STEP_S`, at least one step (0 stays
+    0: none), so that a limit that varies by microseconds from call to call leaves the settings as they are."""
+    if time_limit_s > 0:
+        return max(math.floor(time_limit_s / TIME_LIMIT_STEP_S) * TIME_LIMIT_STEP_S, TIME_LIMIT_STEP_S)
+    return time_limit_s
 #: working-set slots for diagonal polygon rows beyond the terminal rows (grown when full)
 CANDIDATE_SLOTS = 8
 #: a candidate this close to its edge at a solution with violated rows joins the set too, in [m]
@@ -239,8 +249,7 @@ class DAQPBackend(Backend):
         left the limit is 50 us (zero would mean none), and the controller
         abandons the late answer as it does any other.
         """
-        if time_limit_s > 0:
-            time_limit_s = max(math.floor(time_limit_s / TIME_LIMIT_STEP_S) * TIME_LIMIT_STEP_S, TIME_LIMIT_STEP_S)
+        time_limit_s = rounded_time_limit_s(time_limit_s)
         if time_limit_s != self._time_limit:
             self._time_limit = float(time_limit_s)
             if self._model is not None:
