@@ -35,9 +35,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..daqp_codes import DAQP_INF, exit_status
 from ..errors import SolverError
 from ..support import SupportPolygon
-from .backends.daqp_ import DAQP_INF, DAQP_TIME_LIMIT, rounded_time_limit_s
+from .backends.daqp_ import rounded_time_limit_s
 from .stepping import SAMPLES_AFTER_TOUCHDOWN, STEP_QP_PERIOD_S, SteppingWeights, StepPlan, capture_matrices
 
 try:
@@ -244,7 +245,7 @@ class SteppingQP:
         if exitflag <= 0:
             f_nom = np.asarray(stance_ankle_m, float) + region_rel.project(np.zeros(2))
             stance = stance_rel.transformed(np.asarray(stance_ankle_m, float))
-            status = {-1: "infeasible", DAQP_TIME_LIMIT: "time_limit"}.get(int(exitflag), "error")
+            status = exit_status(exitflag)
             return StepPlan(stance.project(np.asarray(capture_point_m, float)), f_nom, float("inf"), status)
         cops = np.column_stack([z[:N], z[N:2 * N]])
         return StepPlan(cops[0].copy(), np.array([z[2 * N], z[2 * N + 1]]), float(z[2 * N + 2]), "optimal", cops,

@@ -40,14 +40,12 @@ import mujoco
 import numpy as np
 from scipy.linalg import lapack
 
+from ..daqp_codes import DAQP_INF, SENSE_EQUALITY
 from ..errors import ConfigError
 from ..humanoid.robot import RobotDescription
 from .contacts import ContactState, pyramid_edges
 from .tasks import CoMForceTask, CoPTask, OrientationTask, PostureTask, SwingFootTask
 
-DAQP_INF = 1e30
-#: DAQP's constraint sense bits: an equality is ACTIVE | IMMUTABLE
-_EQ = 5
 EDGES = 4
 
 
@@ -116,7 +114,7 @@ class WholeBodyQP:
         self.bl = np.full(nb + self.n_rows, -DAQP_INF)
         self.bl[:nb] = 0.0
         self.sense = np.zeros(nb + self.n_rows, dtype=np.int32)
-        self.sense[nb : nb + 18] = _EQ
+        self.sense[nb : nb + 18] = SENSE_EQUALITY
         f_min = float(settings.min_point_force_N)
         if 2 * k * f_min >= mass_kg * gravity_mps2:
             raise ConfigError("humanoid.min_point_force_N", f_min,
@@ -244,7 +242,7 @@ class WholeBodyQP:
             self.bl[:nb] = np.where(np.repeat(pressed, EDGES), self._beta_min if self._standing else 0.0, 0.0)
             for i in range(2):
                 s = slice(nb + 6 + 6 * i, nb + 12 + 6 * i)
-                self.sense[s] = _EQ if held[i] else 0
+                self.sense[s] = SENSE_EQUALITY if held[i] else 0
                 if not held[i]:
                     self.bu[s] = DAQP_INF
                     self.bl[s] = -DAQP_INF
@@ -352,7 +350,7 @@ class WholeBodyQP:
         indices, or None.
         """
         nb, n = self.n_beta, self.n
-        rows = np.flatnonzero(self.sense[nb:] == _EQ)
+        rows = np.flatnonzero(self.sense[nb:] == SENSE_EQUALITY)
         off = np.flatnonzero(self.bu[:nb] <= 0.0)  # beta of points that do not touch: fixed at 0
         n_lo = 0
         if active is None:
@@ -495,7 +493,7 @@ class WholeBodyQP:
         f = self.forces_N
         mu = self.settings.wbc_friction_coefficient
         Az = self.A @ z
-        eq_rows = self.sense[nb:] == _EQ
+        eq_rows = self.sense[nb:] == SENSE_EQUALITY
         lo, hi = self.bl[nb:], self.bu[nb:]
         dyn = float(np.max(np.abs(Az[:6] - hi[:6])))
         feet = float(np.max(np.abs((Az - hi)[6:18][eq_rows[6:18]]), initial=0.0))

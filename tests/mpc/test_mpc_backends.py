@@ -115,7 +115,8 @@ def test_daqp_split_of_a_polygon_into_bounds_and_general_rows():
     the tighter bounds."""
     import math
 
-    from fri_mpc.mpc.backends.daqp_ import DAQP_INF, split_polygon
+    from fri_mpc.daqp_codes import DAQP_INF
+    from fri_mpc.mpc.backends.daqp_ import split_polygon
     from fri_mpc.mpc.polygons import padded_halfplanes
     from fri_mpc.support import SupportPolygon, nao_sole
 

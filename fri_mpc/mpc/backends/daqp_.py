@@ -40,6 +40,7 @@ import time
 
 import numpy as np
 
+from ...daqp_codes import DAQP_INF, exit_status
 from ...errors import SolverError
 from ..qp import QPStructure, QPUpdate
 from .base import Backend, BackendResult
@@ -49,18 +50,6 @@ try:
 except ImportError:  # pragma: no cover - daqp is a core dependency
     daqp = None
 
-DAQP_INF = 1e30
-_EXITFLAGS = {
-    1: "optimal",
-    2: "optimal",  # soft optimal: this QP has no soft rows
-    -1: "infeasible",
-    -2: "error",  # cycling
-    -3: "error",  # unbounded
-    -4: "max_iter",
-    -5: "error",  # non-convex
-    -6: "error",  # overdetermined initial active set
-    -7: "time_limit",
-}
 _AXIS_TOL = 1e-12
 
 
@@ -96,8 +85,6 @@ def split_polygon(A_k: np.ndarray, b_k: np.ndarray):
 
 #: granularity of the time limit handed to DAQP, in [s] (:meth:`DAQPBackend.set_time_limit`)
 TIME_LIMIT_STEP_S = 50e-6
-#: DAQP's exit flag for a solve stopped by its time limit
-DAQP_TIME_LIMIT = -7
 
 
 def rounded_time_limit_s(time_limit_s: float) -> float:
@@ -276,7 +263,7 @@ class DAQPBackend(Backend):
                 self.rounds += 1
                 x, _, exitflag, info = self._model.solve()
                 iters += int(info.get("iterations", 0))
-                st = _EXITFLAGS.get(int(exitflag), "error")
+                st = exit_status(exitflag)
                 if st != "optimal" or not len(self._cand):
                     break
                 N = self.structure.horizon
