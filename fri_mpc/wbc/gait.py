@@ -160,6 +160,19 @@ class PlannedSwing:
     landing: tuple[float, float, float]  # x, y, yaw of the foot frame
 
 
+def _planned_swings(plan: FootstepPlan) -> tuple[PlannedSwing, ...]:
+    """A footstep plan's swings: the foot that lands in each single support, its times and its landing pose."""
+    f = plan.footsteps
+    swings = []
+    for ph in plan.phases:
+        if ph.kind == "single":
+            k = ph.index // 2 + 1  # SSP_k is phase 2k - 1
+            land = f[k + 1]
+            swings.append(PlannedSwing(k, 0 if land.side == "left" else 1, ph.start_s, ph.end_s,
+                                       (land.position_m[0], land.position_m[1], land.yaw_rad)))
+    return tuple(swings)
+
+
 class Gait:
     """Per-foot modes, the swing reference and the walking figures over one run (module docstring).
 
@@ -168,19 +181,12 @@ class Gait:
     the swing's bump. Feet are indexed 0 (left), 1 (right).
     """
 
-    def __init__(self, plan: FootstepPlan, foot_height_m: float, step_height_m: float) -> None:
+    def __init__(self, plan: FootstepPlan | None, foot_height_m: float, step_height_m: float) -> None:
         self.plan = plan
         self.foot_height_m = float(foot_height_m)
         self.step_height_m = float(step_height_m)
-        f = plan.footsteps
-        swings = []
-        for ph in plan.phases:
-            if ph.kind == "single":
-                k = ph.index // 2 + 1  # SSP_k is phase 2k - 1
-                land = f[k + 1]
-                swings.append(PlannedSwing(k, 0 if land.side == "left" else 1, ph.start_s, ph.end_s,
-                                           (land.position_m[0], land.position_m[1], land.yaw_rad)))
-        self.swings = tuple(swings)
+        #: the plan's swings, one per single support (none without a plan: :class:`CommandedGait`)
+        self.swings = () if plan is None else _planned_swings(plan)
         self.reset()
 
     def reset(self) -> None:
@@ -352,11 +358,7 @@ class CommandedGait(Gait):
     def __init__(self, schedule, foot_height_m: float, step_height_m: float, landing_yaw_rad: float = 0.0) -> None:
         self.schedule = schedule
         self.landing_yaw_rad = float(landing_yaw_rad)
-        self.plan = None
-        self.foot_height_m = float(foot_height_m)
-        self.step_height_m = float(step_height_m)
-        self.swings = ()
-        self.reset()
+        super().__init__(None, foot_height_m, step_height_m)
 
     def reset(self) -> None:
         super().reset()
