@@ -13,11 +13,9 @@ leg's angular momentum, the whole-body controller's CoP error, docs/humanoid.md,
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any
 
-from ..errors import ConfigError
+from ..config.settings import SteppingSettings
 
 
 @dataclass(frozen=True)
@@ -38,15 +36,13 @@ class StepPolicy:
     landing_freeze_fraction: float
 
     def __post_init__(self) -> None:
-        w = self.trigger_estimate_weight
-        if not (isinstance(w, (int, float)) and math.isfinite(w) and 0.0 <= w <= 1.0):
-            raise ConfigError("stepping.trigger_estimate_weight", w, "a share in [0, 1]")
-        f = self.landing_freeze_fraction
-        if not (isinstance(f, (int, float)) and math.isfinite(f) and 0.0 < f <= 1.0):
-            raise ConfigError("stepping.landing_freeze_fraction", f, "a share of the swing in (0, 1]")
+        # the ranges are the [stepping] section's: a policy built from Python is checked by the same rule
+        SteppingSettings(trigger_estimate_weight=self.trigger_estimate_weight,
+                         estimate_in_landing=self.estimate_in_landing,
+                         landing_freeze_fraction=self.landing_freeze_fraction)
 
     @classmethod
-    def from_settings(cls, stepping: Any) -> "StepPolicy":
+    def from_settings(cls, stepping: SteppingSettings) -> "StepPolicy":
         """The policy of a ``[stepping]`` section (a ``SteppingSettings``)."""
         return cls(float(stepping.trigger_estimate_weight), bool(stepping.estimate_in_landing),
                    float(stepping.landing_freeze_fraction))

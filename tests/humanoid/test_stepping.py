@@ -120,6 +120,14 @@ def test_a_share_outside_its_range_is_refused(key, value):
         StepPolicy(**args)
 
 
+def test_a_policy_built_from_python_is_checked_by_the_sections_rule():
+    # StepPolicy validates through SteppingSettings: a flag that is not one is refused as in a config file
+    with pytest.raises(ConfigError, match="stepping.estimate_in_landing"):
+        StepPolicy(1.0, "maybe", 1.0)
+    with pytest.raises(ConfigError, match="stepping.estimate_in_landing"):
+        load_config(CONFIG, {"stepping.estimate_in_landing": "maybe"})
+
+
 #: the push of the fixture: 1.5x the 125 N ankle-only mpc_ude survives on the G1 (docs/humanoid.md, "Stepping")
 PUSH_N = 190.0
 
