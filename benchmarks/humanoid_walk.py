@@ -19,41 +19,23 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
 
-from fri_mpc.build import build_run
+from fri_mpc.bench.walking import walk_record
 from fri_mpc.config import load_config
 from fri_mpc.errors import ConfigError
-
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
-
-
-def fri_rms_m(metrics: dict) -> float:
-    """The FRI error's RMS over the error window, both axes together, in [m]."""
-    return math.hypot(metrics["axes"]["x"]["fri_error_rms_m"], metrics["axes"]["y"]["fri_error_rms_m"])
+from fri_mpc.resources import find_config
 
 
 def run_one(config: str, controller: str, engine: str, overrides=()) -> dict:
-    """One run's figures (see the module docstring)."""
+    """One run's record (fri_mpc.bench.walking.walk_record, without the paths) and its real-time factor,
+    building included."""
     t0 = time.perf_counter()
-    run = build_run(load_config(CONFIGS / config, [f"controller.name={controller}", f"plant.engine=\"{engine}\"",
-                                                   *overrides]))
-    _, m = run.simulate()
-    wall = time.perf_counter() - t0
-    out = {"config": config, "controller": controller, "engine": engine, "fell": bool(m["fell"]),
-           "fall_time_s": m.get("fall_time_s"), "fri_rms_m": fri_rms_m(m), "simulated_s": m["simulated_time_s"],
-           "rtf": m["simulated_time_s"] / wall}
-    if "walking" in m:
-        w = m["walking"]
-        out.update(slip_max_m=w["slip_max_m"], landing_error_max_m=w["landing_error_max_m"],
-                   early=w["early_landings"], late=w["late_landings"], steps=f"{w['steps_landed']}/{w['steps_planned']}")
-    if "lipm_residual" in m:
-        out.update(residual_rms_mps2=m["lipm_residual"]["rms_mps2"],
-                   ude_error_rms_mps2=m["lipm_residual"].get("ude_error_rms_mps2"))
-    return out
+    rec = walk_record(config.removesuffix(".toml"), controller, engine, overrides, paths=False)
+    rec["rtf"] = rec["simulated_time_s"] / (time.perf_counter() - t0)
+    return rec
 
 
 def _f(v, scale=1.0, fmt="{:.2f}") -> str:
@@ -67,6 +49,18 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="an override for every run")
     ap.add_argument("--json", type=Path, help="also write the rows to this file")
     args = ap.parse_args(argv)
+    for config in args.configs:  # refused before any run: a missing configuration, a bad override
+        path = find_config(config.removesuffix(".toml"))
+        if path is None:
+            print(f"humanoid_walk.py: --configs {config!r}: expected a packaged configuration (configs/), e.g. "
+                  "g1_walk.toml", file=sys.stderr)
+            return 2
+        try:
+            for controller in args.controllers:
+                load_config(path, [f"controller.name={controller}", *args.set])
+        except ConfigError as exc:
+            print(f"humanoid_walk.py: {exc}", file=sys.stderr)
+            return 2
     rows = []
     print("| config | controller | G1 fell | FRI RMS G1 [mm] | FRI RMS LIPM [mm] | ratio | slip max [mm] | "
           "landing err max [mm] | early/late | steps | residual RMS [m/s^2] | UDE err RMS [m/s^2] | RTF G1 |")
@@ -81,11 +75,14 @@ def main(argv=None) -> int:
                 return 2
             rows += [g1, lipm]
             ratio = g1["fri_rms_m"] / lipm["fri_rms_m"] if lipm["fri_rms_m"] > 0 else float("nan")
+            w = g1.get("walking") or {}
             print(f"| {config[:-5]} | {controller} | {'yes' if g1['fell'] else 'no'}"
                   f"{'' if not lipm['fell'] else ' (LIPM fell)'} | {_f(g1['fri_rms_m'], 1e3)} | "
-                  f"{_f(lipm['fri_rms_m'], 1e3)} | {ratio:.2f} | {_f(g1.get('slip_max_m'), 1e3, '{:.3f}')} | "
-                  f"{_f(g1.get('landing_error_max_m'), 1e3, '{:.3f}')} | {g1.get('early', '-')}/{g1.get('late', '-')} | "
-                  f"{g1.get('steps', '-')} | {_f(g1.get('residual_rms_mps2'), 1, '{:.3f}')} | "
+                  f"{_f(lipm['fri_rms_m'], 1e3)} | {ratio:.2f} | {_f(w.get('slip_max_m'), 1e3, '{:.3f}')} | "
+                  f"{_f(w.get('landing_error_max_m'), 1e3, '{:.3f}')} | "
+                  f"{w.get('early_landings', '-')}/{w.get('late_landings', '-')} | "
+                  f"{w.get('steps_landed', '-')}/{w.get('steps_planned', '-')} | "
+                  f"{_f(g1.get('lipm_residual_rms_mps2'), 1, '{:.3f}')} | "
                   f"{_f(g1.get('ude_error_rms_mps2'), 1, '{:.3f}')} | {g1['rtf']:.2f} |", flush=True)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))

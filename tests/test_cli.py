@@ -244,6 +244,8 @@ def test_realtime_enforces_the_deadline_and_the_default_does_not(tmp_path):
     ("soak.py", ["--minutes", "x"], ["--minutes", "'x'", "invalid float value"]),
     ("humanoid_step_push.py", ["--tol", "-1"], ["--tol", "-1.0", "a force in N"]),
     ("humanoid_walk_push.py", ["--duration", "4"], ["--duration", "4.0", "the push's end at 5 s"]),
+    ("humanoid_walk.py", ["--configs", "nosuch.toml"], ["--configs", "'nosuch.toml'", "packaged configuration"]),
+    ("humanoid_walk.py", ["--controllers", "nope"], ["controller.name", "'nope'", "one of"]),
 ])
 def test_benchmark_scripts_refuse_bad_arguments_in_one_line(tmp_path, script, argv, words):
     """Each repository script refuses a bad value, name or --json path at once: exit 2, one line, no traceback."""

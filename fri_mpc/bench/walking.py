@@ -75,24 +75,35 @@ def _overrides(quick: bool) -> list[str]:
     return [f"reference.n_steps={QUICK_STEPS}", f"simulation.duration_s={end + 0.5!r}"]
 
 
+def fri_rms_m(metrics: dict) -> float:
+    """The eq.-(9) FRI error's RMS over the error window, both axes together, in [m]."""
+    return math.hypot(metrics["axes"]["x"]["fri_error_rms_m"], metrics["axes"]["y"]["fri_error_rms_m"])
+
+
+def walk_record(config: str, controller: str, engine: str, overrides: Sequence[str] = (), paths: bool = True) -> dict:
+    """One (controller, engine) run of the packaged walk ``config`` (a name in configs/, no suffix): the section's
+    record (module docstring), with the figure's paths if ``paths``."""
+    cfg = load_config(g1_config(config), [f"controller.name={controller}", f"plant.engine={engine}", *overrides])
+    run = build_run(cfg)
+    log, m = run.simulate()
+    residual = m.get("lipm_residual") or {}
+    rec = {"controller": controller, "engine": engine, "fell": bool(m["fell"]), "fall_time_s": m.get("fall_time_s"),
+           "fri_rms_m": fri_rms_m(m), "simulated_time_s": m["simulated_time_s"], "walking": m.get("walking"),
+           "lipm_residual_rms_mps2": residual.get("rms_mps2"), "ude_error_rms_mps2": residual.get("ude_error_rms_mps2")}
+    if paths:
+        every = max(1, int(round(PATH_SAMPLE_S / cfg.simulation.control_period_s)))
+        cop = log["cop_measured_m"] if "cop_measured_m" in log.signals else log["cop_applied_m"]
+        rec["com_path_m"] = np.asarray(log["com_m"])[::every].tolist()
+        rec["cop_path_m"] = np.asarray(cop)[::every].tolist()
+        if engine == ENGINES[0]:
+            rec["footprints_m"] = [f.sole().vertices_m.tolist() for f in run.reference.plan.footsteps]
+    return rec
+
+
 def walk_job(job: tuple) -> dict:
     """One (controller, engine) run of the walk; module-level for a worker process."""
     controller, engine, overrides = job
-    cfg = load_config(g1_config(WALK_CONFIG), [f"controller.name={controller}", f"plant.engine={engine}",
-                                               *overrides])
-    run = build_run(cfg)
-    log, m = run.simulate()
-    every = max(1, int(round(PATH_SAMPLE_S / cfg.simulation.control_period_s)))
-    cop = log["cop_measured_m"] if "cop_measured_m" in log.signals else log["cop_applied_m"]
-    rec = {"controller": controller, "engine": engine, "fell": bool(m["fell"]), "fall_time_s": m.get("fall_time_s"),
-           "fri_rms_m": math.hypot(m["axes"]["x"]["fri_error_rms_m"], m["axes"]["y"]["fri_error_rms_m"]),
-           "simulated_time_s": m["simulated_time_s"], "walking": m.get("walking"),
-           "lipm_residual_rms_mps2": (m.get("lipm_residual") or {}).get("rms_mps2"),
-           "ude_error_rms_mps2": (m.get("lipm_residual") or {}).get("ude_error_rms_mps2"),
-           "com_path_m": np.asarray(log["com_m"])[::every].tolist(), "cop_path_m": np.asarray(cop)[::every].tolist()}
-    if engine == ENGINES[0]:
-        rec["footprints_m"] = [f.sole().vertices_m.tolist() for f in run.reference.plan.footsteps]
-    return rec
+    return walk_record(WALK_CONFIG, controller, engine, overrides)
 
 
 def walking_section(quick: bool, jobs: int, progress: Callable[[int, int], None] | None = None,

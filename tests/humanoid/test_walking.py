@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fri_mpc.bench.walking import fri_rms_m
 from fri_mpc.build import build_run
 from fri_mpc.config import load_config
 from fri_mpc.errors import ConfigError
@@ -220,11 +221,8 @@ def test_the_lipm_engine_walks_the_same_plan(two_steps):
     assert m["engine"] == "lipm" and not m["fell"]
     # the G1's FRI error beside the exact LIPM's on the same plan: the full 12-step walks measure 2.1-2.4x
     # (docs/humanoid.md, "Walking"; target 3x), these two steps 2.95x (measured); both axes' norm, as
-    # benchmarks/humanoid_walk.py reports
-    def fri(metrics):
-        return math.hypot(metrics["axes"]["x"]["fri_error_rms_m"], metrics["axes"]["y"]["fri_error_rms_m"])
-
-    assert 1.0 < fri(two_steps[2]) / fri(m) < 4.0
+    # benchmarks/humanoid_walk.py and the bench report
+    assert 1.0 < fri_rms_m(two_steps[2]) / fri_rms_m(m) < 4.0
 
 
 # -- bad input --------------------------------------------------------------------------------------------------
