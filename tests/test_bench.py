@@ -420,6 +420,7 @@ def test_a_bench_into_an_earlier_bench_clears_its_files_and_says_so(tmp_path, ca
     assert (out / "paper_double_support_fri.png").exists()
     (out / "notes.txt").write_text("mine")
     (out / "capability.png").write_bytes(b"\x89PNG old")  # a section this bench does not run
+    (out / "humanoid_step_mpc_ude.mp4").write_bytes(b"old clip")  # the full bench's stepping clip
     capsys.readouterr()
     rc = run_bench(BenchOptions(out=out, controllers=["sfc"], scenarios=["paper_unbounded"], jobs=1, scenario_dir=scen,
                                 capability=False, ude_sweep=False, speed=False, engines=False, progress=False))
@@ -429,6 +430,7 @@ def test_a_bench_into_an_earlier_bench_clears_its_files_and_says_so(tmp_path, ca
     pngs = sorted(p.name for p in out.glob("*.png"))
     assert pngs == ["paper_unbounded_cop.png", "paper_unbounded_fri.png", "step_time.png"]  # sfc: no estimate figure
     assert (out / "notes.txt").read_text() == "mine"
+    assert not (out / "humanoid_step_mpc_ude.mp4").exists()
 
 
 def test_the_figures_bar_counts_the_scenarios(tmp_path, capsys):

@@ -232,6 +232,8 @@ def push_clips(controllers: Sequence[str] = CLIP_CONTROLLERS) -> list[Clip]:
 
 #: the stepping clip: ``configs/g1_push_step.toml`` as shipped (its push, stepping ``mpc_ude``)
 STEP_CLIP = Clip("humanoid_step_mpc_ude.mp4", "g1_push_step", "mpc_ude")
+#: every clip file a full bench writes (an earlier bench's are cleared: fri_mpc.bench.suite.clear_earlier_bench)
+CLIP_FILES = (*(clip_name(c) for c in CLIP_CONTROLLERS), STEP_CLIP.file)
 
 
 def write_clips(out: Path, clips: Sequence[Clip], overrides: Sequence[str] = (), jobs: int = 1) -> list[dict]:

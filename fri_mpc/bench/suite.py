@@ -21,6 +21,7 @@ from ..errors import UnknownNameError
 from ..io import check_output_dir, prepare_output_dir, write_json
 from ..progress import progress_bar
 from . import figures, report
+from .humanoid import CLIP_FILES
 from .options import BenchOptions, StageProgress
 from .runner import QUICK_DURATION_S, Cell, check_cells, discover_scenarios, pool_map, run_matrix, versions
 from .stages import (
@@ -40,7 +41,7 @@ from .stagetime import StageClock
 #: the files a bench writes under fixed names (the per-scenario figures follow :data:`SCENARIO_FIGURES`)
 BENCH_FILES = ("results.json", "results.md", "mpc_step.json", "peers.json", "step_time.png", "capability.png",
                "ude_sweep.png", "engines_tilt.png", "stepping.png", "humanoid_capability.png", "humanoid_walk.png",
-               "humanoid_push_sfc_ude.mp4", "humanoid_push_mpc_ude.mp4")
+               *CLIP_FILES)
 
 #: the per-scenario figures, ``<scenario><suffix>``
 SCENARIO_FIGURES = ("_fri.png", "_cop.png", "_ude.png")
