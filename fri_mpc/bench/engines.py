@@ -28,6 +28,7 @@ import numpy as np
 
 from ..build import build_run
 from ..config import load_config
+from .bisection import bisect_survival
 from .runner import Cell, Scenario, pool_map
 
 ENGINES = ("lipm", "mujoco")
@@ -198,8 +199,6 @@ MUJOCO_BRACKET = 1.25
 def _bisect_on_mujoco(controller: str, path: Path, low: float, high: float, tol: float,
                       overrides: Sequence[str]) -> dict:
     """The benchmark's one bisection rule (:func:`fri_mpc.bench.bisection.bisect_survival`) on MuJoCo's survival."""
-    from .bisection import bisect_survival
-
     r = bisect_survival(lambda a: _survives_on_mujoco(path, controller, a, overrides), high, tol, low=low)
     return {"controller": controller, "amplitude_mps2": r.low, "upper_mps2": r.high, "runs": r.runs,
             "saturated": r.saturated}

@@ -38,7 +38,6 @@ PEERS_LINES_SCALE = 60.0
 PEERS_STEPS = 100
 
 
-
 def _engines(opts: BenchOptions, scenarios, ctrls: Sequence[str], overrides: Sequence[str], out: Path,
              records: Sequence[dict] = ()) -> dict:
     """Every standing scenario on both engines (exact LIPM and MuJoCo), the tilt figure and the speed ratio.

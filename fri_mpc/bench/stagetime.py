@@ -76,10 +76,3 @@ class StageClock:
     def as_records(self) -> list[dict]:
         """The stages for ``results.json``'s header: one dict per stage, in the order they ran."""
         return [asdict(t) for t in self.times]
-
-    def total(self) -> StageTime:
-        """The stages added up (the load: the first start and the last end)."""
-        if not self.times:
-            return StageTime("total", 0.0, 0.0, None, None)
-        return StageTime("total", sum(t.wall_s for t in self.times), sum(t.cpu_s for t in self.times),
-                         self.times[0].load_start, self.times[-1].load_end)
