@@ -336,10 +336,8 @@ class _MPCController(Controller):
             limit_s = left_s if limit_s <= 0.0 else min(left_s, limit_s)
         if not missed:
             try:
-                # the fixed landing by keyword, and only when there is one (the free QP's call is as before)
-                fixed = {} if landing_fixed_m is None else {"landing_fixed_m": landing_fixed_m}
                 plan = self._step_qp.solve(self._touchdown_s - t, q, self._cop_prev, ankle, sole_rel,
-                                           mirrored(sole_rel), region_rel, limit_s, **fixed)
+                                           mirrored(sole_rel), region_rel, limit_s, landing_fixed_m=landing_fixed_m)
             except FriMpcError:
                 plan = None
             self.step_qp_solves += 1

@@ -63,8 +63,9 @@ def test_workspace_plans_equal_the_old_route_on_a_pushed_run(direction):
     qp, calls = ctrl._step_qp, []
     inner = qp.solve
 
-    def solve(*args):
-        plan = inner(*args)
+    def solve(*args, **kwargs):
+        plan = inner(*args, **kwargs)
+        assert kwargs == {"landing_fixed_m": None}  # the LIPM engine's default policy never fixes the landing
         calls.append((args, plan))
         return plan
 
