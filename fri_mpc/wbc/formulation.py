@@ -73,7 +73,7 @@ class WholeBodyQP:
         self.G = pyramid_edges(settings.wbc_friction_coefficient)
         self.contacts = ContactState(k, settings.touch_height_m)
         # --- tasks (T z - t, scaled by sqrt(weight)) ---
-        self.cop = CoPTask(settings.cop_weight, nb, EDGES, mass_kg, gravity_mps2)
+        self.cop = CoPTask(settings.cop_weight, mass_kg, gravity_mps2)
         edges_sum = np.tile(self.G, self.n_points)  # (3, nb): total force per unit beta
         self.com = CoMForceTask(settings.com_weight, settings.height_weight, edges_sum, mass_kg, gravity_mps2,
                                 tuple(settings.height_gains))

@@ -42,20 +42,12 @@ class CoPTask:
 
     rows = 2
 
-    def __init__(self, weight: float, n_beta: int, points_per_contact: int, mass_kg: float, gravity_mps2: float) -> None:
+    def __init__(self, weight: float, mass_kg: float, gravity_mps2: float) -> None:
         self.scale = np.sqrt(weight) / (mass_kg * gravity_mps2)
-        self.n_beta = n_beta
-        self.edges = points_per_contact
-
-    def fill(self, T: np.ndarray, t: np.ndarray, points_xy: np.ndarray, cop_demand_m: np.ndarray) -> None:
-        """``points_xy``: the contact points' world x, y, shape (n_points, 2)."""
-        n_points = points_xy.shape[0]
-        self.fill_rows(T[:, : self.n_beta].reshape(2, n_points, self.edges), points_xy, cop_demand_m)  # a view
-        t[:] = 0.0
 
     def fill_rows(self, rows: np.ndarray, points_xy: np.ndarray, cop_demand_m: np.ndarray) -> None:
-        """The rows alone, into ``rows`` (2, n_points, edges), a view of the beta columns (the target is 0: a
-        caller that keeps it zero calls this)."""
+        """The task's rows into ``rows`` (2, n_points, edges), a view of the task matrix's beta columns;
+        ``points_xy``: the contact points' world x, y, shape (n_points, 2). Its target is 0 (the caller keeps it so)."""
         np.subtract(points_xy.T[:, :, None], cop_demand_m[:, None, None], out=rows)  # every edge alike
         rows *= self.scale
 
@@ -73,15 +65,9 @@ class CoMForceTask:
         self.g = gravity_mps2
         self.kp, self.kd = height_gains
 
-    def fill(self, T: np.ndarray, t: np.ndarray, omega2: float, com_m: np.ndarray, com_vel_mps: np.ndarray,
-             cop_demand_m: np.ndarray, height_m: float) -> None:
-        n = self.rows_const.shape[1]
-        T[:, :n] = self.rows_const
-        self.target(t, omega2, com_m, com_vel_mps, cop_demand_m, height_m)
-
     def target(self, t: np.ndarray, omega2: float, com_m: np.ndarray, com_vel_mps: np.ndarray,
                cop_demand_m: np.ndarray, height_m: float) -> None:
-        """The right-hand side alone (the rows are constant: a caller that keeps them filled calls this)."""
+        """The right-hand side into ``t``; the rows are constant, :attr:`rows_const` (the caller fills them once)."""
         t[0] = omega2 * (com_m[0] - cop_demand_m[0])
         t[1] = omega2 * (com_m[1] - cop_demand_m[1])
         t[2] = self.kp * (height_m - com_m[2]) - self.kd * com_vel_mps[2] + self.g
