@@ -97,6 +97,7 @@ class SwingProfile:
         dyaw = math.remainder(self.end[3] - self.start[3], 2.0 * math.pi)
         return pos, vel, acc, self.start[3] + q * dyaw, dq / T * dyaw, ddq / (T * T) * dyaw
 
+
 class RetargetedSwing:
     """A :class:`SwingProfile` whose landing moves during the swing, its reference smooth through every move.
 
@@ -392,10 +393,6 @@ class CommandedGait(Gait):
             i, t0, x, y, yaw = self._regrip
             pos = np.array([x, y, self.foot_height_m - LOWER_SPEED_MPS * (time_s - t0)])
             self.reference = (i, pos, np.array([0.0, 0.0, -LOWER_SPEED_MPS]), np.zeros(3), yaw, 0.0, 0.0)
-
-    @property
-    def steps_commanded(self) -> int:
-        return self._started
 
     def _begin_swing(self, time_s: float, foot_pos_m: np.ndarray, foot_yaw_rad: np.ndarray) -> None:
         steps = self.schedule.steps_taken
