@@ -85,7 +85,6 @@ class WholeBodyQP:
         legs = np.array([("hip" in name or "knee" in name or "ankle" in name) for name in robot.hinge_names])
         w_post = np.where(legs, settings.posture_weight_legs, settings.posture_weight_upper)
         self.posture = PostureTask(w_post, tuple(settings.posture_gains), posture_qpos[7:])
-        self._hinge_qpos = np.arange(7, m.nq)
         self.swing = SwingFootTask(settings.swing_weight, tuple(settings.swing_gains), nb)
         #: the walk's gait (fri_mpc.wbc.gait.Gait), None while standing: which feet may carry force, the swing task
         self.gait = None
@@ -391,17 +390,17 @@ class WholeBodyQP:
         nf, free = self._nf, self._free
         K = self._Kw  # Fortran order: dgesv factors it in place, no copy
         rhs = self._rhs_w
-        Ae = self.A[self._eq_rows]
+        A_eq = self.A[self._eq_rows]  # the system's rows of A, every column (one copy, read below too)
         if free is None:
             K[n:, n:] = 0.0
             K[:n, :n] = self.H
-            K[n:, :n] = Ae
-            K[:n, n:] = Ae.T
+            K[n:, :n] = A_eq
+            K[:n, n:] = A_eq.T
             np.negative(self.f, out=rhs[:n])
         else:
             K[nf:, nf:] = 0.0
             K[:nf, :nf] = self.H[self._H_free]
-            Ae = Ae[:, free]
+            Ae = A_eq[:, free]
             K[nf:, :nf] = Ae
             K[:nf, nf:] = Ae.T
             np.negative(self.f[free], out=rhs[:nf])
@@ -413,7 +412,7 @@ class WholeBodyQP:
         if pressed:  # the fixed betas' share moves to the right-hand side: H_fo v and A_eo v
             v = self._off_value
             rhs[:nf] -= self.H[self._H_free_off] @ v
-            rhs[nf:] -= self.A[self._eq_rows][:, self._off] @ v
+            rhs[nf:] -= A_eq[:, self._off] @ v
         _, _, sol, info = lapack.dgesv(K, rhs, overwrite_a=1, overwrite_b=1)
         if info != 0:
             return False
@@ -444,7 +443,7 @@ class WholeBodyQP:
             if (len(up) and y_rows[: len(up)].min() < 0.0) or (len(lo) and y_rows[len(up):].max() > 0.0):
                 return False
             if len(betas):
-                y_beta = -(self.H[betas] @ z + self.f[betas] + self.A[self._eq_rows][:, betas].T @ y)
+                y_beta = -(self.H[betas] @ z + self.f[betas] + A_eq[:, betas].T @ y)
                 if y_beta.max() > 0.0:
                     return False
         self.z[:] = z
