@@ -32,6 +32,12 @@ CONFIG = Path(__file__).resolve().parents[1] / "configs" / "g1_push_step.toml"
 MODES = {"ankle": "false", "step": "true"}
 
 
+def push_end_s() -> float:
+    """The end of the configuration's push, in [s]."""
+    d = load_config(CONFIG).disturbance
+    return d.push_start_s + d.push_duration_s
+
+
 def outcome(mode: str, engine: str, force_N: float, duration_s: float, overrides=()) -> dict:
     """``metrics.json`` of one run."""
     cfg = load_config(CONFIG, [f"stepping.enabled={MODES[mode]}", f"plant.engine=\"{engine}\"",
@@ -53,12 +59,13 @@ def main(argv=None) -> int:
     ap.add_argument("--engines", nargs="+", default=["humanoid", "lipm"])
     ap.add_argument("--high", type=float, default=320.0, help="top of the bracket, in [N]")
     ap.add_argument("--tol", type=float, default=5.0, help="bisection tolerance, in [N]")
-    ap.add_argument("--duration", type=float, default=3.0, help="simulated seconds per run (the push ends at 1.1 s)")
+    end_s = push_end_s()
+    ap.add_argument("--duration", type=float, default=3.0, help=f"simulated seconds per run (the push ends at {end_s:g} s)")
     ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a key")
     args = ap.parse_args(argv)
     return force_table("humanoid_step_push.py", "mode", args.modes, args.engines,
                        lambda mode, engine: largest_push(mode, engine, args.high, args.tol, args.duration, args.set),
-                       args.high, args.tol, args.duration, push_end_s=1.1)
+                       args.high, args.tol, args.duration, push_end_s=end_s)
 
 
 if __name__ == "__main__":
