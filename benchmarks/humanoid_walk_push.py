@@ -29,7 +29,8 @@ def main(argv=None) -> int:
     ap.add_argument("--high", type=float, default=160.0, help="top of the bracket, in [N]")
     ap.add_argument("--tol", type=float, default=5.0, help="bisection tolerance, in [N]")
     ap.add_argument("--duration", type=float, default=push_run_s(),
-                    help=f"simulated seconds per run (default: {PUSH_AFTER_S:g} s after the push, which ends at 5 s)")
+                    help=f"simulated seconds per run (default: {PUSH_AFTER_S:g} s after the push, which ends at "
+                         f"{push_run_s() - PUSH_AFTER_S:g} s)")
     args = ap.parse_args(argv)
     # the bench's own survival test (fri_mpc/bench/walking.py), on runs of --duration
     length = (f"simulation.duration_s={args.duration!r}",)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from fri_mpc.bench.capability import bisect_capability
 from fri_mpc.bench.runner import pool_map
-from fri_mpc.bench.stepping import PUSH_S, scenario_bounds_mps2
+from fri_mpc.bench.stepping import PUSH_S, oracle_guess_mps2, scenario_bounds_mps2
 
 HERE = Path(__file__).resolve().parent / "scenarios" / "capability"
 ROBOTS = {"nao": HERE / "nao_stepping.toml", "g1": HERE / "g1_stepping.toml"}
@@ -49,12 +49,10 @@ def shape(direction):
 
 
 def _job(job):
-    """One bisection (fri_mpc/bench/bisection.py, through bisect_capability) on [0, 2 x the 1-step bound].
-
-    ``oracle_step`` realises the 1-step bound, so its first two runs are that bound and ``tol`` above it.
-    """
+    """One bisection (fri_mpc/bench/bisection.py, through bisect_capability) on [0, 2 x the 1-step bound], with the
+    bench's guess for oracle_step (fri_mpc.bench.stepping.oracle_guess_mps2)."""
     robot, dname, label, controller, overrides, high, tol = job
-    guess = 0.5 * high + 0.5 * tol if controller == "oracle_step" else None
+    guess = oracle_guess_mps2(controller, 0.5 * high, tol)
     r = bisect_capability(ROBOTS[robot], controller, 0.0, high, tol, ["simulation.duration_s=2.5", *overrides],
                           shape=shape(DIRECTIONS[dname]), guess=guess)
     return robot, dname, label, r

@@ -59,14 +59,17 @@ def step_bounds_mps2(path: Path, length_m: float) -> dict[int, float]:
     return scenario_bounds_mps2(path, DIRECTION, [f"stepping.max_step_length_m={length_m!r}"])
 
 
-def _bisect_job(job: tuple) -> tuple[float, str, dict]:
-    """One (step length, controller) bisection on ``[0, 2 x the 1-step bound]``; module-level for a worker.
+def oracle_guess_mps2(controller: str, bound_1_mps2: float, tol_mps2: float) -> float | None:
+    """The bisection's guess (:func:`fri_mpc.bench.bisection.bisect_survival`) for ``controller``: ``oracle_step``
+    realises the 1-step bound (its CoP and landing may reach the limits), so its first two runs are that bound and
+    ``tol`` above it; None (no guess) for the others."""
+    return bound_1_mps2 + 0.5 * tol_mps2 if controller == "oracle_step" else None
 
-    ``oracle_step`` realises the 1-step bound (its CoP and landing may reach the
-    limits), so its first two runs are that bound and ``tol`` above it.
-    """
+
+def _bisect_job(job: tuple) -> tuple[float, str, dict]:
+    """One (step length, controller) bisection on ``[0, 2 x the 1-step bound]``; module-level for a worker."""
     path, L, name, bound_1, tol, overrides = job
-    guess = bound_1 + 0.5 * tol if name == "oracle_step" else None
+    guess = oracle_guess_mps2(name, bound_1, tol)
     res = bisect_capability(path, name, 0.0, 2.0 * bound_1, tol,
                             [f"stepping.max_step_length_m={L!r}", f"simulation.duration_s={RUN_S}", *overrides],
                             shape=_push, guess=guess)
